@@ -1,0 +1,437 @@
+"""Scenes as data: tables, obstacles, the graph field, start and goal distributions.
+
+A `Scene` describes one task once; the simulator, the obstacle graph, goal sampling and the plots all read it.
+All lengths are metres in the world frame of the Fetch robot assets (table top at z = 0.40). Boxes use the
+MuJoCo convention: centre and half-sizes.
+
+Built-in scenes (see `SCENES`):
+
+| name                 | gripper | threshold | steps | obstacles                                   |
+|----------------------|---------|-----------|-------|---------------------------------------------|
+| FetchPushLabyrinth   | blocked | 0.05      | 100   | three walls forming two pockets             |
+| FetchPickObstacle    | free    | 0.05      | 100   | one wall across the table                   |
+| FetchPickNoObstacle  | free    | 0.05      | 100   | none, goals 30 cm in the air                |
+| FetchPickAndThrow    | free    | 0.06      | 100   | 2 x 4 bins on a second table                |
+| FetchPush            | blocked | 0.05      | 50    | none (Gymnasium-Robotics FetchPush)         |
+| FetchPickAndPlace    | free    | 0.05      | 50    | none (Gymnasium-Robotics FetchPickAndPlace) |
+
+Version history: v0 (2026-12) the paper's numbers (G-HGG, Bing et al. 2021) and the Gymnasium-Robotics tasks.
+
+A user scene loads from TOML with `load_scene("path.toml")`; the file mirrors the dataclasses::
+
+    name = "MyScene"
+    gripper = "free"                       # "free" or "blocked"
+    distance_threshold = 0.05
+    max_episode_steps = 100
+    gripper_start = [1.30, 0.95, 0.50]
+    tables = [{ center = [1.3, 0.75, 0.2], half_size = [0.25, 0.35, 0.2] }]
+    obstacles = [{ center = [1.3, 0.75, 0.475], half_size = [0.25, 0.04, 0.075] }]
+    field = { center = [1.3, 0.75, 0.6], half_size = [0.25, 0.35, 0.2] }
+    object_start = { center = [1.3, 0.95, 0.425], half_size = [0.06, 0.06, 0.0] }
+    [goal]
+    box = { center = [1.3, 0.55, 0.425], half_size = [0.2, 0.1, 0.0] }   # or: points = [[x, y, z], ...]
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+Vec3 = tuple[float, float, float]
+
+TABLE_TOP_Z = 0.40
+OBJECT_HALF_SIZE = 0.025
+OBJECT_REST_Z = TABLE_TOP_Z + OBJECT_HALF_SIZE  # 0.425: centre of the cube resting on the table
+
+
+class SceneError(ValueError):
+    """A scene description is invalid; the message names the field, what was found and what is allowed."""
+
+
+class GripperMode(enum.Enum):
+    """How the fingers behave: FREE follows the 4th action component; BLOCKED keeps them closed (pushing)."""
+
+    FREE = "free"
+    BLOCKED = "blocked"
+
+
+@dataclass(frozen=True)
+class Box:
+    """Axis-aligned box: centre (x, y, z) and half-sizes (hx, hy, hz), in metres."""
+
+    center: Vec3
+    half_size: Vec3
+
+    @property
+    def low(self) -> np.ndarray:
+        return np.asarray(self.center, float) - np.asarray(self.half_size, float)
+
+    @property
+    def high(self) -> np.ndarray:
+        return np.asarray(self.center, float) + np.asarray(self.half_size, float)
+
+    def contains(self, points: np.ndarray, margin: float = 0.0) -> np.ndarray:
+        """Whether points[..., 3] lie inside the box grown by `margin` on every half-size (boundary included)."""
+        points = np.asarray(points, float)
+        return np.all((points >= self.low - margin) & (points <= self.high + margin), axis=-1)
+
+    def covers(self, other: Box) -> bool:
+        """Whether this box contains the whole of `other`."""
+        return bool(np.all(self.low <= other.low) and np.all(self.high >= other.high))
+
+    def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """n points uniform in the box, shape [n, 3]; a zero half-size gives the centre on that axis."""
+        return rng.uniform(self.low, self.high, size=(n, 3))
+
+
+@dataclass(frozen=True)
+class GoalDistribution:
+    """Target goals: uniform in `box`, or drawn uniformly from a discrete set of `points` (exactly one of them).
+
+    `air_probability` reproduces FetchPickAndPlace: with that probability the goal's z is uniform in the box's
+    z range, else it lies at the box's lowest z (on the table). For a box with zero z extent it has no effect.
+    """
+
+    box: Box | None = None
+    points: tuple[Vec3, ...] = ()
+    air_probability: float = 1.0
+
+    def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """n target goals, shape [n, 3]."""
+        if self.box is None:
+            points = np.asarray(self.points, float)
+            return points[rng.integers(len(points), size=n)]
+        goals = self.box.sample(rng, n)
+        on_table = rng.uniform(size=n) >= self.air_probability
+        goals[on_table, 2] = self.box.low[2]
+        return goals
+
+    def support(self) -> np.ndarray:
+        """Corner points that bound the distribution, shape [k, 3] (the box's 8 corners, or the points)."""
+        if self.box is None:
+            return np.asarray(self.points, float)
+        low, high = self.box.low, self.box.high
+        return np.array([[(low, high)[i][0], (low, high)[j][1], (low, high)[k][2]]
+                         for i in (0, 1) for j in (0, 1) for k in (0, 1)])
+
+    def region(self) -> Box:
+        """The smallest box containing every possible goal."""
+        support = self.support()
+        low, high = support.min(axis=0), support.max(axis=0)
+        return Box(tuple(float(v) for v in (low + high) / 2), tuple(float(v) for v in (high - low) / 2))
+
+
+@dataclass(frozen=True)
+class Scene:
+    """One manipulation task: static geometry, distributions, gripper mode and episode rules.
+
+    Attributes:
+        name: scene id; the Gymnasium id is ``ghgg/<name>-v0``.
+        tables: boxes the object rests on (static).
+        obstacles: static axis-aligned boxes the object must go around.
+        field: the box over which G-HGG's lattice graph is built; encloses all reachable goals.
+        object_start: initial object centre, uniform in this box (z = resting height).
+        goal: target goal distribution.
+        gripper: FREE (fingers follow the action) or BLOCKED (fingers closed, 4th action ignored).
+        gripper_start: gripper site position (m) the arm is driven to before each episode.
+        distance_threshold: success when ||object - goal|| < threshold (m).
+        max_episode_steps: env steps per episode.
+        object_min_gripper_distance: resample the object start until its xy is this far from the gripper (m).
+        action_scale: gripper displacement per unit action per step (m).
+        n_substeps: physics substeps per env step.
+        timestep: physics timestep (s); env step time = n_substeps * timestep.
+        object_half_size: half edge of the cube object (m).
+        object_mass: mass of the cube (kg).
+    """
+
+    name: str
+    tables: tuple[Box, ...]
+    obstacles: tuple[Box, ...]
+    field: Box
+    object_start: Box
+    goal: GoalDistribution
+    gripper: GripperMode
+    gripper_start: Vec3
+    distance_threshold: float = 0.05
+    max_episode_steps: int = 100
+    object_min_gripper_distance: float = 0.0
+    action_scale: float = 0.05
+    n_substeps: int = 20
+    timestep: float = 0.002
+    object_half_size: float = OBJECT_HALF_SIZE
+    object_mass: float = 2.0
+
+    def __post_init__(self) -> None:
+        validate_scene(self)
+
+    @property
+    def step_time(self) -> float:
+        """Seconds of simulated time per env step (0.04 s by default)."""
+        return self.n_substeps * self.timestep
+
+    def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray) -> np.ndarray:
+        """Sparse reward over any leading axes: 0 where ||achieved - desired|| < threshold, else -1."""
+        distance = np.linalg.norm(np.asarray(achieved_goal) - np.asarray(desired_goal), axis=-1)
+        return -(distance >= self.distance_threshold).astype(np.float32)
+
+    def is_success(self, achieved_goal: np.ndarray, desired_goal: np.ndarray) -> np.ndarray:
+        """Boolean success over any leading axes."""
+        distance = np.linalg.norm(np.asarray(achieved_goal) - np.asarray(desired_goal), axis=-1)
+        return distance < self.distance_threshold
+
+    def replace(self, **changes: Any) -> Scene:
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+
+# --------------------------------------------------------------------------------------------------- validation
+
+def _check_box(box: Box, where: str, *, allow_zero: bool) -> None:
+    for attr in ("center", "half_size"):
+        values = getattr(box, attr)
+        if len(values) != 3 or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in values):
+            raise SceneError(f"{where}.{attr}: expected 3 finite numbers, found {values!r}")
+    bad = [h for h in box.half_size if (h < 0 if allow_zero else h <= 0)]
+    if bad:
+        allowed = ">= 0" if allow_zero else "> 0"
+        raise SceneError(f"{where}.half_size: every half-size must be {allowed}, found {tuple(box.half_size)}; "
+                         "a box needs a positive extent on each axis")
+
+
+def validate_scene(scene: Scene) -> None:
+    """Raise SceneError naming the offending field for an inconsistent scene."""
+    if not scene.name or not isinstance(scene.name, str):
+        raise SceneError(f"name: expected a non-empty string, found {scene.name!r}")
+    if not isinstance(scene.gripper, GripperMode):
+        raise SceneError(f"gripper: expected one of {[m.value for m in GripperMode]}, found {scene.gripper!r}")
+    if not scene.tables:
+        raise SceneError("tables: at least one table is needed for the object to rest on")
+    for i, table in enumerate(scene.tables):
+        _check_box(table, f"tables[{i}]", allow_zero=False)
+    for i, obstacle in enumerate(scene.obstacles):
+        _check_box(obstacle, f"obstacles[{i}]", allow_zero=False)
+    _check_box(scene.field, "field", allow_zero=False)
+    _check_box(scene.object_start, "object_start", allow_zero=True)
+    goal = scene.goal
+    if (goal.box is None) == (len(goal.points) == 0):
+        raise SceneError("goal: give exactly one of goal.box (uniform) or goal.points (discrete set)")
+    if goal.box is not None:
+        _check_box(goal.box, "goal.box", allow_zero=True)
+    for i, point in enumerate(goal.points):
+        if len(point) != 3 or not all(math.isfinite(v) for v in point):
+            raise SceneError(f"goal.points[{i}]: expected 3 finite numbers, found {point!r}")
+    if not 0.0 <= goal.air_probability <= 1.0:
+        raise SceneError(f"goal.air_probability: expected a value in [0, 1], found {goal.air_probability}")
+    for name, low, value in (("distance_threshold", 0.0, scene.distance_threshold),
+                             ("action_scale", 0.0, scene.action_scale),
+                             ("timestep", 0.0, scene.timestep),
+                             ("object_half_size", 0.0, scene.object_half_size),
+                             ("object_mass", 0.0, scene.object_mass)):
+        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > low):
+            raise SceneError(f"{name}: expected a number > {low}, found {value!r}")
+    for name, value in (("max_episode_steps", scene.max_episode_steps), ("n_substeps", scene.n_substeps)):
+        if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+            raise SceneError(f"{name}: expected an integer >= 1, found {value!r}")
+    if scene.object_min_gripper_distance < 0:
+        raise SceneError(f"object_min_gripper_distance: expected >= 0, found {scene.object_min_gripper_distance}")
+    if len(scene.gripper_start) != 3:
+        raise SceneError(f"gripper_start: expected 3 numbers, found {scene.gripper_start!r}")
+
+    field_box = scene.field
+    outside = ~field_box.contains(goal.support(), margin=1e-9)
+    if np.any(outside):
+        corner = goal.support()[np.argmax(outside)]
+        raise SceneError(f"goal: the goal distribution reaches {tuple(np.round(corner, 4))}, outside the field "
+                         f"[{tuple(field_box.low.round(4))}, {tuple(field_box.high.round(4))}]; enlarge `field` "
+                         "or shrink the goal distribution")
+    for i, obstacle in enumerate(scene.obstacles):
+        if obstacle.covers(scene.object_start):
+            raise SceneError(f"obstacles[{i}]: covers the whole object start region {scene.object_start}; "
+                             "no object start would be free")
+        if goal.box is not None and obstacle.covers(goal.box):
+            raise SceneError(f"obstacles[{i}]: covers the whole goal region {goal.box}; no goal would be reachable")
+        if goal.points and bool(np.all(obstacle.contains(np.asarray(goal.points, float)))):
+            raise SceneError(f"obstacles[{i}]: covers every goal point; no goal would be reachable")
+
+
+# ----------------------------------------------------------------------------------------------- built-in scenes
+
+MAIN_TABLE = Box((1.30, 0.75, 0.20), (0.25, 0.35, 0.20))
+PAPER_FIELD = Box((1.30, 0.75, 0.60), (0.25, 0.35, 0.20))
+
+
+def _paper_scene(name: str, start_xy: tuple[float, float], **fields: Any) -> Scene:
+    """The four paper scenes share the table, the start noise U(-0.06, 0.06) and a gripper above the start."""
+    defaults = dict(
+        tables=(MAIN_TABLE,),
+        obstacles=(),
+        field=PAPER_FIELD,
+        object_start=Box((start_xy[0], start_xy[1], OBJECT_REST_Z), (0.06, 0.06, 0.0)),
+        gripper=GripperMode.FREE,
+        # The authors drive the gripper above the start centre; 5 cm over the cube's top face.
+        gripper_start=(start_xy[0], start_xy[1], OBJECT_REST_Z + 0.075),
+        distance_threshold=0.05,
+        max_episode_steps=100,
+    )
+    defaults.update(fields)
+    return Scene(name=name, **defaults)
+
+
+FETCH_PUSH_LABYRINTH = _paper_scene(
+    "FetchPushLabyrinth", (1.20, 0.94),
+    gripper=GripperMode.BLOCKED,
+    obstacles=(Box((1.20, 0.75, 0.50), (0.11, 0.02, 0.10)),
+               Box((1.07, 0.75, 0.50), (0.02, 0.35, 0.10)),
+               Box((1.33, 0.75, 0.50), (0.02, 0.20, 0.10))),
+    field=Box((1.30, 0.75, 0.50), (0.25, 0.35, 0.10)),
+    goal=GoalDistribution(box=Box((1.20, 0.56, 0.40), (0.06, 0.06, 0.0))),
+)
+
+FETCH_PICK_OBSTACLE = _paper_scene(
+    "FetchPickObstacle", (1.30, 0.95),
+    obstacles=(Box((1.30, 0.75, 0.475), (0.25, 0.04, 0.075)),),
+    goal=GoalDistribution(box=Box((1.30, 0.55, 0.40), (0.20, 0.10, 0.0))),
+)
+
+FETCH_PICK_NO_OBSTACLE = _paper_scene(
+    "FetchPickNoObstacle", (1.30, 0.95),
+    goal=GoalDistribution(box=Box((1.30, 0.55, 0.70), (0.20, 0.10, 0.0))),
+)
+
+_BIN_WALLS = tuple(Box((x, 0.75, 0.45), (0.01, 0.35, 0.05)) for x in (1.56, 1.725, 1.89)) + tuple(
+    Box((1.725, y, 0.45), (0.175, 0.01, 0.05)) for y in (0.41, 0.58, 0.75, 0.92, 1.09))
+
+FETCH_PICK_AND_THROW = _paper_scene(
+    "FetchPickAndThrow", (1.30, 0.75),
+    tables=(MAIN_TABLE, Box((1.725, 0.75, 0.20), (0.175, 0.35, 0.20))),
+    obstacles=_BIN_WALLS,
+    field=Box((1.475, 0.75, 0.60), (0.425, 0.35, 0.20)),
+    goal=GoalDistribution(points=tuple((x, y, 0.40) for x in (1.6375, 1.8125)
+                                       for y in (0.4875, 0.6625, 0.8375, 1.0125))),
+    distance_threshold=0.06,
+)
+
+# Gymnasium-Robotics FetchPush-v4 / FetchPickAndPlace-v4: the gripper starts at about (1.34, 0.75, 0.53),
+# object and goal within 0.15 of it, the object at least 0.1 from the gripper in xy, 50 steps.
+STANDARD_GRIPPER_START = (1.3419, 0.7491, 0.5554)
+
+FETCH_PUSH = Scene(
+    name="FetchPush",
+    tables=(MAIN_TABLE,),
+    obstacles=(),
+    field=Box((1.30, 0.75, 0.60), (0.25, 0.35, 0.20)),
+    object_start=Box((1.3419, 0.7491, OBJECT_REST_Z), (0.15, 0.15, 0.0)),
+    goal=GoalDistribution(box=Box((1.3419, 0.7491, OBJECT_REST_Z), (0.15, 0.15, 0.0))),
+    gripper=GripperMode.BLOCKED,
+    gripper_start=STANDARD_GRIPPER_START,
+    max_episode_steps=50,
+    object_min_gripper_distance=0.1,
+)
+
+FETCH_PICK_AND_PLACE = FETCH_PUSH.replace(
+    name="FetchPickAndPlace",
+    field=Box((1.30, 0.75, 0.65), (0.25, 0.35, 0.25)),
+    goal=GoalDistribution(box=Box((1.3419, 0.7491, OBJECT_REST_Z + 0.225), (0.15, 0.15, 0.225)),
+                          air_probability=0.5),
+    gripper=GripperMode.FREE,
+)
+
+SCENES: dict[str, Scene] = {scene.name: scene for scene in (
+    FETCH_PUSH_LABYRINTH, FETCH_PICK_OBSTACLE, FETCH_PICK_NO_OBSTACLE, FETCH_PICK_AND_THROW,
+    FETCH_PUSH, FETCH_PICK_AND_PLACE)}
+PAPER_SCENES = ("FetchPushLabyrinth", "FetchPickObstacle", "FetchPickNoObstacle", "FetchPickAndThrow")
+
+
+# ------------------------------------------------------------------------------------------------------ loading
+
+_SCENE_KEYS = {f.name for f in dataclasses.fields(Scene)}
+_BOX_KEYS = {"center", "half_size"}
+_GOAL_KEYS = {"box", "points", "air_probability"}
+
+
+def _unknown(found: dict, allowed: set[str], where: str) -> None:
+    unknown = sorted(set(found) - allowed)
+    if unknown:
+        raise SceneError(f"{where}: unknown key(s) {unknown}; allowed keys are {sorted(allowed)}")
+
+
+def _box(raw: Any, where: str) -> Box:
+    if not isinstance(raw, dict):
+        raise SceneError(f"{where}: expected a table {{center = [x, y, z], half_size = [hx, hy, hz]}}, found {raw!r}")
+    _unknown(raw, _BOX_KEYS, where)
+    missing = sorted(_BOX_KEYS - set(raw))
+    if missing:
+        raise SceneError(f"{where}: missing key(s) {missing}")
+    return Box(tuple(float(v) for v in raw["center"]), tuple(float(v) for v in raw["half_size"]))
+
+
+def scene_from_dict(raw: dict[str, Any], where: str = "scene") -> Scene:
+    """Build and validate a Scene from plain data (as parsed from TOML)."""
+    _unknown(raw, _SCENE_KEYS, where)
+    missing = sorted({"name", "tables", "field", "object_start", "goal", "gripper", "gripper_start"} - set(raw))
+    if missing:
+        raise SceneError(f"{where}: missing key(s) {missing}")
+    values = dict(raw)
+    values["tables"] = tuple(_box(b, f"tables[{i}]") for i, b in enumerate(raw["tables"]))
+    values["obstacles"] = tuple(_box(b, f"obstacles[{i}]") for i, b in enumerate(raw.get("obstacles", [])))
+    values["field"] = _box(raw["field"], "field")
+    values["object_start"] = _box(raw["object_start"], "object_start")
+    goal = raw["goal"]
+    if not isinstance(goal, dict):
+        raise SceneError(f"goal: expected a table with `box` or `points`, found {goal!r}")
+    _unknown(goal, _GOAL_KEYS, "goal")
+    values["goal"] = GoalDistribution(
+        box=_box(goal["box"], "goal.box") if "box" in goal else None,
+        points=tuple(tuple(float(v) for v in p) for p in goal.get("points", [])),
+        air_probability=float(goal.get("air_probability", 1.0)))
+    try:
+        values["gripper"] = GripperMode(raw["gripper"])
+    except ValueError:
+        raise SceneError(f"gripper: expected one of {[m.value for m in GripperMode]}, found {raw['gripper']!r}") from None
+    values["gripper_start"] = tuple(float(v) for v in raw["gripper_start"])
+    return Scene(**values)
+
+
+def scene_to_dict(scene: Scene) -> dict[str, Any]:
+    """Plain data (JSON/TOML-able) that `scene_from_dict` turns back into an equal Scene."""
+    def box(b: Box) -> dict[str, list[float]]:
+        return {"center": list(b.center), "half_size": list(b.half_size)}
+
+    raw = {f.name: getattr(scene, f.name) for f in dataclasses.fields(Scene)}
+    raw["tables"] = [box(b) for b in scene.tables]
+    raw["obstacles"] = [box(b) for b in scene.obstacles]
+    raw["field"] = box(scene.field)
+    raw["object_start"] = box(scene.object_start)
+    goal: dict[str, Any] = {"air_probability": scene.goal.air_probability}
+    if scene.goal.box is not None:
+        goal["box"] = box(scene.goal.box)
+    else:
+        goal["points"] = [list(p) for p in scene.goal.points]
+    raw["goal"] = goal
+    raw["gripper"] = scene.gripper.value
+    raw["gripper_start"] = list(scene.gripper_start)
+    return raw
+
+
+def load_scene(name_or_path: str | Path) -> Scene:
+    """A built-in scene by name, or a user scene from a TOML file."""
+    if str(name_or_path) in SCENES:
+        return SCENES[str(name_or_path)]
+    path = Path(name_or_path)
+    if path.suffix == ".toml":
+        if not path.is_file():
+            raise SceneError(f"scene file {path} does not exist")
+        try:
+            raw = tomllib.loads(path.read_text())
+        except tomllib.TOMLDecodeError as error:
+            raise SceneError(f"scene file {path} is not valid TOML: {error}") from error
+        return scene_from_dict(raw, where=str(path))
+    raise SceneError(f"unknown scene {str(name_or_path)!r}; built-in scenes are {sorted(SCENES)}, "
+                     "or give the path of a .toml scene file")
