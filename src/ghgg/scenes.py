@@ -176,6 +176,17 @@ class Scene:
         """Seconds of simulated time per env step (0.04 s by default)."""
         return self.n_substeps * self.timestep
 
+    def sample_object_starts(self, rng: np.random.Generator, n: int) -> np.ndarray:
+        """n initial object centres [n, 3] from object_start, redrawn while closer (xy) to the gripper than
+        object_min_gripper_distance (as Gymnasium-Robotics FetchPush)."""
+        starts = self.object_start.sample(rng, n)
+        gripper_xy = np.asarray(self.gripper_start[:2])
+        too_close = np.linalg.norm(starts[:, :2] - gripper_xy, axis=-1) < self.object_min_gripper_distance
+        while np.any(too_close):
+            starts[too_close] = self.object_start.sample(rng, int(too_close.sum()))
+            too_close = np.linalg.norm(starts[:, :2] - gripper_xy, axis=-1) < self.object_min_gripper_distance
+        return starts
+
     def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray) -> np.ndarray:
         """Sparse reward over any leading axes: 0 where ||achieved - desired|| < threshold, else -1."""
         distance = np.linalg.norm(np.asarray(achieved_goal) - np.asarray(desired_goal), axis=-1)

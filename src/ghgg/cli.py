@@ -1,0 +1,169 @@
+"""The `ghgg` command line: train, eval, sweep, plot, graph, scenes."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from ghgg.scenes import SCENES, SceneError
+
+
+def _train(args: argparse.Namespace) -> int:
+    from ghgg.config import apply_overrides
+    from ghgg.train import TrainConfig, Trainer
+
+    if args.resume:
+        if args.overrides or args.scene or args.method or args.seed is not None or args.rollout_batch:
+            raise ValueError("--resume continues a run with the configuration in its config.json; only "
+                             "--iterations may be given with it")
+        trainer = Trainer.resume(Path(args.resume), iterations=args.iterations)
+    else:
+        config = TrainConfig()
+        fields = {"scene": args.scene, "method": args.method, "seed": args.seed, "iterations": args.iterations,
+                  "rollout_batch": args.rollout_batch}
+        overrides = [f"{k}={v}" for k, v in fields.items() if v is not None] + list(args.overrides)
+        config = apply_overrides(config, overrides)
+        run_dir = Path(args.run_dir or f"runs/{Path(config.scene).stem}-{config.method}-s{config.seed}")
+        trainer = Trainer.create(config, run_dir)
+        print(f"run directory: {run_dir}", file=sys.stderr)
+    rows = trainer.run(progress=not args.no_progress)
+    if rows:
+        print(json.dumps({"run_dir": str(trainer.run_dir), "iteration": rows[-1]["iteration"],
+                          "test_success": rows[-1]["test_success"]}))
+    return 0
+
+
+def _eval(args: argparse.Namespace) -> int:
+    from ghgg.train import evaluate_run
+
+    result = evaluate_run(Path(args.run_dir), episodes=args.episodes, which=args.checkpoint, seed=args.seed)
+    print(json.dumps(result))
+    return 0
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from ghgg.sweep import run_sweep
+
+    return run_sweep(scenes=args.scenes, methods=args.methods, seeds=args.seeds, iterations=args.iterations,
+                     root=Path(args.root), jobs=args.jobs, overrides=args.overrides)
+
+
+def _graph(args: argparse.Namespace) -> int:
+    from ghgg.graph import describe_graph
+    from ghgg.scenes import load_scene
+
+    scene = load_scene(args.scene)
+    out = Path(args.out or f"{scene.name}-graph.png")
+    kwargs = {}
+    if args.shape:
+        kwargs["shape"] = tuple(int(v) for v in args.shape.lower().split("x"))
+    if args.spacing:
+        kwargs["spacing"] = args.spacing
+    stats = describe_graph(scene, out, **kwargs)
+    print(json.dumps(stats, indent=2, default=str))
+    print(f"picture: {out}", file=sys.stderr)
+    return 0
+
+
+def _plot(args: argparse.Namespace) -> int:
+    from ghgg import plots
+    from ghgg.scenes import load_scene
+
+    if args.what == "scene":
+        for name in args.targets or sorted(SCENES):
+            scene = load_scene(name)
+            out = Path(args.out or ".") / f"{scene.name}.png"
+            plots.plot_scene(scene, out)
+            print(out)
+    elif args.what == "goals":
+        for run_dir in args.targets:
+            out = Path(args.out) if args.out and len(args.targets) == 1 else Path(run_dir) / "goals.png"
+            plots.plot_goals(Path(run_dir), out)
+            print(out)
+    else:
+        out = Path(args.out or "curves.png")
+        plots.plot_curves([Path(r) for r in args.targets], out, paper=not args.no_paper)
+        print(out)
+    return 0
+
+
+def _scenes(args: argparse.Namespace) -> int:
+    for name, scene in SCENES.items():
+        print(f"{name:22s} gripper={scene.gripper.value:8s} threshold={scene.distance_threshold:.2f} "
+              f"steps={scene.max_episode_steps:3d} obstacles={len(scene.obstacles)}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="ghgg", description="G-HGG, HGG and HER on MuJoCo Fetch scenes.")
+    commands = parser.add_subparsers(dest="command", required=True)
+
+    train = commands.add_parser("train", help="train an agent (new run or --resume)",
+                                description="Train; every config field can be overridden as KEY=VALUE, "
+                                            "e.g. agent.actor_lr=3e-4 curriculum.stop_fraction=0.6.")
+    train.add_argument("--scene", help="built-in scene name or .toml file (default FetchPushLabyrinth)")
+    train.add_argument("--method", choices=["her", "hgg", "ghgg"], help="default ghgg")
+    train.add_argument("--iterations", type=int, help="default 400")
+    train.add_argument("--seed", type=int)
+    train.add_argument("--rollout-batch", type=int, help="episodes simulated together (default 50)")
+    train.add_argument("--run-dir", help="default runs/<scene>-<method>-s<seed>")
+    train.add_argument("--resume", metavar="RUN_DIR", help="continue a killed or finished run")
+    train.add_argument("--no-progress", action="store_true", help="no progress bar")
+    train.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
+    train.set_defaults(func=_train)
+
+    evaluate = commands.add_parser("eval", help="success rate of a run's agent")
+    evaluate.add_argument("run_dir")
+    evaluate.add_argument("--episodes", type=int, default=100)
+    evaluate.add_argument("--checkpoint", choices=["latest", "best"], default="latest")
+    evaluate.add_argument("--seed", type=int, default=12345)
+    evaluate.set_defaults(func=_eval)
+
+    sweep = commands.add_parser("sweep", help="a grid of scenes × methods × seeds as local processes")
+    sweep.add_argument("--scenes", nargs="+", default=["FetchPushLabyrinth"])
+    sweep.add_argument("--methods", nargs="+", default=["ghgg", "hgg", "her"], choices=["her", "hgg", "ghgg"])
+    sweep.add_argument("--seeds", nargs="+", type=int, default=[0])
+    sweep.add_argument("--iterations", type=int, default=400)
+    sweep.add_argument("--root", default="runs", help="runs go to ROOT/<scene>-<method>-s<seed>")
+    sweep.add_argument("--jobs", type=int, default=1, help="runs at once (one run already uses both cores)")
+    sweep.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
+    sweep.set_defaults(func=_sweep)
+
+    plot = commands.add_parser("plot", help="pictures: scene top views, exploration goals, learning curves")
+    plot.add_argument("what", choices=["scene", "goals", "curves"])
+    plot.add_argument("targets", nargs="*", help="scene names (scene) or run directories (goals, curves)")
+    plot.add_argument("--out", help="output file (goals, curves) or directory (scene)")
+    plot.add_argument("--no-paper", action="store_true", help="curves: leave out the paper's curve")
+    plot.set_defaults(func=_plot)
+
+    graph = commands.add_parser("graph", help="obstacle graph statistics and picture")
+    graph.add_argument("--scene", required=True)
+    graph.add_argument("--shape", help="lattice n_x x n_y x n_z, e.g. 31x31x11 (default: the paper's grid)")
+    graph.add_argument("--spacing", type=float, help="lattice spacing in metres instead of --shape")
+    graph.add_argument("--out", help="PNG path (default <scene>-graph.png)")
+    graph.set_defaults(func=_graph)
+
+    scenes = commands.add_parser("scenes", help="list the built-in scenes")
+    scenes.set_defaults(func=_scenes)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    from ghgg.checkpoint import CheckpointError
+    from ghgg.train import RunDirectoryError
+
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (SceneError, CheckpointError, RunDirectoryError, ValueError, FileNotFoundError) as error:
+        print(f"ghgg {args.command}: error: {error}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted; resume with `ghgg train --resume RUN_DIR`", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

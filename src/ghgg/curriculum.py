@@ -1,0 +1,262 @@
+"""Exploration-goal curricula: HER (the target goals), HGG (Euclidean matching) and G-HGG (graph matching).
+
+Before every iteration HGG picks one exploration goal per target task (s0*_j, g*_j) from a pool of past
+achieved trajectories τ_i (object positions) with their initial states s0_i. The cost of giving target j
+the trajectory i is
+
+    w(i, j) = c · ‖m(s0*_j) − m(s0_i)‖ + min_t ( d(g*_j, τ_i(t)) − V(s0_i ⊕ τ_i(t)) · max_dis · (1 − γ) / L )
+
+with m(s) the initial object position, V the critic's value clipped to [−1/(1−γ), 0] and max_dis the largest
+initial-object-to-target distance of the task distribution. An exact min-cost assignment gives every target a
+distinct pool entry; its argmin point τ_i(t*) plus N(0, threshold²) noise on x and y is the exploration goal.
+HGG uses the Euclidean distance for d, G-HGG the obstacle graph's shortest-path distance, and G-HGG stops
+generating goals for good once a fraction δ_stop of them lies within the threshold of target goals.
+"""
+
+from __future__ import annotations
+
+import enum
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from ghgg.scenes import Scene
+
+
+class Method(enum.Enum):
+    """How exploration goals are chosen."""
+
+    HER = "her"  # the target goals themselves
+    HGG = "hgg"  # matching with the Euclidean distance
+    GHGG = "ghgg"  # matching with the obstacle-graph distance, plus the stop condition
+
+    @classmethod
+    def parse(cls, value: str | Method) -> Method:
+        if isinstance(value, Method):
+            return value
+        try:
+            return cls(value.lower())
+        except ValueError:
+            raise ValueError(f"method: expected one of {[m.value for m in cls]}, found {value!r}") from None
+
+
+# The paper's per-scene settings (reference table): G-HGG lattice and stop fraction δ_stop.
+PAPER_STOP_FRACTION = {"FetchPickAndThrow": 0.9}
+DEFAULT_STOP_FRACTION = 0.3
+
+
+def default_stop_fraction(scene_name: str) -> float:
+    return PAPER_STOP_FRACTION.get(scene_name, DEFAULT_STOP_FRACTION)
+
+
+@dataclass(frozen=True)
+class CurriculumConfig:
+    """HGG / G-HGG hyperparameters (authors' defaults)."""
+
+    start_distance_weight: float = 3.0  # c: weight of the initial-object-position distance (1)
+    lipschitz: float = 5.0  # L: the value term is scaled by max_dis·(1−γ)/L (1)
+    pool_size: int = 1000  # achieved trajectories kept for matching (trajectories)
+    min_object_motion: float = 0.01  # a trajectory enters the pool only if the object moved more than this (m)
+    goal_noise: bool = True  # add N(0, threshold²) on x and y to each matched goal (as the authors)
+    max_dis_samples: int = 1000  # resets used to estimate max_dis (tasks)
+    stop_fraction: float | None = None  # δ_stop; None: the scene's paper value for G-HGG, never for HGG (1)
+    stop_check_targets: int = 50  # fresh target goals for the stop check (goals)
+    graph_shape: tuple[int, int, int] | None = None  # G-HGG lattice n_x×n_y×n_z; None: the scene's paper grid
+    graph_margin: float = 0.02  # safety margin added to obstacle half-sizes when removing lattice points (m)
+    out_of_field: str = "extend"  # graph value outside the field: "extend" (finite) or "authors" (9999)
+
+    def __post_init__(self) -> None:
+        for name in ("start_distance_weight", "min_object_motion"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"curriculum.{name}: expected >= 0, found {getattr(self, name)}")
+        if self.lipschitz <= 0:
+            raise ValueError(f"curriculum.lipschitz: expected > 0, found {self.lipschitz}")
+        for name in ("pool_size", "max_dis_samples", "stop_check_targets"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"curriculum.{name}: expected an integer >= 1, found {getattr(self, name)}")
+        if self.stop_fraction is not None and not 0.0 <= self.stop_fraction <= 1.0:
+            raise ValueError(f"curriculum.stop_fraction: expected a value in [0, 1] or None, found {self.stop_fraction}")
+        if self.out_of_field not in ("extend", "authors"):
+            raise ValueError(f"curriculum.out_of_field: expected 'extend' or 'authors', found {self.out_of_field!r}")
+
+
+class Metric(Protocol):
+    def distance(self, points: np.ndarray, targets: np.ndarray) -> np.ndarray:
+        """points[..., 3], targets[K, 3] -> distances [..., K]."""
+
+
+class EuclideanMetric:
+    """HGG's metric."""
+
+    def distance(self, points: np.ndarray, targets: np.ndarray) -> np.ndarray:
+        points = np.asarray(points, np.float32)
+        targets = np.asarray(targets, np.float32)
+        return np.linalg.norm(points[..., None, :] - targets, axis=-1)
+
+
+# (initial observations [M, obs_dim], goals [M, 3]) -> clipped values [M]
+ValueFunction = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+
+class TrajectoryPool:
+    """Ring buffer of achieved trajectories τ_i [T+1, 3] with the initial observations s0_i."""
+
+    def __init__(self, capacity: int, horizon: int, obs_dim: int) -> None:
+        self.capacity = capacity
+        self.trajectories = np.zeros((capacity, horizon + 1, 3), np.float32)  # [P, T+1, 3]
+        self.initial_obs = np.zeros((capacity, obs_dim), np.float32)  # [P, obs_dim]
+        self.count = 0  # trajectories ever inserted
+
+    def __len__(self) -> int:
+        return min(self.count, self.capacity)
+
+    def insert(self, trajectories: np.ndarray, initial_obs: np.ndarray) -> None:
+        for trajectory, obs in zip(trajectories, initial_obs):
+            slot = self.count % self.capacity
+            self.trajectories[slot] = trajectory
+            self.initial_obs[slot] = obs
+            self.count += 1
+
+    def padded(self, length: int) -> tuple[np.ndarray, np.ndarray]:
+        """At least `length` entries, cycling the stored ones when fewer are stored (as the authors' pad())."""
+        n = len(self)
+        index = np.arange(max(length, n)) % n
+        return self.trajectories[index], self.initial_obs[index]
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        return {"trajectories": self.trajectories, "initial_obs": self.initial_obs, "count": np.array(self.count)}
+
+    def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
+        for key in ("trajectories", "initial_obs"):
+            if state[key].shape != getattr(self, key).shape:
+                raise ValueError(f"pool.{key}: expected shape {getattr(self, key).shape}, found {state[key].shape}")
+            getattr(self, key)[...] = state[key]
+        self.count = int(state["count"])
+
+
+def match_goals(trajectories: np.ndarray, initial_obs: np.ndarray, target_initial_positions: np.ndarray,
+                target_goals: np.ndarray, *, metric: Metric, value_fn: ValueFunction, value_scale: float,
+                start_distance_weight: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """HGG's min-cost matching of K targets to P ≥ K pool trajectories.
+
+    Args:
+        trajectories: [P, T+1, 3] achieved object positions τ_i(t).
+        initial_obs: [P, obs_dim] the observation s0_i each trajectory started from.
+        target_initial_positions: [K, 3] initial object positions m(s0*_j) of the target tasks.
+        target_goals: [K, 3] target goals g*_j.
+        value_scale: max_dis·(1−γ)/L, the weight of the value term.
+
+    Returns:
+        goals [K, 3] (τ_i(t*) of the trajectory matched to each target), matched pool index [K], cost [K].
+    """
+    n_pool, n_points = trajectories.shape[:2]
+    values = value_fn(np.repeat(initial_obs, n_points, axis=0), trajectories.reshape(-1, 3))
+    values = np.asarray(values, np.float32).reshape(n_pool, n_points)  # V(s0_i ⊕ τ_i(t)), [P, T+1]
+    distance = metric.distance(trajectories, target_goals)  # d(τ_i(t), g*_j), [P, T+1, K]
+    point_cost = distance - value_scale * values[:, :, None]  # [P, T+1, K]
+    best_t = np.argmin(point_cost, axis=1)  # [P, K]
+    best_cost = np.take_along_axis(point_cost, best_t[:, None, :], axis=1)[:, 0, :]  # [P, K]
+    # m(s0_i) is the trajectory's first point: the object position it started from.
+    start_distance = np.linalg.norm(trajectories[:, None, 0] - target_initial_positions[None], axis=-1)  # [P, K]
+    cost = start_distance_weight * start_distance + best_cost  # [P, K]
+    rows, columns = linear_sum_assignment(cost)  # every target gets a distinct pool entry
+    matched = np.empty(len(target_goals), int)
+    matched[columns] = rows
+    chosen_t = best_t[matched, np.arange(len(target_goals))]
+    goals = trajectories[matched, chosen_t]
+    return goals, matched, cost[matched, np.arange(len(target_goals))]
+
+
+def close_fraction(goals: np.ndarray, fresh_targets: np.ndarray, threshold: float) -> float:
+    """Fraction of goals [K, 3] within `threshold` of any of the fresh target goals [M, 3]."""
+    distance = np.linalg.norm(goals[:, None, :] - fresh_targets[None], axis=-1)
+    return float(np.mean(distance.min(axis=1) < threshold))
+
+
+class GoalCurriculum:
+    """Chooses exploration goals each iteration; one interface for HER, HGG and G-HGG."""
+
+    def __init__(self, scene: Scene, method: Method, config: CurriculumConfig, *, obs_dim: int, gamma: float,
+                 metric: Metric | None = None) -> None:
+        self.scene = scene
+        self.method = method
+        self.config = config
+        self.gamma = gamma
+        self.pool = TrajectoryPool(config.pool_size, scene.max_episode_steps, obs_dim)
+        if metric is None and method is not Method.HER:
+            metric = make_metric(scene, method, config)
+        self.metric = metric
+        self.stop_fraction = config.stop_fraction
+        if self.stop_fraction is None and method is Method.GHGG:
+            self.stop_fraction = default_stop_fraction(scene.name)
+        self.stopped_at: int | None = None  # iteration at which the stop condition fired
+        self.max_dis: float | None = None
+        self.last_close_fraction = float("nan")
+
+    @property
+    def active(self) -> bool:
+        """Whether goals are still generated (not HER, stop condition not fired)."""
+        return self.method is not Method.HER and self.stopped_at is None
+
+    def estimate_max_dis(self, rng: np.random.Generator) -> float:
+        """Largest initial-object-to-target distance under the metric over `max_dis_samples` drawn tasks."""
+        n = self.config.max_dis_samples
+        starts = self.scene.object_start.sample(rng, n)
+        goals = self.scene.goal.sample(rng, n)
+        return float(np.diagonal(self.metric.distance(starts, goals)).max())
+
+    def add_trajectories(self, trajectories: np.ndarray, initial_obs: np.ndarray) -> None:
+        """Keep the trajectories [E, T+1, 3] whose object moved more than min_object_motion (first vs last)."""
+        moved = np.linalg.norm(trajectories[:, -1] - trajectories[:, 0], axis=-1) > self.config.min_object_motion
+        self.pool.insert(trajectories[moved], initial_obs[moved])
+
+    def exploration_goals(self, iteration: int, target_object_starts: np.ndarray, target_goals: np.ndarray,
+                          value_fn: ValueFunction, rng: np.random.Generator) -> np.ndarray:
+        """Exploration goals [K, 3] for K target tasks (initial object positions [K, 3], target goals [K, 3])."""
+        if not self.active:
+            return target_goals.copy()
+        if len(self.pool) == 0:  # first iteration: nothing achieved yet
+            goals = target_goals.copy()
+        else:
+            if self.max_dis is None:
+                self.max_dis = self.estimate_max_dis(rng)
+            trajectories, pool_obs = self.pool.padded(self.config.pool_size)
+            goals, _, _ = match_goals(
+                trajectories, pool_obs, target_object_starts, target_goals, metric=self.metric,
+                value_fn=value_fn, value_scale=self.max_dis * (1 - self.gamma) / self.config.lipschitz,
+                start_distance_weight=self.config.start_distance_weight)
+        if self.config.goal_noise:
+            goals = goals.copy()
+            goals[:, :2] += rng.normal(0.0, self.scene.distance_threshold, size=(len(goals), 2))
+        if self.stop_fraction is not None:
+            fresh = self.scene.goal.sample(rng, self.config.stop_check_targets)
+            self.last_close_fraction = close_fraction(goals, fresh, self.scene.distance_threshold)
+            if self.last_close_fraction > self.stop_fraction:
+                self.stopped_at = iteration  # from the next iteration on: plain HER on the target goals
+        return goals
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        return {**{f"pool.{k}": v for k, v in self.pool.state_dict().items()},
+                "stopped_at": np.array(-1 if self.stopped_at is None else self.stopped_at),
+                "max_dis": np.array(np.nan if self.max_dis is None else self.max_dis)}
+
+    def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
+        self.pool.load_state_dict({k[5:]: v for k, v in state.items() if k.startswith("pool.")})
+        stopped_at = int(state["stopped_at"])
+        self.stopped_at = None if stopped_at < 0 else stopped_at
+        max_dis = float(state["max_dis"])
+        self.max_dis = None if np.isnan(max_dis) else max_dis
+
+
+def make_metric(scene: Scene, method: Method, config: CurriculumConfig) -> Metric:
+    if method is Method.HGG:
+        return EuclideanMetric()
+    from ghgg.graph import ObstacleGraph, default_grid
+
+    graph = ObstacleGraph(scene, shape=config.graph_shape or default_grid(scene.name), margin=config.graph_margin,
+                          out_of_field=config.out_of_field)
+    graph.prepare_targets()
+    return graph

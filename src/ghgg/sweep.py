@@ -1,0 +1,69 @@
+"""`ghgg sweep`: a grid of scenes × methods × seeds as local `ghgg train` processes."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from ghgg.scenes import load_scene
+
+
+def completed_iterations(run_dir: Path) -> int:
+    """Rows in a run's progress.csv (0 when it has none)."""
+    path = run_dir / "progress.csv"
+    if not path.exists():
+        return 0
+    return max(0, sum(1 for line in path.read_text().splitlines() if line.strip()) - 1)
+
+
+def sweep_commands(scenes: list[str], methods: list[str], seeds: list[int], iterations: int, root: Path,
+                   overrides: list[str]) -> list[tuple[Path, list[str] | None]]:
+    """(run directory, command) for each cell of the grid; command None when the run is finished."""
+    cells = []
+    for scene_name in scenes:
+        scene = load_scene(scene_name)  # fail before starting anything on a bad name
+        for method in methods:
+            for seed in seeds:
+                run_dir = root / f"{scene.name}-{method}-s{seed}"
+                base = [sys.executable, "-m", "ghgg.cli", "train", "--no-progress", "--iterations", str(iterations)]
+                if (run_dir / "config.json").exists():
+                    done = completed_iterations(run_dir) >= iterations
+                    cells.append((run_dir, None if done else base + ["--resume", str(run_dir)]))
+                else:
+                    cells.append((run_dir, base + ["--scene", scene_name, "--method", method, "--seed", str(seed),
+                                                   "--run-dir", str(run_dir), *overrides]))
+    return cells
+
+
+def run_sweep(*, scenes: list[str], methods: list[str], seeds: list[int], iterations: int, root: Path, jobs: int,
+              overrides: list[str]) -> int:
+    """Run the grid with at most `jobs` processes at once; logs go to RUN_DIR.log. Returns the failure count."""
+    if jobs < 1:
+        raise ValueError(f"--jobs: expected >= 1, found {jobs}")
+    root.mkdir(parents=True, exist_ok=True)
+    pending = []
+    for run_dir, command in sweep_commands(scenes, methods, seeds, iterations, root, overrides):
+        if command is None:
+            print(f"done     {run_dir}")
+        else:
+            pending.append((run_dir, command))
+    running: list[tuple[Path, subprocess.Popen, object]] = []
+    failures = 0
+    while pending or running:
+        while pending and len(running) < jobs:
+            run_dir, command = pending.pop(0)
+            log = open(run_dir.with_suffix(".log"), "a")
+            print(f"start    {run_dir} ({'resume' if '--resume' in command else 'new'})")
+            running.append((run_dir, subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT), log))
+        time.sleep(1.0)
+        for item in list(running):
+            run_dir, process, log = item
+            if process.poll() is not None:
+                log.close()
+                running.remove(item)
+                status = "finished" if process.returncode == 0 else f"failed ({process.returncode})"
+                failures += process.returncode != 0
+                print(f"{status:8s} {run_dir} ({completed_iterations(run_dir)} iterations; log {run_dir}.log)")
+    return 1 if failures else 0
