@@ -1,0 +1,161 @@
+import itertools
+
+import numpy as np
+import pytest
+
+from ghgg.curriculum import (
+    CurriculumConfig, EuclideanMetric, GoalCurriculum, Method, TrajectoryPool, close_fraction, match_goals,
+)
+from ghgg.scenes import SCENES, Box, GoalDistribution
+
+
+def zero_value(obs, goals):
+    return np.zeros(len(goals))
+
+
+def brute_force_assignment(cost):
+    """Minimum total cost over every injective map targets -> pool entries."""
+    n_pool, n_targets = cost.shape
+    return min(sum(cost[rows[j], j] for j in range(n_targets))
+               for rows in itertools.permutations(range(n_pool), n_targets))
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_matching_is_optimal_and_uses_distinct_trajectories(seed):
+    rng = np.random.default_rng(seed)
+    trajectories = rng.uniform(0, 1, size=(6, 5, 3)).astype(np.float32)
+    obs = rng.normal(size=(6, 25)).astype(np.float32)
+    targets = rng.uniform(0, 1, size=(4, 3))
+    starts = rng.uniform(0, 1, size=(4, 3))
+    values = rng.uniform(-50, 0, size=(6, 5))
+    lookup = {tuple(np.round(t, 6)): v for t, v in zip(trajectories.reshape(-1, 3), values.reshape(-1))}
+
+    def value_fn(o, g):
+        return np.array([lookup[tuple(np.round(p, 6))] for p in g])
+
+    goals, matched, cost = match_goals(trajectories, obs, starts, targets, metric=EuclideanMetric(),
+                                       value_fn=value_fn, value_scale=0.01, start_distance_weight=3.0)
+    assert len(set(matched.tolist())) == len(targets)
+    # The full cost matrix, computed the slow way from the formula.
+    full = np.empty((6, 4))
+    for i, j in itertools.product(range(6), range(4)):
+        point = np.linalg.norm(trajectories[i] - targets[j], axis=1) - 0.01 * values[i]
+        full[i, j] = 3.0 * np.linalg.norm(trajectories[i, 0] - starts[j]) + point.min()
+        if matched[j] == i:
+            np.testing.assert_allclose(goals[j], trajectories[i, np.argmin(point)], atol=1e-6)
+    assert cost.sum() == pytest.approx(brute_force_assignment(full), rel=1e-5)
+
+
+class WallMetric:
+    """Distance around a wall at y = 0.5 spanning x < 0.8: paths must pass through the gap at x = 0.8."""
+
+    def distance(self, points, targets):
+        points = np.asarray(points, float)[..., None, :]
+        gap = np.array([0.8, 0.5, 0.0])
+        direct = np.linalg.norm(points - targets, axis=-1)
+        around = np.linalg.norm(points - gap, axis=-1) + np.linalg.norm(targets - gap, axis=-1)
+        crosses = (points[..., 1] > 0.5) != (targets[..., 1] > 0.5)
+        return np.where(crosses, around, direct)
+
+
+def test_graph_metric_goes_around_the_wall_where_euclidean_presses_against_it():
+    # One pool trajectory pressed against the wall straight above the target, one that went to the gap.
+    pressed = np.linspace([0.2, 0.9, 0.0], [0.2, 0.52, 0.0], 11)
+    around = np.linspace([0.2, 0.9, 0.0], [0.8, 0.6, 0.0], 11)
+    trajectories = np.stack([pressed, around]).astype(np.float32)
+    target = np.array([[0.2, 0.2, 0.0]])
+    start = np.array([[0.2, 0.9, 0.0]])
+    obs = np.zeros((2, 25), np.float32)
+    kwargs = dict(value_fn=zero_value, value_scale=0.0, start_distance_weight=3.0)
+    euclid_goal, euclid_match, _ = match_goals(trajectories, obs, start, target, metric=EuclideanMetric(), **kwargs)
+    graph_goal, graph_match, _ = match_goals(trajectories, obs, start, target, metric=WallMetric(), **kwargs)
+    assert euclid_match[0] == 0 and np.allclose(euclid_goal[0], pressed[-1], atol=1e-6)
+    assert graph_match[0] == 1 and np.allclose(graph_goal[0], around[-1], atol=1e-6)
+
+
+def test_pool_keeps_only_moved_trajectories_and_pads_by_cycling():
+    scene = SCENES["FetchPushLabyrinth"]
+    curriculum = GoalCurriculum(scene, Method.HGG, CurriculumConfig(pool_size=4), obs_dim=25, gamma=0.98)
+    trajectories = np.zeros((3, 101, 3), np.float32)
+    trajectories[0, -1, 0] = 0.02  # moved 2 cm
+    trajectories[1, -1, 0] = 0.005  # moved 5 mm: stays out
+    trajectories[2, 50:, 1] = 0.5
+    curriculum.add_trajectories(trajectories, np.arange(3)[:, None] * np.ones((3, 25), np.float32))
+    assert len(curriculum.pool) == 2
+    padded, obs = curriculum.pool.padded(5)
+    assert padded.shape == (5, 101, 3) and np.array_equal(obs[:, 0], [0, 2, 0, 2, 0])
+
+
+def test_pool_is_a_ring_buffer():
+    pool = TrajectoryPool(capacity=3, horizon=2, obs_dim=1)
+    pool.insert(np.arange(5)[:, None, None] * np.ones((5, 3, 3)), np.arange(5)[:, None] * 1.0)
+    assert len(pool) == 3 and sorted(pool.initial_obs[:, 0]) == [2, 3, 4]
+
+
+def test_first_iteration_uses_target_goals_with_noise_on_x_and_y():
+    scene = SCENES["FetchPushLabyrinth"]
+    curriculum = GoalCurriculum(scene, Method.HGG, CurriculumConfig(), obs_dim=25, gamma=0.98)
+    rng = np.random.default_rng(0)
+    targets = scene.goal.sample(rng, 400)
+    goals = curriculum.exploration_goals(1, scene.sample_object_starts(rng, 400), targets, zero_value, rng)
+    noise = goals - targets
+    assert np.all(noise[:, 2] == 0)
+    assert np.std(noise[:, :2]) == pytest.approx(scene.distance_threshold, rel=0.1)
+
+
+def test_her_returns_the_target_goals_unchanged():
+    scene = SCENES["FetchPushLabyrinth"]
+    curriculum = GoalCurriculum(scene, Method.HER, CurriculumConfig(), obs_dim=25, gamma=0.98)
+    targets = scene.goal.sample(np.random.default_rng(0), 50)
+    assert np.array_equal(curriculum.exploration_goals(1, targets, targets, zero_value, np.random.default_rng(1)),
+                          targets)
+
+
+def test_close_fraction_counts_goals_within_the_threshold_of_any_target():
+    targets = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    goals = np.array([[0.04, 0, 0], [0.96, 0, 0], [0.5, 0, 0], [1.06, 0, 0]])
+    assert close_fraction(goals, targets, 0.05) == 0.5
+
+
+@pytest.mark.parametrize("close_goals, fires", [(15, False), (16, True)])
+def test_stop_condition_fires_exactly_when_the_close_fraction_passes_delta(close_goals, fires):
+    # A point-goal scene: every fresh target is the same point, so the close fraction is exact.
+    scene = SCENES["FetchPushLabyrinth"].replace(goal=GoalDistribution(points=((1.2, 0.56, 0.4),)))
+    config = CurriculumConfig(stop_fraction=0.3, goal_noise=False, pool_size=50)  # no padding copies
+    curriculum = GoalCurriculum(scene, Method.GHGG, config, obs_dim=25, gamma=0.98, metric=EuclideanMetric())
+    trajectories = np.zeros((50, 101, 3), np.float32)
+    trajectories[:, :, :] = [1.45, 0.94, 0.425]  # far from the goal
+    trajectories[:close_goals, -1] = [1.2, 0.56, 0.4]  # 0.3 · 50 = 15 goals reach the target
+    trajectories[:, 0] = [1.2, 0.94, 0.425]
+    curriculum.pool.insert(trajectories, np.zeros((50, 25), np.float32))
+    targets = np.tile([1.2, 0.56, 0.4], (50, 1))
+    starts = np.tile([1.2, 0.94, 0.425], (50, 1))
+    rng = np.random.default_rng(0)
+    curriculum.max_dis = 0.5
+    goals = curriculum.exploration_goals(7, starts, targets, zero_value, rng)
+    assert curriculum.last_close_fraction == close_goals / 50
+    assert (curriculum.stopped_at == 7) is fires
+    if fires:  # from then on: the target goals, for good
+        assert np.array_equal(curriculum.exploration_goals(8, starts, targets, zero_value, rng), targets)
+    else:
+        assert not np.array_equal(goals, targets)
+
+
+def test_state_dict_round_trip():
+    scene = SCENES["FetchPushLabyrinth"]
+    curriculum = GoalCurriculum(scene, Method.HGG, CurriculumConfig(pool_size=8), obs_dim=25, gamma=0.98)
+    trajectories = np.random.default_rng(0).uniform(size=(5, 101, 3)).astype(np.float32)
+    curriculum.add_trajectories(trajectories, np.ones((5, 25), np.float32))
+    curriculum.stopped_at, curriculum.max_dis = 12, 0.7
+    other = GoalCurriculum(scene, Method.HGG, CurriculumConfig(pool_size=8), obs_dim=25, gamma=0.98)
+    other.load_state_dict(curriculum.state_dict())
+    assert other.stopped_at == 12 and other.max_dis == 0.7 and len(other.pool) == len(curriculum.pool)
+    assert np.array_equal(other.pool.trajectories, curriculum.pool.trajectories)
+
+
+def test_config_and_method_errors_name_the_field():
+    with pytest.raises(ValueError, match="stop_fraction"):
+        CurriculumConfig(stop_fraction=1.5)
+    with pytest.raises(ValueError, match="method: expected one of"):
+        Method.parse("hgg2")
+    assert Box((0, 0, 0), (1, 1, 1)).contains(np.zeros(3))
