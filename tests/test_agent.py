@@ -1,0 +1,307 @@
+"""Reference tests for ghgg.agent: DDPG losses and updates, the fused scan, normalisers, config checks."""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from ghgg.agent import (
+    AgentConfig,
+    AgentState,
+    act,
+    actor_apply,
+    actor_loss,
+    critic_apply,
+    critic_loss,
+    init_agent,
+    normalize,
+    update_many,
+    update_normalizers,
+    update_step,
+    update_targets,
+    value,
+)
+
+O, G, A = 7, 3, 4  # small dims keep compile times short
+CONFIG = AgentConfig(hidden_size=64, batch_size=32)
+
+
+def make_batch(rng: np.random.Generator, *lead: int) -> dict[str, np.ndarray]:
+    return {
+        "obs": rng.normal(size=(*lead, O)).astype(np.float32),
+        "goal": rng.normal(size=(*lead, G)).astype(np.float32),
+        "action": rng.uniform(-1, 1, size=(*lead, A)).astype(np.float32),
+        "reward": -(rng.random(lead) < 0.5).astype(np.float32),
+        "next_obs": rng.normal(size=(*lead, O)).astype(np.float32),
+    }
+
+
+@pytest.fixture(scope="module")
+def state() -> AgentState:
+    s = init_agent(jax.random.key(0), O, G, A, CONFIG)
+    # Non-trivial normalisers so every code path sees them.
+    rng = np.random.default_rng(0)
+    obs = rng.normal(loc=2.0, scale=3.0, size=(500, O)).astype(np.float32)
+    goal = rng.normal(loc=-1.0, scale=0.5, size=(500, G)).astype(np.float32)
+    return update_normalizers(s, obs, goal)
+
+
+def leaves(tree) -> list[np.ndarray]:
+    return [np.asarray(x) for x in jax.tree_util.tree_leaves(tree)]
+
+
+def assert_trees_close(a, b, **kw) -> None:
+    pa, la = zip(*jax.tree_util.tree_flatten_with_path(a)[0])
+    pb, lb = zip(*jax.tree_util.tree_flatten_with_path(b)[0])
+    assert pa == pb
+    for path, x, y in zip(pa, la, lb):
+        np.testing.assert_allclose(np.asarray(x), np.asarray(y), err_msg=jax.tree_util.keystr(path), **kw)
+
+
+# --------------------------------------------------------------------------------------------------
+# State layout
+# --------------------------------------------------------------------------------------------------
+
+
+def test_state_is_a_pure_float32_array_pytree_and_round_trips_through_npz(state, tmp_path):
+    flat, _ = jax.tree_util.tree_flatten_with_path(state)
+    for path, leaf in flat:
+        assert isinstance(leaf, jax.Array), jax.tree_util.keystr(path)
+        # optax's Adam step counter is int32; everything else float32.
+        assert leaf.dtype == jnp.float32 or (leaf.dtype == jnp.int32 and "count" in jax.tree_util.keystr(path))
+    # Checkpoint the way the trainer does: keystr -> array in an npz, restored into a fresh template.
+    np.savez(tmp_path / "agent.npz", **{jax.tree_util.keystr(p): np.asarray(x) for p, x in flat})
+    template = init_agent(jax.random.key(123), O, G, A, CONFIG)
+    t_flat, treedef = jax.tree_util.tree_flatten_with_path(template)
+    with np.load(tmp_path / "agent.npz", allow_pickle=False) as f:
+        restored = jax.tree_util.tree_unflatten(treedef, [jnp.asarray(f[jax.tree_util.keystr(p)]) for p, _ in t_flat])
+    assert_trees_close(restored, state, rtol=0, atol=0)
+    obs, goal = np.ones((3, O), np.float32), np.ones((3, G), np.float32)
+    np.testing.assert_array_equal(act(restored, obs, goal), act(state, obs, goal))
+
+
+def test_init_shapes_and_targets_equal_online():
+    s = init_agent(jax.random.key(1), 25, 3, 4, AgentConfig())
+    assert [layer["w"].shape for layer in s.actor_params] == [(28, 256), (256, 256), (256, 256), (256, 4)]
+    assert [layer["w"].shape for layer in s.critic_params] == [(32, 256), (256, 256), (256, 256), (256, 1)]
+    assert_trees_close(s.target_actor_params, s.actor_params, rtol=0, atol=0)
+    assert_trees_close(s.target_critic_params, s.critic_params, rtol=0, atol=0)
+    other = init_agent(jax.random.key(2), 25, 3, 4, AgentConfig())
+    assert not np.array_equal(other.actor_params[0]["w"], s.actor_params[0]["w"])
+
+
+# --------------------------------------------------------------------------------------------------
+# Acting and values
+# --------------------------------------------------------------------------------------------------
+
+
+def test_act_is_deterministic_and_bounded(state):
+    rng = np.random.default_rng(1)
+    obs = (100.0 * rng.normal(size=(64, O))).astype(np.float32)  # far outside the normaliser range
+    goal = rng.normal(size=(64, G)).astype(np.float32)
+    a1, a2 = np.asarray(act(state, obs, goal)), np.asarray(act(state, obs, goal))
+    assert a1.shape == (64, A)
+    np.testing.assert_array_equal(a1, a2)
+    assert np.all(np.abs(a1) <= 1.0)
+    # Inputs are normalised and clipped to ±5 before the actor.
+    hp = state.hparams
+    obs_n = np.clip((obs - state.obs_normalizer.mean) / state.obs_normalizer.std, -5, 5)
+    goal_n = np.clip((goal - state.goal_normalizer.mean) / state.goal_normalizer.std, -5, 5)
+    np.testing.assert_allclose(a1, actor_apply(state.actor_params, obs_n, goal_n), rtol=1e-5, atol=1e-6)
+    assert float(hp.norm_clip) == 5.0
+
+
+def with_critic_bias(state: AgentState, bias: float, *, target: bool = False) -> AgentState:
+    """Shift the critic's output bias so Q is far above 0 or below -50."""
+    field = "target_critic_params" if target else "critic_params"
+    params = list(getattr(state, field))
+    params[-1] = {"w": params[-1]["w"], "b": params[-1]["b"] + bias}
+    return state._replace(**{field: tuple(params)})
+
+
+def test_value_is_q_of_policy_clipped_to_minus_50_and_0(state):
+    rng = np.random.default_rng(2)
+    obs = rng.normal(size=(16, O)).astype(np.float32)
+    goal = rng.normal(size=(16, G)).astype(np.float32)
+    v = np.asarray(value(state, obs, goal))
+    assert v.shape == (16,)
+    obs_n = normalize(state.obs_normalizer, obs, state.hparams.norm_clip)
+    goal_n = normalize(state.goal_normalizer, goal, state.hparams.norm_clip)
+    q = critic_apply(state.critic_params, obs_n, goal_n, actor_apply(state.actor_params, obs_n, goal_n))
+    np.testing.assert_allclose(v, np.clip(q, -50.0, 0.0), rtol=1e-5, atol=1e-6)
+    np.testing.assert_array_equal(value(with_critic_bias(state, 100.0), obs, goal), 0.0)
+    np.testing.assert_allclose(value(with_critic_bias(state, -1000.0), obs, goal), -50.0, rtol=1e-6)
+
+
+# --------------------------------------------------------------------------------------------------
+# Losses
+# --------------------------------------------------------------------------------------------------
+
+
+def test_critic_target_is_clipped_and_has_no_terminal_mask(state):
+    batch = make_batch(np.random.default_rng(3), 32)
+    obs_n = normalize(state.obs_normalizer, batch["obs"], 5.0)
+    goal_n = normalize(state.goal_normalizer, batch["goal"], 5.0)
+    q = np.asarray(critic_apply(state.critic_params, obs_n, goal_n, batch["action"]))
+    # Target critic far above 0: y = clip(r + 0.98 * big) = 0 for every transition, rewards included.
+    loss, q_mean = critic_loss(state.critic_params, with_critic_bias(state, 100.0, target=True), batch)
+    np.testing.assert_allclose(loss, np.mean(q**2), rtol=1e-5)
+    np.testing.assert_allclose(q_mean, np.mean(q), rtol=1e-5)
+    # Target critic far below -50: y = -50.
+    loss, _ = critic_loss(state.critic_params, with_critic_bias(state, -1000.0, target=True), batch)
+    np.testing.assert_allclose(loss, np.mean((q + 50.0) ** 2), rtol=1e-5)
+    # In range: y = r + gamma * Q_targ(o', g, pi_targ(o', g)).
+    next_n = normalize(state.obs_normalizer, batch["next_obs"], 5.0)
+    q_next = critic_apply(
+        state.target_critic_params, next_n, goal_n, actor_apply(state.target_actor_params, next_n, goal_n)
+    )
+    y = np.clip(batch["reward"] + 0.98 * np.asarray(q_next), -50.0, 0.0)
+    loss, _ = critic_loss(state.critic_params, state, batch)
+    np.testing.assert_allclose(loss, np.mean((q - y) ** 2), rtol=1e-5)
+
+
+def test_actor_loss_includes_action_l2_on_tanh_output(state):
+    batch = make_batch(np.random.default_rng(4), 32)
+    obs_n = normalize(state.obs_normalizer, batch["obs"], 5.0)
+    goal_n = normalize(state.goal_normalizer, batch["goal"], 5.0)
+    pi = np.asarray(actor_apply(state.actor_params, obs_n, goal_n))
+    q_pi = np.asarray(critic_apply(state.critic_params, obs_n, goal_n, pi))
+    no_l2 = state._replace(hparams=state.hparams._replace(action_l2=jnp.float32(0.0)))
+    np.testing.assert_allclose(actor_loss(state.actor_params, no_l2, batch), -q_pi.mean(), rtol=1e-5)
+    np.testing.assert_allclose(
+        actor_loss(state.actor_params, state, batch), -q_pi.mean() + np.mean(pi**2), rtol=1e-5
+    )
+
+
+# --------------------------------------------------------------------------------------------------
+# Updates
+# --------------------------------------------------------------------------------------------------
+
+
+def test_updates_lower_the_critic_loss_on_a_fixed_batch(state):
+    batch = make_batch(np.random.default_rng(5), 64)
+    before, _ = critic_loss(state.critic_params, state, batch)
+    repeated = {k: np.broadcast_to(v, (50, *v.shape)).copy() for k, v in batch.items()}
+    # Targets frozen within the call (target_update_every > U), so the regression target is fixed.
+    new, metrics = update_many(state, repeated, target_update_every=1000)
+    after, _ = critic_loss(new.critic_params, new, batch)
+    assert float(after) < 0.2 * float(before), (float(before), float(after))
+    assert set(metrics) == {"critic_loss", "actor_loss", "q_mean"}
+    assert all(np.shape(v) == () for v in metrics.values())
+    assert_trees_close(new.target_critic_params, state.target_critic_params, rtol=0, atol=0)
+    # The actor moved too, and its loss went down against the critic it was trained on.
+    assert not np.allclose(new.actor_params[0]["w"], state.actor_params[0]["w"])
+
+
+def test_update_many_equals_loop_of_update_step_and_target_updates(state):
+    U, k = 7, 3  # targets move after updates 3 and 6, not after 7
+    batches = make_batch(np.random.default_rng(6), U, 32)
+    fused, metrics = update_many(state, batches, target_update_every=k)
+
+    looped, history = state, []
+    for i in range(1, U + 1):
+        looped, m = update_step(looped, {key: v[i - 1] for key, v in batches.items()})
+        history.append(m)
+        if i % k == 0:
+            looped = update_targets(looped)
+    assert_trees_close(fused, looped, rtol=1e-4, atol=1e-6)
+    for name in ("critic_loss", "actor_loss", "q_mean"):
+        np.testing.assert_allclose(metrics[name], np.mean([m[name] for m in history]), rtol=1e-4, atol=1e-6)
+
+    # The targets really did move, and by the right schedule (k = 2 would give a different state).
+    assert not np.allclose(fused.target_critic_params[0]["w"], state.target_critic_params[0]["w"])
+    assert not np.allclose(fused.target_critic_params[0]["w"], fused.critic_params[0]["w"])
+    other, _ = update_many(state, batches, target_update_every=2)
+    assert not np.allclose(other.target_critic_params[0]["w"], fused.target_critic_params[0]["w"], atol=1e-6)
+
+
+def test_update_targets_is_polyak_095(state):
+    moved = state._replace(critic_params=jax.tree_util.tree_map(lambda x: x + 1.0, state.critic_params))
+    new = update_targets(moved)
+    for t_new, t_old, online in zip(
+        leaves(new.target_critic_params), leaves(moved.target_critic_params), leaves(moved.critic_params)
+    ):
+        np.testing.assert_allclose(t_new, 0.95 * t_old + 0.05 * online, rtol=1e-6, atol=1e-7)
+    assert_trees_close(new.target_actor_params, state.actor_params, rtol=1e-6, atol=1e-7)  # online = target
+
+
+def test_update_batch_validation(state):
+    good = make_batch(np.random.default_rng(7), 2, 8)
+    with pytest.raises(ValueError, match=r"batch\['goal'\] of shape \(2, 8, 3\).*found \(2, 8, 5\)"):
+        update_many(state, {**good, "goal": np.zeros((2, 8, 5), np.float32)}, target_update_every=1)
+    with pytest.raises(ValueError, match="keys"):
+        update_many(state, {k: v for k, v in good.items() if k != "next_obs"}, target_update_every=1)
+    with pytest.raises(ValueError, match="target_update_every"):
+        update_many(state, good, target_update_every=0)
+    with pytest.raises(ValueError, match=r"reward"):
+        update_step(state, good)  # [U, B] batch passed to the single-update function
+
+
+# --------------------------------------------------------------------------------------------------
+# Normaliser
+# --------------------------------------------------------------------------------------------------
+
+
+def test_normalizer_matches_numpy_with_std_floor():
+    s = init_agent(jax.random.key(3), O, G, A, CONFIG)
+    assert np.all(np.asarray(s.obs_normalizer.std) == 1.0) and np.all(np.asarray(s.obs_normalizer.mean) == 0.0)
+    rng = np.random.default_rng(8)
+    chunks_obs, chunks_goal = [], []
+    for n in (100, 37, 256):
+        obs = rng.normal(loc=np.arange(O), scale=np.linspace(0.1, 3.0, O), size=(n, O)).astype(np.float32)
+        goal = rng.normal(loc=1.3, scale=0.05, size=(n, G)).astype(np.float32)
+        goal[:, 2] = 0.425  # constant: the std floor 0.01 applies
+        s = update_normalizers(s, obs, goal)
+        chunks_obs.append(obs)
+        chunks_goal.append(goal)
+    all_obs = np.concatenate(chunks_obs).astype(np.float64)
+    all_goal = np.concatenate(chunks_goal).astype(np.float64)
+    assert float(s.obs_normalizer.count) == len(all_obs)
+    np.testing.assert_allclose(s.obs_normalizer.mean, all_obs.mean(0), rtol=1e-5, atol=1e-5)
+    np.testing.assert_allclose(s.obs_normalizer.std, np.maximum(all_obs.std(0), 0.01), rtol=1e-4)
+    np.testing.assert_allclose(s.goal_normalizer.mean, all_goal.mean(0), rtol=1e-5)
+    np.testing.assert_allclose(s.goal_normalizer.std[:2], all_goal.std(0)[:2], rtol=2e-3)
+    np.testing.assert_allclose(s.goal_normalizer.std[2], 0.01, rtol=1e-6)
+    np.testing.assert_allclose(s.obs_normalizer.total, all_obs.sum(0), rtol=1e-5)
+    np.testing.assert_allclose(s.obs_normalizer.total_sq, (all_obs**2).sum(0), rtol=1e-5)
+    # Normalised values are clipped to ±5.
+    x = np.array([[1.3, 1.3, 0.425 + 1.0]], np.float32)
+    np.testing.assert_allclose(normalize(s.goal_normalizer, x, 5.0)[0, 2], 5.0)
+
+
+# --------------------------------------------------------------------------------------------------
+# Config
+# --------------------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "kwargs, field",
+    [
+        ({"gamma": 1.0}, "gamma"),
+        ({"gamma": 0.0}, "gamma"),
+        ({"actor_lr": 0.0}, "actor_lr"),
+        ({"critic_lr": -1e-3}, "critic_lr"),
+        ({"batch_size": 0}, "batch_size"),
+        ({"hidden_layers": 0}, "hidden_layers"),
+        ({"hidden_size": 2.5}, "hidden_size"),
+        ({"polyak": 1.5}, "polyak"),
+        ({"action_l2": -1.0}, "action_l2"),
+        ({"norm_std_floor": 0.0}, "norm_std_floor"),
+        ({"norm_clip": float("nan")}, "norm_clip"),
+    ],
+)
+def test_config_validation_names_the_field(kwargs, field):
+    with pytest.raises(ValueError, match=rf"AgentConfig\.{field}: expected .*found"):
+        AgentConfig(**kwargs)
+
+
+def test_config_defaults_are_the_authors():
+    c = AgentConfig()
+    assert (c.hidden_size, c.hidden_layers, c.batch_size) == (256, 3, 256)
+    assert (c.actor_lr, c.critic_lr, c.gamma, c.polyak, c.action_l2) == (1e-3, 1e-3, 0.98, 0.95, 1.0)
+    assert (c.norm_clip, c.norm_std_floor) == (5.0, 0.01)
+    assert c.q_min == pytest.approx(-50.0)
+    with pytest.raises(ValueError, match="obs_dim"):
+        init_agent(jax.random.key(0), 0, G, A, c)

@@ -1,0 +1,249 @@
+"""The obstacle graph against independent computations (a graph built here by brute force, Floyd-Warshall)."""
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+import scipy.sparse.csgraph
+
+from ghgg.graph import AUTHORS_FAR, GraphError, ObstacleGraph, default_grid, density_failures
+from ghgg.scenes import SCENES, Box, GoalDistribution
+
+LABYRINTH = SCENES["FetchPushLabyrinth"]
+
+# A small scene: a 16 x 14 x 6 cm field with a wall and a block; lattice 9 x 8 x 5 (spacing 2, 2, 1.5 cm).
+SMALL = LABYRINTH.replace(
+    name="Small",
+    field=Box((1.30, 0.75, 0.50), (0.08, 0.07, 0.03)),
+    obstacles=(Box((1.305, 0.745, 0.50), (0.017, 0.043, 0.10)), Box((1.245, 0.785, 0.487), (0.021, 0.013, 0.021))),
+    object_start=Box((1.25, 0.70, 0.49), (0.01, 0.01, 0.0)),
+    goal=GoalDistribution(box=Box((1.35, 0.75, 0.49), (0.02, 0.02, 0.0))),
+)
+SMALL_SHAPE = (9, 8, 5)
+SMALL_MARGIN = 0.01
+
+
+def brute_force_graph(scene, shape, margin):
+    """Lattice positions, free mask and dense all-pairs distances, built without ghgg.graph."""
+    axes = [np.linspace(lo, hi, n) for lo, hi, n in zip(scene.field.low, scene.field.high, shape)]
+    index = np.array(list(itertools.product(*(range(n) for n in shape))))          # [n_lattice, 3]
+    positions = np.array([[axes[a][i[a]] for a in range(3)] for i in index])
+    free = np.array([not any(box.contains(p, margin) for box in scene.obstacles) for p in positions])
+    fi, fp = index[free], positions[free]
+    n = len(fp)
+    weights = np.full((n, n), np.inf)
+    np.fill_diagonal(weights, 0.0)
+    for a, b in itertools.combinations(range(n), 2):
+        if np.max(np.abs(fi[a] - fi[b])) <= 1:
+            weights[a, b] = weights[b, a] = np.linalg.norm(fp[a] - fp[b])
+    return positions, free, fp, scipy.sparse.csgraph.floyd_warshall(weights, directed=False)
+
+
+@pytest.fixture(scope="module")
+def small():
+    positions, free, free_positions, table = brute_force_graph(SMALL, SMALL_SHAPE, SMALL_MARGIN)
+    # No lattice point lies on a grown obstacle face, so boundary conventions cannot make the two disagree.
+    for box in SMALL.obstacles:
+        assert np.array_equal(box.contains(positions, SMALL_MARGIN - 1e-6), box.contains(positions, SMALL_MARGIN + 1e-6))
+    graph = ObstacleGraph(SMALL, shape=SMALL_SHAPE, margin=SMALL_MARGIN, dtype=np.float64)
+    return graph, positions, free, free_positions, table
+
+
+def test_small_graph_matches_brute_force_floyd_warshall(small):
+    graph, positions, free, free_positions, table = small
+    assert graph.n_lattice == len(positions) and graph.n_free == int(free.sum())
+    assert 0.4 * len(positions) < graph.n_free < 0.9 * len(positions)  # the obstacles matter
+    distances = graph.distance(free_positions, free_positions)
+    np.testing.assert_allclose(distances, table, rtol=0, atol=1e-9)
+    assert np.isfinite(table).all()
+    np.testing.assert_allclose(graph.all_pairs()[np.ix_(graph.nearest_vertex(free_positions),
+                                                        graph.nearest_vertex(free_positions))], table, atol=1e-9)
+
+
+def test_off_lattice_points_use_the_nearest_lattice_point(small):
+    graph, positions, free, free_positions, table = small
+    rng = np.random.default_rng(1)
+    points = SMALL.field.sample(rng, 400)
+    nearest = np.argmin(np.linalg.norm(points[:, None] - positions[None], axis=-1), axis=1)   # brute force
+    points = points[free[nearest]][:60]          # blocked nearest points are the snapping test's
+    row = np.cumsum(free) - 1                    # lattice index -> row of the free-only table
+    expected = table[np.ix_(row[nearest[free[nearest]][:60]], row[nearest[free[nearest]][:60]])]
+    np.testing.assert_allclose(graph.distance(points, points), expected, rtol=0, atol=1e-9)
+
+
+def test_blocked_points_snap_to_the_nearest_free_vertex(small):
+    graph, positions, free, free_positions, table = small
+    target = free_positions[[0, -1]]
+    checked = 0
+    for lattice in np.flatnonzero(~free):
+        gaps = np.linalg.norm(free_positions - positions[lattice], axis=1)
+        order = np.argsort(gaps)
+        if gaps[order[1]] - gaps[order[0]] < 1e-6:
+            continue  # a tie: either free vertex is right
+        inward = np.where(positions[lattice] < np.asarray(SMALL.field.center), 1.0, -1.0)
+        point = positions[lattice] + 0.2 * graph.spacing * inward  # off the lattice, inside the field
+        assert graph.nearest_vertex(point) == graph.nearest_vertex(free_positions[order[0]])
+        expected = gaps[order[0]] + table[order[0], [0, len(free_positions) - 1]]
+        np.testing.assert_allclose(graph.distance(point, target), expected, atol=1e-9)
+        checked += 1
+    assert checked >= 10
+    authors = ObstacleGraph(SMALL, shape=SMALL_SHAPE, margin=SMALL_MARGIN, out_of_field="authors")
+    inside_wall = np.array(SMALL.obstacles[0].center)
+    assert authors.distance(inside_wall, target).tolist() == [AUTHORS_FAR, AUTHORS_FAR]
+    assert authors.distance(target, inside_wall[None]).ravel().tolist() == [AUTHORS_FAR, AUTHORS_FAR]
+
+
+def test_out_of_field_extend_adds_the_distance_to_the_field_and_authors_gives_9999(small):
+    graph, _, _, free_positions, table = small
+    authors = ObstacleGraph(SMALL, shape=SMALL_SHAPE, margin=SMALL_MARGIN, out_of_field="authors", dtype=np.float64)
+    inside = free_positions[-1]                               # a free lattice point on the top face
+    above = inside + np.array([0.0, 0.0, 0.10])               # 10 cm above the field
+    beside = free_positions[0] - np.array([0.03, 0.04, 0.0])  # 5 cm from the field's corner edge
+    target = free_positions[[3]]
+    np.testing.assert_allclose(graph.distance(above, target), 0.10 + table[-1, 3], atol=1e-9)
+    np.testing.assert_allclose(graph.distance(beside, target), 0.05 + table[0, 3], atol=1e-9)
+    np.testing.assert_allclose(graph.distance(target, above[None]), 0.10 + table[3, -1], atol=1e-9)
+    np.testing.assert_allclose(authors.distance(inside, target), table[-1, 3], atol=1e-9)
+    assert authors.distance(above, target)[0] == AUTHORS_FAR
+    assert authors.distance(target, beside[None])[0, 0] == AUTHORS_FAR
+
+
+def test_obstacle_free_distance_lies_between_euclidean_and_the_26_neighbourhood_bound():
+    # An isotropic lattice (2 cm on every axis). Between lattice points a, b with sorted |steps| p >= q >= r,
+    # the shortest 26-neighbourhood path is r diagonal-3 + (q - r) diagonal-2 + (p - q) straight moves:
+    #   L = Δ (p + (√2 - 1) q + (√3 - √2) r),   E = Δ √(p² + q² + r²).
+    # L / E is a linear form over a norm, largest (Cauchy-Schwarz) for (p, q, r) ∝ (1, √2 - 1, √3 - √2) — which
+    # satisfies p >= q >= r — where it equals √(1 + (√2 - 1)² + (√3 - √2)²) = 1.1281: at most 12.8 % longer.
+    bound = math.sqrt(1 + (math.sqrt(2) - 1) ** 2 + (math.sqrt(3) - math.sqrt(2)) ** 2)
+    scene = SCENES["FetchPickNoObstacle"].replace(
+        field=Box((1.30, 0.75, 0.50), (0.10, 0.10, 0.05)),
+        object_start=Box((1.30, 0.75, 0.46), (0.02, 0.02, 0.0)),
+        goal=GoalDistribution(box=Box((1.30, 0.75, 0.50), (0.05, 0.05, 0.0))))
+    graph = ObstacleGraph(scene, shape=(11, 11, 6), dtype=np.float64)
+    np.testing.assert_allclose(graph.spacing, 0.02)
+    points = graph.vertex_positions
+    distances = graph.distance(points, points)
+    steps = np.sort(np.abs(points[:, None] - points[None]) / 0.02, axis=-1)[..., ::-1]    # p >= q >= r
+    closed_form = 0.02 * (steps[..., 0] + (math.sqrt(2) - 1) * steps[..., 1] + (math.sqrt(3) - math.sqrt(2)) * steps[..., 2])
+    np.testing.assert_allclose(distances, closed_form, atol=1e-9)
+    euclidean = np.linalg.norm(points[:, None] - points[None], axis=-1)
+    assert np.all(distances >= euclidean - 1e-12)
+    assert np.all(distances <= bound * euclidean + 1e-12)
+    off = euclidean > 0
+    assert (distances[off] / euclidean[off]).max() > 1.12  # the bound is nearly reached on this lattice
+
+
+def test_labyrinth_keeps_the_authors_point_count_and_goes_around_the_walls():
+    graph = ObstacleGraph(LABYRINTH)
+    assert graph.shape == default_grid("FetchPushLabyrinth") == (31, 31, 11)
+    assert graph.n_lattice == 10_571
+    assert abs(graph.n_free - 7_800) <= 100  # reference: ≈ 7,800 kept
+    start, goal = np.array([1.20, 0.94, 0.425]), np.array([[1.20, 0.56, 0.425]])
+    assert np.linalg.norm(goal[0] - start) == pytest.approx(0.38)
+    assert graph.distance(start, goal)[0] == pytest.approx(0.86, abs=0.03)
+    path = graph.shortest_path(start, goal[0])
+    assert path[:, 0].max() > 1.35                     # through the corridor at x in [1.35, 1.55]
+    assert path[:, 1].max() > 0.95 and path[:, 1].min() < 0.55
+
+
+def test_shortest_path_is_a_lattice_path_of_the_graph_length(small):
+    graph, _, _, free_positions, table = small
+    path = graph.shortest_path(free_positions[0], free_positions[-1])
+    steps = np.abs(np.diff(path, axis=0)) / graph.spacing
+    assert np.all(steps.max(axis=1) <= 1 + 1e-9) and np.all(steps.max(axis=1) > 0.5)
+    assert np.all(graph.nearest_vertex(path) >= 0)
+    np.testing.assert_allclose(path[[0, -1]], free_positions[[0, -1]])
+    np.testing.assert_allclose(np.linalg.norm(np.diff(path, axis=0), axis=1).sum(), table[0, -1], atol=1e-9)
+
+
+def test_density_error_names_obstacle_axis_and_the_grid_that_fixes_it():
+    throw = SCENES["FetchPickAndThrow"]
+    with pytest.raises(GraphError) as error:
+        ObstacleGraph(throw, shape=(31, 31, 11))
+    message = str(error.value)
+    assert isinstance(error.value, ValueError)
+    # Walls along y (half-thickness 1 cm on x): 0.85 m / (n_x - 1) / 2 < 0.01 needs n_x >= 44.
+    assert "obstacles[0] Box(center=(1.56, 0.75, 0.45)" in message and "on x" in message and "n_x >= 44" in message
+    # Walls along x (1 cm on y): 0.70 m / (n_y - 1) / 2 < 0.01 needs n_y >= 37.
+    assert "obstacles[3]" in message and "on y" in message and "n_y >= 37" in message
+    assert "shape=(44, 37, 11)" in message
+    assert density_failures(throw, (44, 37, 11)) == []
+    assert {(f.axis, f.n_needed) for f in density_failures(throw, (43, 36, 11))} == {(0, 44), (1, 37)}
+    ObstacleGraph(throw, shape=(44, 37, 11))  # the suggested grid builds
+
+
+def test_cache_round_trip_and_key(small, tmp_path):
+    graph = ObstacleGraph(SMALL, shape=SMALL_SHAPE, margin=SMALL_MARGIN, cache_dir=tmp_path)
+    assert graph.prepare_targets() > 0 and graph.cache_path.is_file()
+    again = ObstacleGraph(SMALL, shape=SMALL_SHAPE, margin=SMALL_MARGIN, cache_dir=tmp_path)
+    assert again.stats()["cached_rows"] == graph.stats()["cached_rows"]
+    assert again.prepare_targets() == 0           # nothing left to compute: the rows came from disk
+    targets = SMALL.goal.sample(np.random.default_rng(0), 7)
+    points = SMALL.field.sample(np.random.default_rng(1), 50)
+    np.testing.assert_array_equal(again.distance(points, targets), graph.distance(points, targets))
+    assert again.stats()["cached_rows"] == graph.stats()["cached_rows"]
+
+    key = graph.cache_key
+    moved = SMALL.replace(obstacles=(SMALL.obstacles[0], Box((1.245, 0.79, 0.487), (0.021, 0.013, 0.021))))
+    assert ObstacleGraph(moved, shape=SMALL_SHAPE, margin=SMALL_MARGIN).cache_key != key
+    assert ObstacleGraph(SMALL, shape=SMALL_SHAPE, margin=0.012).cache_key != key
+    assert ObstacleGraph(SMALL, shape=(9, 8, 4), margin=SMALL_MARGIN).cache_key != key
+    assert ObstacleGraph(SMALL.replace(name="Renamed"), shape=SMALL_SHAPE, margin=SMALL_MARGIN).cache_key == key
+
+    graph.cache_path.write_bytes(b"not an npz")
+    with pytest.warns(UserWarning, match="unreadable"):
+        broken = ObstacleGraph(SMALL, shape=SMALL_SHAPE, margin=SMALL_MARGIN, cache_dir=tmp_path)
+    assert broken.stats()["cached_rows"] == 0 and broken.prepare_targets() > 0
+
+
+def test_rows_are_computed_on_demand_and_only_for_targets(small):
+    graph = ObstacleGraph(SMALL, shape=SMALL_SHAPE, margin=SMALL_MARGIN)
+    assert graph.stats()["cached_rows"] == 0
+    targets = graph.vertex_positions[[5, 9, 5]]
+    graph.distance(SMALL.field.sample(np.random.default_rng(0), 10), targets)
+    assert graph.stats()["cached_rows"] == 2
+    assert graph.prepare_targets() == len(graph.goal_region_vertices()) - len(
+        set(graph.goal_region_vertices()) & {5, 9})
+
+
+def test_goal_region_rows_cover_every_goal():
+    graph = ObstacleGraph(LABYRINTH)
+    graph.prepare_targets()
+    goals = LABYRINTH.goal.sample(np.random.default_rng(0), 2000)
+    graph.distance(goals[:1], goals)
+    assert graph.stats()["cached_rows"] == len(graph.goal_region_vertices())  # nothing computed on demand
+
+
+def test_distance_is_vectorised_over_leading_axes(small):
+    graph = small[0]
+    rng = np.random.default_rng(3)
+    points = SMALL.field.sample(rng, 24).reshape(2, 3, 4, 3)
+    targets = SMALL.goal.sample(rng, 5)
+    batched = graph.distance(points, targets)
+    assert batched.shape == (2, 3, 4, 5)
+    single = np.array([graph.distance(p, targets) for p in points.reshape(-1, 3)]).reshape(2, 3, 4, 5)
+    np.testing.assert_array_equal(batched, single)
+    assert graph.distance(points, targets[0]).shape == (2, 3, 4, 1)
+
+
+def test_bad_arguments_raise_graph_errors():
+    with pytest.raises(GraphError, match=r"points: expected shape \[\.\.\., 3\]"):
+        ObstacleGraph(SMALL, shape=SMALL_SHAPE).distance(np.zeros((4, 2)), np.zeros((1, 3)))
+    with pytest.raises(GraphError, match="at most one"):
+        ObstacleGraph(SMALL, shape=SMALL_SHAPE, spacing=0.01)
+    with pytest.raises(GraphError, match="out_of_field"):
+        ObstacleGraph(SMALL, shape=SMALL_SHAPE, out_of_field="clip")
+    with pytest.raises(GraphError, match="integers >= 2"):
+        ObstacleGraph(SMALL, shape=(9, 1, 5))
+    with pytest.raises(GraphError, match="max_vertices"):
+        ObstacleGraph(SMALL, shape=SMALL_SHAPE).all_pairs(max_vertices=10)
+
+
+def test_spacing_gives_the_shape_and_stats_report_it():
+    graph = ObstacleGraph(LABYRINTH, spacing=0.01)
+    assert graph.shape == (51, 71, 21)
+    np.testing.assert_allclose(graph.spacing, 0.01)
+    stats = graph.stats()
+    assert stats["n_lattice"] == 51 * 71 * 21 and stats["n_free"] == graph.n_free
+    assert {"shape", "spacing", "n_edges", "margin", "cached_rows_mib"} <= set(stats)

@@ -1,0 +1,53 @@
+"""Scene and graph pictures: every scene draws, files are real PNGs (fast, Agg canvas, no pyplot)."""
+
+import numpy as np
+import pytest
+from matplotlib.figure import Figure
+
+from ghgg import plots
+from ghgg.graph import describe_graph
+from ghgg.scenes import SCENES
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize("name", sorted(SCENES))
+def test_draw_scene_runs_for_every_scene_and_view(name, tmp_path):
+    figure = Figure(figsize=(4, 3))
+    axes = figure.subplots(1, 3)
+    for ax, view in zip(axes, plots.VIEWS):
+        handles = plots.draw_scene(ax, SCENES[name], view=view, legend=view == "top")
+        assert handles and ax.get_aspect() == 1.0
+    path = tmp_path / f"{name}.png"
+    figure.savefig(path, dpi=40)
+    assert path.read_bytes()[:8] == PNG_SIGNATURE and path.stat().st_size > 2_000
+
+
+def test_top_view_shows_the_whole_field():
+    figure = Figure()
+    ax = figure.subplots()
+    scene = SCENES["FetchPickAndThrow"]
+    plots.draw_scene(ax, scene)
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    assert x0 < scene.field.low[0] and x1 > scene.field.high[0]
+    assert y0 < scene.field.low[1] and y1 > scene.field.high[1]
+
+
+def test_plot_scene_writes_a_png(tmp_path):
+    path = plots.plot_scene(SCENES["FetchPushLabyrinth"], tmp_path / "sub" / "scene.png")
+    assert path.read_bytes()[:8] == PNG_SIGNATURE and path.stat().st_size > 10_000
+
+
+def test_describe_graph_returns_stats_and_draws_the_path(tmp_path):
+    result = describe_graph(SCENES["FetchPushLabyrinth"], tmp_path / "graph.png")
+    assert result["graph_distance"] == pytest.approx(0.86, abs=0.03)
+    assert result["euclidean_distance"] == pytest.approx(np.hypot(0.38, 0.025), abs=1e-6)
+    assert result["n_free"] < result["n_lattice"] == 10_571 and result["path_vertices"] > 20
+    assert (tmp_path / "graph.png").read_bytes()[:8] == PNG_SIGNATURE
+
+
+def test_cli_writes_scene_and_graph_pictures(tmp_path, capsys):
+    assert plots.main(["scenes", str(tmp_path / "scenes"), "--scene", "FetchPickAndThrow"]) == 0
+    assert (tmp_path / "scenes" / "FetchPickAndThrow.png").is_file()
+    assert (tmp_path / "graph" / "FetchPickAndThrow.png").is_file()
+    assert "graph" in capsys.readouterr().out
