@@ -13,10 +13,16 @@ aspect. :func:`scene_figure` lays the three out as a third-angle drawing with th
     | front(x,z)| side(y,z)|
     +-----------+---------+
 
+Run pictures: :func:`plot_goals` (a run's exploration goals over the top view, coloured by iteration, as in
+the paper's hindsight-goal figures) and :func:`plot_curves` (test success against iteration, median over seeds
+with the 25-75 % band, the paper's curves dashed); the numbers behind them are in :mod:`ghgg.summary`.
+
 Regenerate the pictures in ``docs/``::
 
     python -m ghgg.plots scenes docs/scenes       # docs/scenes/<Name>.png for every scene, and
                                                   # docs/graph/<Name>.png for the four paper scenes
+    python -m ghgg.plots goals RUN_DIR [--out PNG] [--every N]        # default RUN_DIR/goals.png
+    python -m ghgg.plots curves RUN_DIR... [--out PNG] [--no-paper]   # default curves.png
 """
 
 from __future__ import annotations
@@ -31,6 +37,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from matplotlib.axes import Axes
+from matplotlib.cm import ScalarMappable
+from matplotlib.colors import Normalize, to_rgb
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch, Rectangle
@@ -42,11 +50,18 @@ if TYPE_CHECKING:
 
 __all__ = [
     "COLORS",
+    "METHOD_COLORS",
+    "METHOD_LABELS",
     "VIEWS",
+    "curves_figure",
     "draw_lattice",
     "draw_path",
     "draw_scene",
+    "goals_data",
+    "goals_figure",
     "main",
+    "plot_curves",
+    "plot_goals",
     "plot_graph",
     "plot_scene",
     "scene_figure",
@@ -64,6 +79,9 @@ COLORS = {
     "gripper": "#111111",
     "free": "#8a8f99", "removed": "#e08a8a", "path": "#ef6c00",
 }
+METHOD_COLORS = {"ghgg": "#1f6fc5", "hgg": "#e8740c", "her": "#2e9e44"}
+"""Fixed colour of each method in the curve plots (any other method: grey)."""
+METHOD_LABELS = {"ghgg": "G-HGG", "hgg": "HGG", "her": "HER"}
 _LABELS = "xyz"
 _DPI = 150
 
@@ -324,6 +342,202 @@ def plot_graph(graph: ObstacleGraph, path: np.ndarray, out_png: str | os.PathLik
     return _save(figure, out_png)
 
 
+# ------------------------------------------------------------------------------------------ run pictures
+
+def _method_label(method: str) -> str:
+    return METHOD_LABELS.get(method, method)
+
+
+def _method_color(method: str) -> str:
+    return METHOD_COLORS.get(method, "#777777")
+
+
+def _shade(color: str, amount: float) -> tuple[float, float, float]:
+    """`color` mixed with black (amount > 0) or white (amount < 0)."""
+    rgb = np.asarray(to_rgb(color))
+    return tuple(rgb * (1 - amount) if amount >= 0 else rgb + (1 - rgb) * -amount)
+
+
+def goals_data(run_dir: str | os.PathLike, *, every: int = 1) -> dict[str, Any]:
+    """The goals of a run directory (``goals/NNNNNN.npz``) for :func:`plot_goals`.
+
+    Iterations 1, 1 + every, 1 + 2 every, ... are read, and always the last one and the stop iteration.
+
+    Returns:
+        {"scene": Scene, "method", "seed", "iterations": [n] read, "last_iteration",
+        "stop_iteration": iteration at which the stop condition fired (0: never; from progress.csv's
+        goals_stopped, else the first goals file with ``stopped`` set; HER has none),
+        "exploration_goals" [N, 3] and "exploration_iteration" [N] of the iterations up to the stop (all when it
+        never fired; after it the exploration goals are the target goals), "target_goals" [M, 3] of every
+        iteration read}.
+
+    Raises:
+        FileNotFoundError: the run has no goals files yet.
+    """
+    from ghgg.checkpoint import read_arrays
+    from ghgg.summary import load_run
+    from ghgg.train import load_run_config
+
+    if not isinstance(every, int) or every < 1:
+        raise ValueError(f"every: expected an integer >= 1, found {every!r}")
+    run_dir = Path(run_dir)
+    config, scene = load_run_config(run_dir)
+    files = {int(p.stem): p for p in (run_dir / "goals").glob("*.npz") if p.stem.isdigit()}
+    if not files:
+        raise FileNotFoundError(f"{run_dir / 'goals'} holds no NNNNNN.npz goals files (has the run started?)")
+    data = {it: read_arrays(files[it]) for it in sorted(files)}
+    last = max(files)
+    stop = 0
+    if config.method != "her":
+        if (run_dir / "progress.csv").is_file():
+            stop = load_run(run_dir).stop_iteration
+        if not stop:
+            stop = next((it for it, d in data.items() if bool(d["stopped"])), 0)
+    keep = sorted(it for it in data if (it - 1) % every == 0 or it in (last, stop))
+    generated = [it for it in keep if not stop or it <= stop]
+    exploration = [np.asarray(data[it]["exploration_goals"], float).reshape(-1, 3) for it in generated]
+    return {
+        "scene": scene, "method": config.method, "seed": config.seed, "iterations": np.asarray(keep),
+        "last_iteration": last, "stop_iteration": stop,
+        "exploration_goals": np.concatenate(exploration) if exploration else np.zeros((0, 3)),
+        "exploration_iteration": np.concatenate([np.full(len(g), it) for it, g in zip(generated, exploration)])
+        if exploration else np.zeros(0, int),
+        "target_goals": np.concatenate([np.asarray(data[it]["target_goals"], float).reshape(-1, 3) for it in keep]),
+    }
+
+
+def goals_figure(run_dir: str | os.PathLike, *, every: int = 1, view: str = "top",
+                 width: float = 6.4) -> Figure:
+    """The figure of :func:`plot_goals` (see there)."""
+    goals = goals_data(run_dir, every=every)
+    scene, method, stop, last = goals["scene"], goals["method"], goals["stop_iteration"], goals["last_iteration"]
+    h, v = VIEWS[view]
+    (x0, x1), (y0, y1) = view_limits(scene, view)
+    plot_width = width - 1.7  # inches left for the colour bar and the labels; title and legend add 2 in
+    figure = Figure(figsize=(width, plot_width * (y1 - y0) / (x1 - x0) + 2.0), dpi=_DPI, layout="constrained")
+    ax = figure.add_subplot()
+    handles = draw_scene(ax, scene, view=view, legend=False, title="")
+
+    targets = goals["target_goals"]
+    ax.scatter(targets[:, h], targets[:, v], s=3, color="#6b6b6b", alpha=0.12, linewidths=0, zorder=8,
+               rasterized=True)
+    points, when = goals["exploration_goals"], goals["exploration_iteration"]
+    top = max(int(when.max()) if len(when) else 1, 2)
+    norm = Normalize(vmin=1, vmax=top)
+    ax.scatter(points[:, h], points[:, v], c=when, cmap="viridis", norm=norm, s=5, alpha=0.85, linewidths=0,
+               zorder=9, rasterized=True)
+    colorbar = figure.colorbar(ScalarMappable(norm=norm, cmap="viridis"), ax=ax, fraction=0.05, pad=0.03)
+    colorbar.set_label("iteration", fontsize=8)
+    colorbar.ax.tick_params(labelsize=7)
+
+    thinned = "" if every == 1 else f", every {_ordinal(every)} iteration"
+    handles = [
+        Line2D([], [], marker="o", linestyle="none", markersize=4, markerfacecolor="#21918c", markeredgewidth=0,
+               label=f"exploration goal (colour: iteration{thinned})"),
+        Line2D([], [], marker="o", linestyle="none", markersize=4, markerfacecolor="#6b6b6b", alpha=0.4,
+               markeredgewidth=0, label="target goal"),
+        *handles,
+    ]
+    figure.legend(handles=handles, loc="outside lower center", ncols=2, fontsize=7, frameon=False)
+
+    if method == "her":
+        note = f"HER: the exploration goals are the target goals; iterations 1–{last}"
+    elif stop:
+        note = (f"stop condition fired at iteration {stop}"
+                + (f"; {stop + 1}–{last}: plain HER on the target goals" if last > stop else ""))
+    else:
+        note = f"iterations 1–{last}; the stop condition has not fired"
+    figure.suptitle(f"{scene.name} · {_method_label(method)} · seed {goals['seed']} — exploration goals\n{note}",
+                    fontsize=9)
+    return figure
+
+
+def plot_goals(run_dir: str | os.PathLike, out_png: str | os.PathLike, *, every: int = 1) -> Path:
+    """Write the hindsight-goal picture of a run: the scene's top view with the exploration goals of every
+    `every`-th iteration as dots coloured by iteration (colour bar), the target goals as faint grey dots, and
+    the stop condition in the title. Iterations after the stop (exploration goals = target goals, plain HER) are
+    not coloured; a HER run's exploration goals are its target goals. Returns the path."""
+    return _save(goals_figure(run_dir, every=every), out_png)
+
+
+def curves_figure(run_dirs: Sequence[str | os.PathLike], *, paper: bool = True,
+                  smooth: int | None = None) -> Figure:
+    """The figure of :func:`plot_curves` (see there)."""
+    from ghgg.summary import SMOOTH_WINDOW, curve_groups, paper_curve
+
+    smooth = SMOOTH_WINDOW if smooth is None else smooth
+    groups = curve_groups(run_dirs, smooth=smooth)
+    scenes = list(dict.fromkeys(scene for scene, _ in groups))
+    columns = min(len(scenes), 2)
+    rows = math.ceil(len(scenes) / columns)
+    figure = Figure(figsize=(5.6 * columns, 3.7 * rows + 0.5), dpi=_DPI, layout="constrained")
+    axes = np.atleast_1d(figure.subplots(rows, columns, squeeze=False).ravel())
+    for ax in axes[len(scenes):]:
+        ax.axis("off")
+    for ax, scene in zip(axes, scenes):
+        right = 1
+        for (group_scene, method), group in groups.items():
+            if group_scene != scene:
+                continue
+            color = _method_color(method)
+            n = len(group.runs)
+            label = f"{_method_label(method)}, {n} seed{'s' if n != 1 else ''}"
+            if group.truncated:
+                label += f" (to it. {group.completed}, the shortest run)"
+            if group.completed == 0:
+                label += " (no iterations yet)"
+            it = group.iterations
+            ax.fill_between(it, group.q25, group.q75, color=color, alpha=0.2, linewidth=0, zorder=2)
+            ax.plot(it, group.median, color=color, linewidth=1.8, label=label, zorder=4)
+            right = max(right, group.completed, max(group.lengths))
+        if paper:
+            for method in [m for (group_scene, m) in groups if group_scene == scene]:
+                curve = paper_curve(scene, method)
+                if curve is None:
+                    continue
+                shown = curve["iteration"] <= right
+                it = curve["iteration"][shown]
+                dark = _shade(_method_color(method), 0.25)
+                ax.fill_between(it, curve["q25"][shown], curve["q75"][shown], color=dark, alpha=0.07, linewidth=0,
+                                zorder=1)
+                for edge in ("q25", "q75"):
+                    ax.plot(it, curve[edge][shown], color=dark, linewidth=0.6, alpha=0.55, linestyle=(0, (2, 2)),
+                            zorder=1)
+                ax.plot(it, curve["median"][shown], color=dark, linewidth=1.3, linestyle=(0, (5, 2.5)),
+                        label=f"{_method_label(method)}, paper ({int(curve['runs'].max())} runs)", zorder=3)
+        ax.set_xlim(0, right)
+        ax.set_ylim(-0.02, 1.02)
+        ax.grid(alpha=0.3, linewidth=0.6)
+        ax.set_title(scene, fontsize=10)
+        ax.set_xlabel("iteration", fontsize=8)
+        ax.set_ylabel("test success rate", fontsize=8)
+        ax.tick_params(labelsize=7)
+        ax.legend(loc="upper left", fontsize=7, frameon=True, framealpha=0.85)
+    smoothing = f"centred moving average over {smooth} iterations" if smooth > 1 else "not smoothed"
+    lines = [f"solid: median over seeds and 25–75 % band, {smoothing}"]
+    if paper:
+        lines.append("dashed: Bing et al. 2021 (G-HGG paper), median and 25–75 % (thin dashes) as published")
+    if any(g.truncated for g in groups.values()):
+        lines.append("runs of one method with different lengths are cut to the iterations all of them completed")
+    figure.suptitle("\n".join(lines), fontsize=8, color="#333333")
+    return figure
+
+
+def plot_curves(run_dirs: Sequence[str | os.PathLike], out_png: str | os.PathLike, *, paper: bool = True,
+                smooth: int | None = None) -> Path:
+    """Write the learning curves of runs: test success against iteration, runs grouped by (scene, method) from
+    their config.json, one panel per scene.
+
+    Per method (fixed colours, `METHOD_COLORS`): the median over seeds and the 25–75 % band over the iterations
+    every run of the group completed (runs of different lengths are cut to the shortest, said in the legend),
+    smoothed by a centred moving average over `smooth` iterations (default
+    :data:`ghgg.summary.SMOOTH_WINDOW` = 5; 1: none). With `paper`, the paper's median (dashed, a darker shade of
+    the method's colour) and 25–75 % band (light, thin dashed edges) of the same scene and method, as published (already lightly
+    smoothed), up to the longest run's length. A run directory may also be a folder of runs. Returns the path.
+    """
+    return _save(curves_figure(run_dirs, paper=paper, smooth=smooth), out_png)
+
+
 # ----------------------------------------------------------------------------------------------------- CLI
 
 def write_scene_pictures(out_dir: str | os.PathLike, graph_dir: str | os.PathLike | None = None,
@@ -344,14 +558,29 @@ def write_scene_pictures(out_dir: str | os.PathLike, graph_dir: str | os.PathLik
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m ghgg.plots scenes OUT_DIR [--graph-dir DIR] [--scene NAME ...]``."""
+    """``python -m ghgg.plots scenes OUT_DIR [--graph-dir DIR] [--scene NAME ...]``,
+    ``goals RUN_DIR [--out PNG] [--every N]``, ``curves RUN_DIR... [--out PNG] [--no-paper] [--smooth N]``."""
     parser = argparse.ArgumentParser(prog="python -m ghgg.plots", description=__doc__.splitlines()[0])
     commands = parser.add_subparsers(dest="command", required=True)
     scenes = commands.add_parser("scenes", help="scene pictures for every scene, graph pictures for the paper's")
     scenes.add_argument("out_dir", help="folder for <Name>.png scene pictures (e.g. docs/scenes)")
     scenes.add_argument("--graph-dir", default=None, help="folder for graph pictures (default: OUT_DIR/../graph)")
     scenes.add_argument("--scene", action="append", choices=sorted(SCENES), help="only these scenes (repeatable)")
+    goals = commands.add_parser("goals", help="a run's exploration goals on the scene's top view")
+    goals.add_argument("run_dir")
+    goals.add_argument("--out", default=None, help="PNG path (default RUN_DIR/goals.png)")
+    goals.add_argument("--every", type=int, default=1, help="draw every N-th iteration (default 1: all)")
+    curves = commands.add_parser("curves", help="test success vs iteration, runs grouped by scene and method")
+    curves.add_argument("run_dirs", nargs="+", metavar="RUN_DIR", help="run directories (or folders of runs)")
+    curves.add_argument("--out", default="curves.png", help="PNG path (default curves.png)")
+    curves.add_argument("--no-paper", action="store_true", help="leave out the paper's curves")
+    curves.add_argument("--smooth", type=int, default=None,
+                        help="centred moving-average window in iterations, odd (default 5; 1: none)")
     args = parser.parse_args(argv)
+    if args.command == "goals":
+        print(plot_goals(args.run_dir, args.out or Path(args.run_dir) / "goals.png", every=args.every))
+    elif args.command == "curves":
+        print(plot_curves(args.run_dirs, args.out, paper=not args.no_paper, smooth=args.smooth))
     if args.command == "scenes":
         written = write_scene_pictures(args.out_dir, args.graph_dir, args.scene)
         for path in written["scenes"].values():

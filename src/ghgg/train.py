@@ -133,7 +133,7 @@ def rollout(env, state, object_starts: np.ndarray, goals: np.ndarray, rng: np.ra
     "deterministic" (π). object_starts and goals are [N, 3].
     """
     n, horizon = env.num_envs, env.scene.max_episode_steps
-    observation = env.reset(object_positions=object_starts, goals=goals)
+    observation = env.reset(object_positions=object_starts, goals=goals)  # the trainer draws its tasks
     obs = np.empty((n, horizon + 1, env.obs_dim), np.float32)
     achieved = np.empty((n, horizon + 1, 3), np.float32)
     actions = np.empty((n, horizon, env.action_dim), np.float32)
@@ -399,13 +399,13 @@ class Trainer:
         self._reload_replay()
 
     def _reload_replay(self) -> None:
-        """Store again the episodes of the iterations still in the buffer, in their original order."""
+        """Store again the episodes of the iterations still in the buffer, in their original slots and order."""
         per_iteration = self.config.episodes_per_iteration
         capacity = self.config.replay.capacity_episodes
         first = max(1, self.iteration - capacity // per_iteration)
+        self.replay.seek((first - 1) * per_iteration)
         for iteration in range(first, self.iteration + 1):
-            path = self.run_dir / "replay" / f"{iteration:06d}.npz"
-            data = read_arrays(path)
+            data = read_arrays(self.run_dir / "replay" / f"{iteration:06d}.npz")
             for start in range(0, per_iteration, self.config.rollout_batch):
                 chunk = slice(start, start + self.config.rollout_batch)
                 self.replay.store(data["obs"][chunk], data["achieved_goal"][chunk], data["desired_goal"][chunk],

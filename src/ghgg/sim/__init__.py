@@ -1,0 +1,43 @@
+"""The batched Fetch simulator: MuJoCo models of scenes, `FetchBatch` (N envs in one object) and `FetchGoalEnv`.
+
+| name             | what                                                                          | module            |
+|------------------|-------------------------------------------------------------------------------|-------------------|
+| build_model      | `Scene` -> mujoco.MjModel (Fetch robot, tables, obstacles, cube, sensors)     | ghgg.sim.model    |
+| FetchBatch       | N envs of one scene stepped together on a thread pool, array observations     | ghgg.sim.batch    |
+| StepResult       | what FetchBatch.step returns (observation dict, reward, success)              | ghgg.sim.batch    |
+| FetchGoalEnv     | Gymnasium GoalEnv (Dict observation, Box action) wrapping a batch of one      | ghgg.sim.gym_env  |
+| register_envs    | register ``ghgg/<SceneName>-v0`` for every built-in scene                     | ghgg.sim.registration |
+
+Attributes load lazily, so ``import ghgg.sim`` (and the registration ``import ghgg`` runs) does not import mujoco.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
+from ghgg.sim.registration import env_id, register_envs
+
+_LAZY = {
+    "build_model": "ghgg.sim.model",
+    "build_spec": "ghgg.sim.model",
+    "sensor_slices": "ghgg.sim.model",
+    "FetchBatch": "ghgg.sim.batch",
+    "StepResult": "ghgg.sim.batch",
+    "euler_from_axes": "ghgg.sim.batch",
+    "FetchGoalEnv": "ghgg.sim.gym_env",
+}
+
+__all__ = ["env_id", "register_envs", *_LAZY]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'ghgg.sim' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_LAZY))
