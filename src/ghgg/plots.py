@@ -467,6 +467,8 @@ def curves_figure(run_dirs: Sequence[str | os.PathLike], *, paper: bool = True,
 
     smooth = SMOOTH_WINDOW if smooth is None else smooth
     groups = curve_groups(run_dirs, smooth=smooth)
+    if not groups:
+        raise ValueError("plot_curves: no run directories given")
     scenes = list(dict.fromkeys(scene for scene, _ in groups))
     columns = min(len(scenes), 2)
     rows = math.ceil(len(scenes) / columns)
@@ -532,8 +534,9 @@ def plot_curves(run_dirs: Sequence[str | os.PathLike], out_png: str | os.PathLik
     every run of the group completed (runs of different lengths are cut to the shortest, said in the legend),
     smoothed by a centred moving average over `smooth` iterations (default
     :data:`ghgg.summary.SMOOTH_WINDOW` = 5; 1: none). With `paper`, the paper's median (dashed, a darker shade of
-    the method's colour) and 25–75 % band (light, thin dashed edges) of the same scene and method, as published (already lightly
-    smoothed), up to the longest run's length. A run directory may also be a folder of runs. Returns the path.
+    the method's colour) and 25–75 % band (light, thin dashed edges) of the same scene and method, as published
+    (already lightly smoothed), up to the longest run's length. A run directory may also be a folder of runs.
+    Returns the path.
     """
     return _save(curves_figure(run_dirs, paper=paper, smooth=smooth), out_png)
 

@@ -87,7 +87,7 @@ def moving_average(values: np.ndarray, window: int = SMOOTH_WINDOW) -> np.ndarra
         return values.copy()
     half = window // 2
     index = np.arange(n)
-    low, high = np.maximum(index - 2 * half, 0), index + 1
+    low, high = np.maximum(index - half, 0), np.minimum(index + half + 1, n)
     zero = np.zeros(values.shape[:-1] + (1,))
     cumulative = np.concatenate([zero, np.cumsum(values, axis=-1)], axis=-1)
     return (cumulative[..., high] - cumulative[..., low]) / (high - low)

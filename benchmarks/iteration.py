@@ -1,0 +1,67 @@
+"""One paper-setting iteration on FetchPushLabyrinth: 50 episodes × 100 steps, 1,000 updates of 256, 100 test
+episodes, with G-HGG's matching on the obstacle graph. Prints one JSON object.
+
+`update_overhead` compares the loop's time per update (sampling, relabelling, transfer, fused scan) with a bare
+jitted `agent.update_step` on a fixed batch, measured in the same run.
+
+    python benchmarks/iteration.py [--iterations 3] [--method ghgg]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import tempfile
+import time
+from pathlib import Path
+
+import jax
+import numpy as np
+
+from ghgg import agent
+from ghgg.train import TrainConfig, Trainer
+
+
+def bare_update_ms(trainer: Trainer, repeats: int = 200) -> float:
+    batch = {k: v[0] for k, v in trainer.replay.sample(np.random.default_rng(0), 1, 256).items()}
+    state, metrics = agent.update_step(trainer.state, batch)
+    jax.block_until_ready(metrics)
+    start = time.perf_counter()
+    for _ in range(repeats):
+        state, metrics = agent.update_step(state, batch)
+    jax.block_until_ready(metrics)
+    return (time.perf_counter() - start) / repeats * 1e3
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--iterations", type=int, default=3, help="timed iterations after one warm-up iteration")
+    parser.add_argument("--method", default="ghgg", choices=["her", "hgg", "ghgg"])
+    args = parser.parse_args()
+    # warmup_steps=0: every iteration, the first included, does its 1,000 updates (the first one compiles).
+    config = TrainConfig(scene="FetchPushLabyrinth", method=args.method, iterations=args.iterations + 1,
+                         warmup_steps=0)
+    with tempfile.TemporaryDirectory() as tmp:
+        trainer = Trainer.create(config, Path(tmp) / "run")
+        trainer.run_iteration()  # compiles act / update / value
+        rows = [trainer.run_iteration() for _ in range(args.iterations)]
+        bare = bare_update_ms(trainer)
+    updates = config.episodes_per_iteration * config.updates_per_episode
+    mean = {k: float(np.mean([r[k] for r in rows])) for k in ("wall_s", "sim_s", "update_s", "eval_s", "curriculum_s")}
+    loop_update_ms = mean["update_s"] / updates * 1e3
+    print(json.dumps({
+        "scene": config.scene, "method": config.method, "timed_iterations": args.iterations,
+        "episodes": config.episodes_per_iteration, "steps_per_episode": 100, "updates": updates,
+        "eval_episodes": config.eval_episodes,
+        "iteration_s": round(mean["wall_s"], 3), "sim_s": round(mean["sim_s"], 3),
+        "update_s": round(mean["update_s"], 3), "eval_s": round(mean["eval_s"], 3),
+        "curriculum_s": round(mean["curriculum_s"], 3),
+        "loop_update_ms": round(loop_update_ms, 3), "bare_update_ms": round(bare, 3),
+        "update_overhead": round(loop_update_ms / bare, 3),
+        "cpu_count": os.cpu_count(), "load_avg": list(os.getloadavg()),
+    }))
+
+
+if __name__ == "__main__":
+    main()
