@@ -184,13 +184,20 @@ class Trainer:
     # ------------------------------------------------------------------------------------------------ creation
 
     @classmethod
-    def create(cls, config: TrainConfig, run_dir: Path) -> Trainer:
-        """A new run; refuses a run directory that already exists."""
+    def create(cls, config: TrainConfig, run_dir: Path, scene: Scene | None = None) -> Trainer:
+        """A new run; refuses a run directory that already exists.
+
+        `scene` trains on a Scene object instead of `config.scene` (whose value is then the scene's name);
+        either way the full scene definition is saved in config.json, so a resume needs nothing else.
+        """
         run_dir = Path(run_dir)
         if run_dir.exists():
             raise RunDirectoryError(f"run directory {run_dir} already exists; continue it with "
                                     f"`ghgg train --resume {run_dir}` or choose another --run-dir")
-        scene = load_scene(config.scene)
+        if scene is None:
+            scene = load_scene(config.scene)
+        else:
+            config = dataclasses.replace(config, scene=scene.name)
         trainer = cls(config, scene, run_dir)
         for sub in ("goals", "replay"):
             (run_dir / sub).mkdir(parents=True)

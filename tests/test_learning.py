@@ -1,0 +1,24 @@
+"""A real, seeded learning run small enough for CI: HER learns to push the block forward."""
+
+import numpy as np
+
+from ghgg.agent import AgentConfig
+from ghgg.scenes import SCENES, Box, GoalDistribution
+from ghgg.train import TrainConfig, Trainer
+
+# FetchPush with the gripper right behind the block and goals 7-13 cm ahead of it: the policy must learn
+# to push forward by the right amount. A random policy almost never ends an episode on the goal.
+PUSH_FORWARD = SCENES["FetchPush"].replace(
+    name="PushForward", gripper_start=(1.22, 0.75, 0.43), object_min_gripper_distance=0.0,
+    object_start=Box((1.30, 0.75, 0.425), (0.0, 0.0, 0.0)),
+    goal=GoalDistribution(box=Box((1.40, 0.75, 0.425), (0.03, 0.05, 0.0))), max_episode_steps=25)
+
+
+def test_her_learns_to_push_forward(tmp_path):
+    config = TrainConfig(method="her", iterations=25, seed=0, episodes_per_iteration=10, rollout_batch=10,
+                         updates_per_episode=10, warmup_steps=500, eval_episodes=20,
+                         agent=AgentConfig(hidden_size=64, batch_size=128))
+    rows = Trainer.create(config, tmp_path / "run", scene=PUSH_FORWARD).run(progress=False)
+    success = np.array([row["test_success"] for row in rows])
+    assert success[:3].max() <= 0.1, success
+    assert success[-5:].mean() >= 0.7, success
