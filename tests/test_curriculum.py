@@ -159,3 +159,13 @@ def test_config_and_method_errors_name_the_field():
     with pytest.raises(ValueError, match="method: expected one of"):
         Method.parse("hgg2")
     assert Box((0, 0, 0), (1, 1, 1)).contains(np.zeros(3))
+
+
+def test_stop_condition_is_not_checked_on_the_target_goals_of_the_first_iteration():
+    scene = SCENES["FetchPushLabyrinth"]
+    curriculum = GoalCurriculum(scene, Method.GHGG, CurriculumConfig(), obs_dim=25, gamma=0.98,
+                                metric=EuclideanMetric())
+    rng = np.random.default_rng(0)
+    targets = scene.goal.sample(rng, 50)
+    curriculum.exploration_goals(1, scene.sample_object_starts(rng, 50), targets, zero_value, rng)
+    assert curriculum.active and curriculum.stopped_at is None

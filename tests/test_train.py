@@ -46,6 +46,8 @@ def test_a_run_writes_its_directory(full_run):
     goals = np.load(run_dir / "goals" / "000004.npz")
     assert goals["exploration_goals"].shape == (4, 3) and goals["target_goals"].shape == (4, 3)
     assert (run_dir / "checkpoint" / "manifest.json").exists() and (run_dir / "best" / "agent.npz").exists()
+    # capacity 6 episodes = the last 2 iterations of 4 episodes: only their episodes are kept for a resume
+    assert sorted(p.name for p in (run_dir / "replay").iterdir()) == ["000003.npz", "000004.npz"]
     progress = read_progress(run_dir)
     assert np.all(progress["sim_s"] > 0) and np.all(progress["eval_s"] > 0)
 

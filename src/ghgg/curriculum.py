@@ -231,7 +231,8 @@ class GoalCurriculum:
         if self.config.goal_noise:
             goals = goals.copy()
             goals[:, :2] += rng.normal(0.0, self.scene.distance_threshold, size=(len(goals), 2))
-        if self.stop_fraction is not None:
+        # The first goals are the targets themselves: checking them would stop at once (the authors skip it too).
+        if self.stop_fraction is not None and len(self.pool) > 0:
             fresh = self.scene.goal.sample(rng, self.config.stop_check_targets)
             self.last_close_fraction = close_fraction(goals, fresh, self.scene.distance_threshold)
             if self.last_close_fraction > self.stop_fraction:

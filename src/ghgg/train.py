@@ -333,14 +333,21 @@ class Trainer:
             "target_goals": target_goals, "exploration_goals": exploration_goals, "object_starts": object_starts,
             "achieved_final": episodes.achieved_goal[:, -1], "stopped": np.array(not self.curriculum.active)})
         write_arrays(self.run_dir / "replay" / tag, episodes.arrays())
-        keep = self.config.replay.capacity_episodes // self.config.episodes_per_iteration + 1
-        stale = self.run_dir / "replay" / f"{row['iteration'] - keep:06d}.npz"
-        stale.unlink(missing_ok=True)
         with open(self.run_dir / "progress.csv", "a", newline="") as handle:
             csv.writer(handle).writerow([_format(row[c]) for c in PROGRESS_COLUMNS])
         self._log_tensorboard(row)
         self._save_checkpoint(best=row["test_success"] > self.best_success)
         self.best_success = max(self.best_success, row["test_success"])
+        # Only now is the oldest saved iteration out of the buffer for good (a kill before the checkpoint
+        # resumes from the previous one, which still needs it).
+        stale = self.run_dir / "replay" / f"{self._first_buffered_iteration() - 1:06d}.npz"
+        stale.unlink(missing_ok=True)
+
+    def _first_buffered_iteration(self) -> int:
+        """The oldest iteration with episodes still in the replay buffer after `self.iteration`."""
+        per_iteration = self.config.episodes_per_iteration
+        iterations_held = -(-self.config.replay.capacity_episodes // per_iteration)  # ceil
+        return max(1, self.iteration - iterations_held + 1)
 
     def _log_tensorboard(self, row: dict[str, Any]) -> None:
         if not self.config.tensorboard:
@@ -408,8 +415,7 @@ class Trainer:
     def _reload_replay(self) -> None:
         """Store again the episodes of the iterations still in the buffer, in their original slots and order."""
         per_iteration = self.config.episodes_per_iteration
-        capacity = self.config.replay.capacity_episodes
-        first = max(1, self.iteration - capacity // per_iteration)
+        first = self._first_buffered_iteration()
         self.replay.seek((first - 1) * per_iteration)
         for iteration in range(first, self.iteration + 1):
             data = read_arrays(self.run_dir / "replay" / f"{iteration:06d}.npz")
