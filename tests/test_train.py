@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from ghgg.agent import AgentConfig
-from ghgg.checkpoint import CheckpointError
+from ghgg.checkpoint import CheckpointError, pytree_to_arrays
 from ghgg.cli import main
 from ghgg.curriculum import CurriculumConfig
 from ghgg.replay import ReplayConfig
@@ -76,8 +76,9 @@ def test_killed_run_resumed_matches_the_uninterrupted_one(full_run, tmp_path):
     assert resumed.iteration == 2
     resumed.run(progress=False)
     assert metric_rows(killed) == metric_rows(run_dir)
-    for a, b in zip(np.asarray(resumed.state.actor_params[0]["w"]), np.asarray(full.state.actor_params[0]["w"])):
-        np.testing.assert_array_equal(a, b)
+    resumed_arrays, full_arrays = pytree_to_arrays(resumed.state), pytree_to_arrays(full.state)
+    for key, value in full_arrays.items():  # every parameter, optimiser moment and normaliser statistic
+        np.testing.assert_array_equal(resumed_arrays[key], value, err_msg=key)
 
 
 def test_existing_run_directory_is_refused(full_run):

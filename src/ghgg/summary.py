@@ -190,27 +190,13 @@ class CurveGroup:
         return any(n > self.completed for n in self.lengths)
 
 
-def _read_progress(run_dir: Path) -> dict[str, np.ndarray]:
-    """`train.read_progress`, tolerating a last row being written while we read (it is left out)."""
-    from ghgg.train import PROGRESS_COLUMNS, read_progress
-
-    try:
-        return read_progress(run_dir)
-    except (ValueError, TypeError):
-        text = (Path(run_dir) / "progress.csv").read_text()
-        rows = [r for r in csv.DictReader(io.StringIO(text))
-                if all(r.get(k) not in (None, "") for k in ("iteration", "test_success"))]
-        keys = list(rows[0]) if rows else list(PROGRESS_COLUMNS)
-        return {k: np.array([float(r[k]) if r.get(k) not in (None, "") else math.nan for r in rows]) for k in keys}
-
-
 def load_run(run_dir: str | Path) -> RunCurve:
     """Read a run directory's config.json and progress.csv (see `ghgg.train`)."""
-    from ghgg.train import load_run_config
+    from ghgg.train import load_run_config, read_progress
 
     run_dir = Path(run_dir)
     config, scene = load_run_config(run_dir)
-    progress = _read_progress(run_dir) if (run_dir / "progress.csv").is_file() else {}
+    progress = read_progress(run_dir) if (run_dir / "progress.csv").is_file() else {}
     iterations = np.asarray(progress.get("iteration", []), float).astype(int)
     stopped = progress.get("goals_stopped", np.zeros(0))
     return RunCurve(

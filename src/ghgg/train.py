@@ -457,10 +457,12 @@ def load_run_config(run_dir: Path) -> tuple[TrainConfig, Scene]:
 
 
 def read_progress(run_dir: Path) -> dict[str, np.ndarray]:
-    """progress.csv as columns of floats."""
+    """progress.csv as columns of floats; a last row still being written by a live run is left out."""
     with open(Path(run_dir) / "progress.csv", newline="") as handle:
-        rows = list(csv.DictReader(handle))
-    return {key: np.array([float(r[key]) for r in rows]) for key in (rows[0] if rows else PROGRESS_COLUMNS)}
+        reader = csv.DictReader(handle)
+        columns = reader.fieldnames or list(PROGRESS_COLUMNS)
+        rows = [r for r in reader if all(r.get(k) not in (None, "") for k in columns)]
+    return {key: np.array([float(r[key]) for r in rows]) for key in columns}
 
 
 def evaluate_run(run_dir: Path, *, episodes: int = 100, which: str = "latest", seed: int = 12345) -> dict[str, Any]:
