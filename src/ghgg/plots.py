@@ -474,6 +474,7 @@ def curves_figure(run_dirs: Sequence[str | os.PathLike], *, paper: bool = True,
     rows = math.ceil(len(scenes) / columns)
     figure = Figure(figsize=(5.6 * columns, 3.7 * rows + 0.5), dpi=_DPI, layout="constrained")
     axes = np.atleast_1d(figure.subplots(rows, columns, squeeze=False).ravel())
+    paper_drawn = False
     for ax in axes[len(scenes):]:
         ax.axis("off")
     for ax, scene in zip(axes, scenes):
@@ -497,6 +498,7 @@ def curves_figure(run_dirs: Sequence[str | os.PathLike], *, paper: bool = True,
                 curve = paper_curve(scene, method)
                 if curve is None:
                     continue
+                paper_drawn = True
                 shown = curve["iteration"] <= right
                 it = curve["iteration"][shown]
                 dark = _shade(_method_color(method), 0.25)
@@ -517,8 +519,10 @@ def curves_figure(run_dirs: Sequence[str | os.PathLike], *, paper: bool = True,
         ax.legend(loc="upper left", fontsize=7, frameon=True, framealpha=0.85)
     smoothing = f"centred moving average over {smooth} iterations" if smooth > 1 else "not smoothed"
     lines = [f"solid: median over seeds and 25–75 % band, {smoothing}"]
-    if paper:
+    if paper_drawn:
         lines.append("dashed: Bing et al. 2021 (G-HGG paper), median and 25–75 % (thin dashes) as published")
+    elif paper:
+        lines.append("the paper has no curve for these scenes and methods")
     if any(g.truncated for g in groups.values()):
         lines.append("runs of one method with different lengths are cut to the iterations all of them completed")
     figure.suptitle("\n".join(lines), fontsize=8, color="#333333")
