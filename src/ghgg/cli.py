@@ -28,6 +28,10 @@ def _train(args: argparse.Namespace) -> int:
         run_dir = Path(args.run_dir or f"runs/{Path(config.scene).stem}-{config.method}-s{config.seed}")
         trainer = Trainer.create(config, run_dir)
         print(f"run directory: {run_dir}", file=sys.stderr)
+    if trainer.iteration >= trainer.config.iterations:
+        print(f"{trainer.run_dir} already finished its {trainer.config.iterations} iterations; extend it with "
+              f"--iterations N", file=sys.stderr)
+        return 0
     rows = trainer.run(progress=not args.no_progress)
     if rows:
         print(json.dumps({"run_dir": str(trainer.run_dir), "iteration": rows[-1]["iteration"],
