@@ -87,6 +87,14 @@ def test_existing_run_directory_is_refused(full_run):
         Trainer.create(TINY, run_dir)
 
 
+def test_a_run_being_trained_cannot_be_resumed_by_a_second_process(tmp_path):
+    run_dir = tmp_path / "run"
+    first = Trainer.create(TrainConfig(**{**TINY.__dict__, "iterations": 1}), run_dir)
+    with pytest.raises(RunDirectoryError, match="another process"):
+        Trainer.resume(run_dir)
+    del first  # the lock goes with the trainer
+
+
 def test_incompatible_checkpoint_is_refused(tmp_path):
     run_dir = tmp_path / "run"
     Trainer.create(TrainConfig(**{**TINY.__dict__, "iterations": 1}), run_dir).run(progress=False)

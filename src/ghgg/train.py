@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import fcntl
 import hashlib
 import json
 import shutil
@@ -180,6 +181,16 @@ class Trainer:
         self.env_steps = 0
         self.best_success = -1.0
         self._tensorboard = None
+        self._lock = None
+
+    def _acquire_lock(self) -> None:
+        """Hold RUN_DIR/lock while this trainer lives, so that two processes never write one run."""
+        self._lock = open(self.run_dir / "lock", "w")
+        try:
+            fcntl.flock(self._lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            self._lock.close()
+            raise RunDirectoryError(f"{self.run_dir} is being trained by another process") from None
 
     # ------------------------------------------------------------------------------------------------ creation
 
@@ -201,6 +212,7 @@ class Trainer:
         trainer = cls(config, scene, run_dir)
         for sub in ("goals", "replay"):
             (run_dir / sub).mkdir(parents=True)
+        trainer._acquire_lock()
         raw = config_to_dict(config)
         write_json(run_dir / "config.json", {"ghgg_version": __version__, "config": raw,
                                              "scene_definition": scene_to_dict(scene)})
@@ -216,6 +228,7 @@ class Trainer:
         if iterations is not None:
             config = dataclasses.replace(config, iterations=iterations)
         trainer = cls(config, scene, run_dir)
+        trainer._acquire_lock()
         if (run_dir / "checkpoint" / "manifest.json").exists() or (run_dir / "checkpoint.old").exists():
             trainer._load_checkpoint()
         trainer._truncate_progress()
