@@ -117,6 +117,26 @@ def test_block_cannot_pass_through_labyrinth_wall():
     assert free[:, 1].min() < wall.center[1], "without walls the same push should carry the block past y = 0.75"
 
 
+@pytest.mark.parametrize("x_offset", [0.0, 0.025])
+def test_blocked_gripper_cannot_pinch_and_lift_the_block(x_offset):
+    """Press the closed gripper down over the block, then rise: the block must stay on the table.
+
+    With only a closed-position command, the block pried the fingers open and was carried over the walls
+    (a policy learned it); Gymnasium's block_gripper puts the fingers back to 0 after every step.
+    """
+    batch = FetchBatch(FETCH_PUSH_LABYRINTH, 1, nthread=1)
+    batch.reset(seed=0)
+    obs = batch.set_object_positions(np.array([[1.20, 0.90, 0.425]]))
+    obs = drive_to(batch, obs, np.array([1.20 - x_offset, 0.90, 0.50]), 10)  # above the block
+    heights, fingers = [], []
+    for action in [[0.0, 0.0, -1.0, 1.0]] * 15 + [[0.0, 0.0, 1.0, 1.0]] * 15:  # press down, then rise
+        obs = batch.step(np.array([action])).observation
+        heights.append(obs["achieved_goal"][0, 2])
+        fingers.append(obs["observation"][0, 9:11])
+    assert max(heights) < 0.44, f"the block was lifted to z = {max(heights):.3f}"
+    np.testing.assert_allclose(fingers, 0.0, atol=1e-9)
+
+
 def test_scripted_push_solves_most_fetch_push_seeds():
     batch = FetchBatch("FetchPush", 10)
     obs = batch.reset(seed=list(range(10)))

@@ -11,7 +11,8 @@ Action (shape [4], clipped to [-1, 1]):
 |       | gripper_link body pose plus this delta (``reset_mocap2body_xpos`` then ``mocap_set_action``) and |
 |       | held for `scene.n_substeps` physics substeps; orientation fixed (body quat + [1, 0, 1, 0])        |
 | 3     | finger command: both finger position actuators get ctrl = finger qpos + action[3] (FREE);        |
-|       | BLOCKED commands both fingers closed (ctrl = 0), whatever action[3]                              |
+|       | BLOCKED: fingers commanded closed (ctrl = 0) and reset to qpos 0 after every step, whatever     |
+|       | action[3] (Gymnasium's block_gripper)                                                            |
 
 Observation (shape [25], float64; every velocity times the env step time `scene.step_time` = 0.04 s):
 
@@ -350,6 +351,12 @@ class FetchBatch:
             # through their position actuators instead (kp 30000), which holds them at the closed limit.
             self._ctrl[:] = 0.0
         self._batch.step(nstep=self.scene.n_substeps, stage=_STAGE_VEL)
+        if not self._free_gripper:
+            # Gymnasium's block_gripper (_step_callback): the finger joints are put back to 0 after every step.
+            # The closed-position command alone is not enough: a block pressed between the fingers pries them
+            # open against their actuators and is then pinched and carried (over the Labyrinth walls).
+            self._qpos[:, self._actuator_qadr] = 0.0
+            self._batch.forward(stage=_STAGE_VEL)
         if not np.array_equal(self._warning[:, :, 1], self._warnings_seen):
             self._report_mujoco_warnings()
         obs = self.observe()
