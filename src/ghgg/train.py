@@ -395,10 +395,10 @@ class Trainer:
             best_dir = self.run_dir / "best"
             best_dir.mkdir(exist_ok=True)
             write_arrays(best_dir / "agent.npz", pytree_to_arrays(self.state))
-            write_manifest(best_dir, ["agent.npz"], {**self._manifest_meta(), "iteration": self.iteration})
+            write_manifest(best_dir, ["agent.npz"], self._manifest_meta())
 
     def _manifest_meta(self) -> dict[str, Any]:
-        return {"format": CHECKPOINT_FORMAT, "ghgg_version": __version__,
+        return {"format": CHECKPOINT_FORMAT, "ghgg_version": __version__, "iteration": self.iteration,
                 "config_hash": _config_hash(config_to_dict(self.config))}
 
     def _check_meta(self, manifest: dict[str, Any], where: Path) -> None:
@@ -495,7 +495,6 @@ def evaluate_run(run_dir: Path, *, episodes: int = 100, which: str = "latest", s
     rng = np.random.default_rng(seed)
     result = rollout(env, state, scene.sample_object_starts(rng, episodes), scene.goal.sample(rng, episodes), rng,
                      mode="deterministic")
-    iteration = manifest.get("iteration", read_json(directory / "loop.json")["iteration"]
-                             if (directory / "loop.json").exists() else None)
+    iteration = manifest.get("iteration")
     return {"run_dir": str(run_dir), "checkpoint": which, "iteration": iteration, "episodes": episodes,
             "success": float(result.success.mean())}
