@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import mujoco
 import numpy as np
 import pytest
@@ -325,6 +327,21 @@ def test_blocked_gripper_keeps_fingers_closed(name):
         np.testing.assert_allclose(fingers, 0.0, atol=1e-4)
     else:
         assert np.all(fingers[0] > 0.04) and np.all(fingers[1] < 1e-3), fingers  # open / closed on command
+
+
+def test_engine_seconds_counts_only_the_time_inside_mujoco():
+    """engine_seconds grows with every step, by less than the whole step call, and resets cost it nothing."""
+    batch = FetchBatch("FetchPush", 4)
+    batch.reset(seed=0)
+    assert batch.engine_seconds == 0.0
+    start = time.perf_counter()
+    for _ in range(5):
+        batch.step(np.zeros((4, 4)))
+    total = time.perf_counter() - start
+    after_steps = batch.engine_seconds
+    assert 0.0 < after_steps < total
+    batch.reset(seed=1)
+    assert batch.engine_seconds == after_steps
 
 
 def test_euler_from_axes_matches_gymnasium_robotics():

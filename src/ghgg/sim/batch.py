@@ -31,6 +31,7 @@ Gymnasium's ``mj_forward``), not the state one substep earlier that ``mj_step`` 
 from __future__ import annotations
 
 import math
+import time
 import warnings
 from collections.abc import Sequence
 from typing import NamedTuple, Union
@@ -140,6 +141,8 @@ class FetchBatch:
       obs_dim: 25.
       goal_dim: 3.
       action_dim: 4.
+      engine_seconds: wall time spent inside MuJoCo by `step` (substeps and the blocked fingers' forward) since
+        construction; the rest of a step's time is the Python around it (benchmarks/iteration.py splits them).
     """
 
     obs_dim = OBS_DIM
@@ -194,6 +197,7 @@ class FetchBatch:
         self._goals = np.tile(np.asarray(self.scene.goal.region().center, np.float64), (self.num_envs, 1))
         self._rngs = [np.random.default_rng() for _ in range(self.num_envs)]
         self._needs_reset = np.ones(self.num_envs, dtype=bool)
+        self.engine_seconds = 0.0
         self._gather_index, self._gather_scale = self._observation_gather()
 
     # ------------------------------------------------------------------------------------------------ setup
@@ -347,9 +351,8 @@ class FetchBatch:
             # ctrl_set_action for position actuators: target = current joint qpos + command.
             np.add(self._qpos[:, self._actuator_qadr], a[:, 3:4], out=self._ctrl)
         else:
-            # Gymnasium's block_gripper writes finger qpos 0 after each step; we command the fingers closed
-            # through their position actuators instead (kp 30000), which holds them at the closed limit.
-            self._ctrl[:] = 0.0
+            self._ctrl[:] = 0.0  # Gymnasium's block_gripper zeroes the finger command
+        engine_start = time.perf_counter()
         self._batch.step(nstep=self.scene.n_substeps, stage=_STAGE_VEL)
         if not self._free_gripper:
             # Gymnasium's block_gripper (_step_callback): the finger joints are put back to 0 after every step.
@@ -357,6 +360,7 @@ class FetchBatch:
             # open against their actuators and is then pinched and carried (over the Labyrinth walls).
             self._qpos[:, self._actuator_qadr] = 0.0
             self._batch.forward(stage=_STAGE_VEL)
+        self.engine_seconds += time.perf_counter() - engine_start
         if not np.array_equal(self._warning[:, :, 1], self._warnings_seen):
             self._report_mujoco_warnings()
         obs = self.observe()
