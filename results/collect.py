@@ -7,7 +7,12 @@ For every run under RUNS it copies config.json and progress.csv to OUT/runs/<run
 (median and IQR per method, the paper's curve overlaid), OUT/summary.json, and for the runs named with --goals
 OUT/goals_<run>.png. For FetchPushLabyrinth it also writes OUT/goal_regions.csv: per run and iteration, the
 fraction of exploration goals in the start pocket, pressed against the middle wall (start pocket, within 5 cm
-of the wall's face), in the corridor, and in the goal pocket.
+of the wall's face), in the corridor, and in the goal pocket; and OUT/block_paths.csv: per run and iteration, the
+fraction of that iteration's episodes (from the run's replay chunks) in which the block was raised more than 2.5 cm
+above the table, raised above the walls, fell off the table, reached the goal pocket from the start pocket by the
+corridor, and reached it without passing the corridor (through or over the middle wall, which the physics must
+not allow). A run's replay keeps only its last 200 iterations, so rows already in block_paths.csv for chunks that
+are gone are kept: collect during a run to cover all of it.
 """
 
 from __future__ import annotations
@@ -30,6 +35,46 @@ REGIONS = {
     "corridor": lambda x, y: x > 1.35,
     "goal_pocket": lambda x, y: (x > 1.09) & (x < 1.31) & (y < 0.73),
 }
+
+
+TABLE_TOP, WALL_TOP, BLOCK_HALF = 0.40, 0.60, 0.025
+
+
+def block_paths(run_dir: Path) -> list[dict[str, float]]:
+    rows = []
+    for path in sorted((run_dir / "replay").glob("*.npz")):
+        with np.load(path) as data:
+            block = data["achieved_goal"]  # [episodes, T+1, 3]
+        x, y, z = block[..., 0], block[..., 1], block[..., 2]
+        started_in_pocket = REGIONS["start_pocket"](x[:, 0], y[:, 0])
+        in_goal_pocket = REGIONS["goal_pocket"](x, y).any(axis=1) & (z > TABLE_TOP).all(axis=1)
+        by_corridor = REGIONS["corridor"](x, y).any(axis=1)
+        rows.append({
+            "run": run_dir.name, "iteration": int(path.stem),
+            "raised": float(np.mean(z.max(axis=1) > TABLE_TOP + BLOCK_HALF + 0.025)),
+            "above_walls": float(np.mean(z.max(axis=1) > WALL_TOP + BLOCK_HALF)),
+            "fell_off_table": float(np.mean(z.min(axis=1) < TABLE_TOP)),
+            "goal_pocket_by_corridor": float(np.mean(started_in_pocket & in_goal_pocket & by_corridor)),
+            "goal_pocket_not_by_corridor": float(np.mean(started_in_pocket & in_goal_pocket & ~by_corridor)),
+        })
+    return rows
+
+
+def merge_rows(path: Path, new_rows: list[dict]) -> list[dict]:
+    """new_rows plus the rows of an earlier CSV at `path` for (run, iteration) pairs not in new_rows."""
+    rows = {(r["run"], int(r["iteration"])): r for r in new_rows}
+    if path.exists():
+        with open(path, newline="") as handle:
+            for old in csv.DictReader(handle):
+                rows.setdefault((old["run"], int(old["iteration"])), old)
+    return [rows[key] for key in sorted(rows)]
+
+
+def write_rows(path: Path, rows: list[dict]) -> None:
+    with open(path, "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
 
 
 def goal_regions(run_dir: Path) -> list[dict[str, float]]:
@@ -66,11 +111,9 @@ def main() -> None:
     labyrinth = [r for r in run_dirs if json.loads((r / "config.json").read_text())["scene_definition"]["name"]
                  == "FetchPushLabyrinth"]
     if labyrinth:
-        rows = [row for run_dir in labyrinth for row in goal_regions(run_dir)]
-        with open(args.out / "goal_regions.csv", "w", newline="") as handle:
-            writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
-            writer.writeheader()
-            writer.writerows(rows)
+        write_rows(args.out / "goal_regions.csv", [row for r in labyrinth for row in goal_regions(r)])
+        paths = merge_rows(args.out / "block_paths.csv", [row for r in labyrinth for row in block_paths(r)])
+        write_rows(args.out / "block_paths.csv", paths)
     print(json.dumps({"runs": [str(r) for r in run_dirs], "out": str(args.out)}))
 
 
