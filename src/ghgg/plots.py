@@ -426,6 +426,9 @@ def goals_figure(run_dir: str | os.PathLike, *, every: int = 1, view: str = "top
     norm = Normalize(vmin=1, vmax=top)
     ax.scatter(points[:, h], points[:, v], c=when, cmap="viridis", norm=norm, s=5, alpha=0.85, linewidths=0,
                zorder=9, rasterized=True)
+    for obstacle in scene.obstacles:  # outlined above the goals, so that walls buried in goals stay visible
+        ax.add_patch(_rect(obstacle, view, fill=False, edgecolor=COLORS["obstacle_edge"], linewidth=1.0,
+                           zorder=10))
     colorbar = figure.colorbar(ScalarMappable(norm=norm, cmap="viridis"), ax=ax, fraction=0.05, pad=0.03)
     colorbar.set_label("iteration", fontsize=8)
     colorbar.ax.tick_params(labelsize=7)
