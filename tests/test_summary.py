@@ -102,6 +102,12 @@ def test_summarize_finds_the_constructed_first_iterations(runs):
     assert ghgg["final_median_smoothed"] == 1.0
     assert ghgg["stop_iteration"] == [6, 9, 0]
     assert ghgg["iterations_planned"] == [400, 400, 400]
+    # each seed alone, over all its iterations: seed 0 steps to 1 at 5 (smoothed 0.6 at 5, 0.8 at 6, 1 at 7)
+    # and seed 2 never leaves 0.1
+    per_seed = {entry["seed"]: entry for entry in ghgg["per_seed"]}
+    assert per_seed[0]["first_iteration"] == {"0.5": 5, "0.8": 6, "0.9": 7} and per_seed[0]["iterations"] == 20
+    assert per_seed[0]["final_median"] == pytest.approx(0.6)
+    assert per_seed[2]["first_iteration"] == {"0.5": None, "0.8": None, "0.9": None}
 
 
 def test_summarize_reports_never_and_raw_and_smoothed_final(runs):

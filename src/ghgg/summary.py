@@ -319,6 +319,7 @@ def summarize(run_dirs: Iterable[str | Path], *, smooth: int = SMOOTH_WINDOW) ->
              "final_median", "final_median_smoothed",           # at iteration iterations_completed
              "max_median", "max_median_smoothed",
              "stop_iteration",                                  # per run: goals_stopped, 0 = never fired
+             "per_seed": [{"seed", "iterations", "first_iteration", "final_median", ...}],  # each run alone
              "paper": None | {"runs", "iterations", "first_iteration", "final_median", ...,
                               "first_iteration_unsmoothed", "median_at_iterations_completed"}}}}}
 
@@ -339,6 +340,8 @@ def summarize(run_dirs: Iterable[str | Path], *, smooth: int = SMOOTH_WINDOW) ->
             "iterations_planned": [r.planned_iterations for r in group.runs],
             **curve_stats(group.iterations, group.median_raw, smooth),
             "stop_iteration": [r.stop_iteration for r in group.runs],
+            "per_seed": [{"seed": r.seed, "iterations": len(r.iterations),
+                          **curve_stats(r.iterations, r.test_success, smooth)} for r in group.runs],
             "paper": _paper_stats(scene, method, smooth, group.completed),
         }
     return {"ghgg_version": __version__, "smoothing": _smoothing(smooth), "thresholds": list(THRESHOLDS),

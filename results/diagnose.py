@@ -1,0 +1,53 @@
+"""Per iteration of a FetchPushLabyrinth run, what its stored exploration episodes did: for looking into a dip.
+
+    python results/diagnose.py runs/labyrinth/FetchPushLabyrinth-ghgg-s1 --iterations 130 160
+
+Prints one JSON object per iteration (from the run's replay chunks, so only its last 200 iterations):
+test_success (progress.csv), block_moved (fraction of episodes whose block moved more than 1 cm, the pool's
+rule), gripper_z (mean gripper height over all steps, m; the walls' top is at 0.60) and, over all stored
+episodes, how much of the EBP energy the episodes with a raised block hold against their share of episodes
+(equal shares: the hops do not take over the prioritised sampling).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ghgg.replay import energy
+from ghgg.train import read_progress
+
+RAISED_Z = 0.45  # block centre 2.5 cm above its resting height (0.425 m), as results/collect.py
+MOVED = 0.01  # m, curriculum.min_object_motion
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("run_dir", type=Path)
+    parser.add_argument("--iterations", type=int, nargs=2, metavar=("FIRST", "LAST"))
+    args = parser.parse_args()
+    progress = read_progress(args.run_dir)
+    test_success = dict(zip(progress["iteration"].astype(int), progress["test_success"]))
+    energies, raised = [], []
+    for path in sorted((args.run_dir / "replay").glob("*.npz")):
+        with np.load(path) as chunk:
+            block, gripper = chunk["achieved_goal"], chunk["obs"][..., 0:3]
+        energies.append(energy(block))
+        raised.append(block[..., 2].max(axis=1) > RAISED_Z)
+        iteration = int(path.stem)
+        if args.iterations and not args.iterations[0] <= iteration <= args.iterations[1]:
+            continue
+        moved = np.linalg.norm(block[:, -1] - block[:, 0], axis=-1) > MOVED
+        print(json.dumps({"iteration": iteration, "test_success": float(test_success.get(iteration, np.nan)),
+                          "block_moved": round(float(moved.mean()), 3),
+                          "gripper_z": round(float(gripper[..., 2].mean()), 3)}))
+    energies, raised = np.concatenate(energies), np.concatenate(raised)
+    print(json.dumps({"episodes": len(energies), "raised_share_of_episodes": round(float(raised.mean()), 3),
+                      "raised_share_of_energy": round(float(energies[raised].sum() / energies.sum()), 3)}))
+
+
+if __name__ == "__main__":
+    main()
