@@ -18,13 +18,19 @@ import json
 from pathlib import Path
 
 import numpy as np
+from collect import (  # results/collect.py, beside this script
+    BLOCK_HALF,
+    RAISED_BY,
+    REGIONS,
+    TABLE_TOP,
+)
 
-from collect import REGIONS, TABLE_TOP  # results/collect.py, beside this script
+from ghgg.curriculum import CurriculumConfig
 from ghgg.replay import energy
 from ghgg.train import read_progress
 
-RAISED_Z = 0.45  # block centre 2.5 cm above its resting height (0.425 m), as results/collect.py
-MOVED = 0.01  # m, curriculum.min_object_motion
+RAISED_Z = TABLE_TOP + BLOCK_HALF + RAISED_BY
+MOVED = CurriculumConfig().min_object_motion
 
 
 def main() -> None:
@@ -52,6 +58,8 @@ def main() -> None:
     energies, raised = np.concatenate(energies), np.concatenate(raised)
     print(json.dumps({"episodes": len(energies), "raised_share_of_episodes": round(float(raised.mean()), 3),
                       "raised_share_of_energy": round(float(energies[raised].sum() / energies.sum()), 3)}))
+    if not failed_ends:
+        raise SystemExit(f"{args.run_dir}: no replay chunk in iterations {args.iterations}")
     ends = np.concatenate(failed_ends)
     x, y, on_table = ends[:, 0], ends[:, 1], ends[:, 2] >= TABLE_TOP
     where = {"off_table": ~on_table, **{name: on_table & REGIONS[name](x, y)
