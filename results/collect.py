@@ -39,6 +39,7 @@ REGIONS = {
 
 TABLE_TOP, WALL_TOP, BLOCK_HALF = 0.40, 0.60, 0.025
 RAISED_BY = 0.025  # a block centre this far above its resting height counts as raised (more than tilting)
+RAISED_Z = TABLE_TOP + BLOCK_HALF + RAISED_BY
 
 
 def block_paths(run_dir: Path) -> list[dict[str, float]]:
@@ -52,7 +53,7 @@ def block_paths(run_dir: Path) -> list[dict[str, float]]:
         by_corridor = REGIONS["corridor"](x, y).any(axis=1)
         rows.append({
             "run": run_dir.name, "iteration": int(path.stem),
-            "raised": float(np.mean(z.max(axis=1) > TABLE_TOP + BLOCK_HALF + RAISED_BY)),
+            "raised": float(np.mean(z.max(axis=1) > RAISED_Z)),
             "above_walls": float(np.mean(z.max(axis=1) > WALL_TOP + BLOCK_HALF)),
             "fell_off_table": float(np.mean(z.min(axis=1) < TABLE_TOP)),
             "goal_pocket_by_corridor": float(np.mean(started_in_pocket & in_goal_pocket & by_corridor)),

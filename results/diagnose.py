@@ -18,18 +18,12 @@ import json
 from pathlib import Path
 
 import numpy as np
-from collect import (  # results/collect.py, beside this script
-    BLOCK_HALF,
-    RAISED_BY,
-    REGIONS,
-    TABLE_TOP,
-)
+from collect import RAISED_Z, REGIONS, TABLE_TOP  # results/collect.py, beside this script
 
 from ghgg.curriculum import CurriculumConfig
 from ghgg.replay import energy
 from ghgg.train import read_progress
 
-RAISED_Z = TABLE_TOP + BLOCK_HALF + RAISED_BY
 MOVED = CurriculumConfig().min_object_motion
 
 
