@@ -18,7 +18,7 @@ import json
 from pathlib import Path
 
 import numpy as np
-from collect import RAISED_Z, REGIONS, TABLE_TOP  # results/collect.py, beside this script
+from collect import RAISED_Z, REGIONS, TABLE_TOP
 
 from ghgg.curriculum import CurriculumConfig
 from ghgg.replay import energy
