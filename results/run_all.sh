@@ -14,3 +14,5 @@ $GHGG sweep --scenes FetchPushLabyrinth --methods ghgg --seeds 0 --iterations 30
 $GHGG sweep --scenes FetchPushLabyrinth --methods hgg her --seeds 0 --iterations 300 --root runs/labyrinth
 $GHGG sweep --scenes FetchPushLabyrinth --methods ghgg --seeds 1 2 --iterations 300 --root runs/labyrinth
 $GHGG sweep --scenes FetchPushLabyrinth --methods hgg her --seeds 1 --iterations 300 --root runs/labyrinth
+# An experiment beside the grid: G-HGG with the authors' interleaved schedule (20 updates after each episode).
+$GHGG sweep --scenes FetchPushLabyrinth --methods ghgg --seeds 0 --iterations 300 --root runs/labyrinth_rollout1 rollout_batch=1
