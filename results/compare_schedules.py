@@ -20,7 +20,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from ghgg.summary import first_reaching, load_run, moving_average, paper_curve  # noqa: E402
+from ghgg.plots import METHOD_LABELS  # noqa: E402
+from ghgg.summary import THRESHOLDS, first_reaching, load_run, moving_average, paper_curve  # noqa: E402
 from ghgg.train import load_run_config  # noqa: E402
 
 # Blues for the default schedule, reds for the authors' one; a shade per run.
@@ -35,27 +36,27 @@ def main() -> None:
     args = parser.parse_args()
 
     figure, ax = plt.subplots(figsize=(8, 5), layout="constrained")
+    runs = [load_run(run_dir) for run_dir in args.runs]
     rows = []
-    for run_dir in args.runs:
-        run = load_run(run_dir)
+    for run_dir, run in zip(args.runs, runs):
         rollout_batch = load_run_config(run_dir)[0].rollout_batch
         smoothed = moving_average(run.test_success)
         by_iteration = dict(zip(run.iterations.tolist(), smoothed.tolist()))
         rows.append({"run": run_dir.name, "seed": run.seed, "rollout_batch": rollout_batch,
                      "iterations": int(run.iterations[-1]), "stop_iteration": run.stop_iteration or None,
                      "first_0.05": first_reaching(run.iterations, run.test_success, 0.05),
-                     **{f"first_{t:g}": first_reaching(run.iterations, smoothed, t) for t in (0.5, 0.8, 0.9)},
+                     **{f"first_{t:g}": first_reaching(run.iterations, smoothed, t) for t in THRESHOLDS},
                      **{f"at_{i}": round(by_iteration[i], 3) for i in CHECKPOINTS if i in by_iteration}})
         shades = SHADES.get(rollout_batch, ["#777777"])
         shade = shades[sum(r["rollout_batch"] == rollout_batch for r in rows[:-1]) % len(shades)]
         ax.plot(run.iterations, smoothed, color=shade, lw=2.0 if rollout_batch == 1 else 1.3,
                 label=f"seed {run.seed}, rollout_batch={rollout_batch}")
-    run = load_run(args.runs[0])
-    paper = paper_curve(run.scene, run.method)
+    scene, method = runs[0].scene, runs[0].method
+    paper = paper_curve(scene, method)
     if paper is not None:
         ax.plot(paper["iteration"], paper["median"], "k--", lw=1.5, label="paper, median of 5")
     ax.set(xlabel="iteration", ylabel="test success rate (5-iteration moving average)", ylim=(-0.02, 1.02),
-           xlim=(0, max(r["iterations"] for r in rows)), title=f"{run.scene} · G-HGG · rollout schedules")
+           xlim=(0, max(r["iterations"] for r in rows)), title=f"{scene} · {METHOD_LABELS.get(method, method)} · rollout schedules")
     ax.grid(alpha=0.3)
     ax.legend(loc="upper left", fontsize=9)
     args.out.parent.mkdir(parents=True, exist_ok=True)
