@@ -56,7 +56,8 @@ def main() -> None:
     if paper is not None:
         ax.plot(paper["iteration"], paper["median"], "k--", lw=1.5, label="paper, median of 5")
     ax.set(xlabel="iteration", ylabel="test success rate (5-iteration moving average)", ylim=(-0.02, 1.02),
-           xlim=(0, max(r["iterations"] for r in rows)), title=f"{scene} · {METHOD_LABELS.get(method, method)} · rollout schedules")
+           xlim=(0, max(r["iterations"] for r in rows)),
+           title=f"{scene} · {METHOD_LABELS.get(method, method)} · rollout schedules")
     ax.grid(alpha=0.3)
     ax.legend(loc="upper left", fontsize=9)
     args.out.parent.mkdir(parents=True, exist_ok=True)
