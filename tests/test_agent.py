@@ -10,6 +10,7 @@ import pytest
 from ghgg.agent import (
     AgentConfig,
     AgentState,
+    TargetClip,
     act,
     actor_apply,
     actor_loss,
@@ -140,26 +141,42 @@ def test_value_is_q_of_policy_clipped_to_minus_50_and_0(state):
 # --------------------------------------------------------------------------------------------------
 
 
-def test_critic_target_is_clipped_and_has_no_terminal_mask(state):
+def test_critic_target_clips_the_target_value_then_adds_the_reward_as_the_authors(state):
+    batch = make_batch(np.random.default_rng(3), 32)
+    reward = batch["reward"]
+    assert 0 < np.sum(reward == -1) < len(reward)
+    obs_n = normalize(state.obs_normalizer, batch["obs"], 5.0)
+    goal_n = normalize(state.goal_normalizer, batch["goal"], 5.0)
+    q = np.asarray(critic_apply(state.critic_params, obs_n, goal_n, batch["action"]))
+    # Target critic far above 0: clip(Q') = 0, so y = r; the -1 rewards are kept (clipping the sum would drop them).
+    loss, q_mean = critic_loss(state.critic_params, with_critic_bias(state, 100.0, target=True), batch)
+    np.testing.assert_allclose(loss, np.mean((q - reward) ** 2), rtol=1e-5)
+    np.testing.assert_allclose(q_mean, np.mean(q), rtol=1e-5)
+    # Target critic far below -50: y = r + 0.98 * (-50), below -50 where r = -1, no terminal mask.
+    loss, _ = critic_loss(state.critic_params, with_critic_bias(state, -1000.0, target=True), batch)
+    np.testing.assert_allclose(loss, np.mean((q - (reward - 49.0)) ** 2), rtol=1e-5)
+    # In range: y = r + gamma * Q_targ(o', g, pi_targ(o', g)).
+    next_n = normalize(state.obs_normalizer, batch["next_obs"], 5.0)
+    q_next = np.asarray(critic_apply(
+        state.target_critic_params, next_n, goal_n, actor_apply(state.target_actor_params, next_n, goal_n)))
+    loss, _ = critic_loss(state.critic_params, state, batch)
+    np.testing.assert_allclose(loss, np.mean((q - (reward + 0.98 * np.clip(q_next, -50.0, 0.0))) ** 2), rtol=1e-5)
+
+
+def test_critic_target_sum_option_clips_reward_plus_value(state):
+    option = init_agent(jax.random.key(0), O, G, A, AgentConfig(hidden_size=64, target_clip=TargetClip.SUM))
+    assert float(option.hparams.clip_sum) == 1.0 and float(state.hparams.clip_sum) == 0.0
+    summed = state._replace(hparams=state.hparams._replace(clip_sum=option.hparams.clip_sum))
     batch = make_batch(np.random.default_rng(3), 32)
     obs_n = normalize(state.obs_normalizer, batch["obs"], 5.0)
     goal_n = normalize(state.goal_normalizer, batch["goal"], 5.0)
     q = np.asarray(critic_apply(state.critic_params, obs_n, goal_n, batch["action"]))
-    # Target critic far above 0: y = clip(r + 0.98 * big) = 0 for every transition, rewards included.
-    loss, q_mean = critic_loss(state.critic_params, with_critic_bias(state, 100.0, target=True), batch)
+    # Far above 0: y = clip(r + 0.98 * big) = 0 for every transition, rewards included.
+    loss, _ = critic_loss(state.critic_params, with_critic_bias(summed, 100.0, target=True), batch)
     np.testing.assert_allclose(loss, np.mean(q**2), rtol=1e-5)
-    np.testing.assert_allclose(q_mean, np.mean(q), rtol=1e-5)
-    # Target critic far below -50: y = -50.
-    loss, _ = critic_loss(state.critic_params, with_critic_bias(state, -1000.0, target=True), batch)
+    # Far below -50: y = -50.
+    loss, _ = critic_loss(state.critic_params, with_critic_bias(summed, -1000.0, target=True), batch)
     np.testing.assert_allclose(loss, np.mean((q + 50.0) ** 2), rtol=1e-5)
-    # In range: y = r + gamma * Q_targ(o', g, pi_targ(o', g)).
-    next_n = normalize(state.obs_normalizer, batch["next_obs"], 5.0)
-    q_next = critic_apply(
-        state.target_critic_params, next_n, goal_n, actor_apply(state.target_actor_params, next_n, goal_n)
-    )
-    y = np.clip(batch["reward"] + 0.98 * np.asarray(q_next), -50.0, 0.0)
-    loss, _ = critic_loss(state.critic_params, state, batch)
-    np.testing.assert_allclose(loss, np.mean((q - y) ** 2), rtol=1e-5)
 
 
 def test_actor_loss_includes_action_l2_on_tanh_output(state):

@@ -41,7 +41,9 @@ def test_plot_scene_writes_a_png(tmp_path):
 def test_describe_graph_returns_stats_and_draws_the_path(tmp_path):
     result = describe_graph(SCENES["FetchPushLabyrinth"], tmp_path / "graph.png")
     assert result["graph_distance"] == pytest.approx(0.86, abs=0.03)
-    assert result["euclidean_distance"] == pytest.approx(np.hypot(0.38, 0.025), abs=1e-6)
+    scene = SCENES["FetchPushLabyrinth"]
+    expected = np.linalg.norm(np.subtract(scene.object_start.center, scene.goal.box.center))
+    assert result["euclidean_distance"] == pytest.approx(expected, abs=1e-6)
     assert result["n_free"] < result["n_lattice"] == 10_571 and result["path_vertices"] > 20
     assert (tmp_path / "graph.png").read_bytes()[:8] == PNG_SIGNATURE
 

@@ -105,7 +105,11 @@ def test_sample_for_normalizer_shapes_and_relabelling():
     buf.store(*make_episodes(4, T))
     out = buf.sample_for_normalizer(np.random.default_rng(2), 1000)
     assert set(out) == {"obs", "goal"}
-    assert out["obs"].shape == (1000, 2) and out["goal"].shape == (1000, 3)
+    # The authors' rows: the observations, then the next observations, each with its transition's goal.
+    assert out["obs"].shape == (2000, 2) and out["goal"].shape == (2000, 3)
+    batch = buf.sample(np.random.default_rng(2), 1, 1000)
+    np.testing.assert_array_equal(out["obs"], np.concatenate([batch["obs"][0], batch["next_obs"][0]]))
+    np.testing.assert_array_equal(out["goal"], np.concatenate([batch["goal"][0], batch["goal"][0]]))
     assert 0.7 < np.mean(out["goal"][:, 0] < 4.0) < 0.9
 
 

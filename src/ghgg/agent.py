@@ -22,6 +22,7 @@ Randomness: only :func:`init_agent` takes a key; an update is deterministic give
 
 from __future__ import annotations
 
+import enum
 from dataclasses import dataclass
 from functools import partial
 from typing import Any, NamedTuple
@@ -36,6 +37,7 @@ __all__ = [
     "AgentHParams",
     "AgentState",
     "Normalizer",
+    "TargetClip",
     "act",
     "actor_apply",
     "actor_loss",
@@ -55,6 +57,18 @@ __all__ = [
 # ----------------------------------------------------------------------------------------------------
 
 
+class TargetClip(enum.Enum):
+    """Where the critic target is clipped to the sparse reward's return range [-1/(1-gamma), 0].
+
+    NEXT_VALUE: y = r + gamma * clip(Q'(s', pi'(s'))), the authors' ``algorithm/ddpg.py`` (HGG and G-HGG).
+    SUM: y = clip(r + gamma * Q'(s', pi'(s'))); drops the -1 reward wherever Q' > 0, so near-goal targets are
+    optimistic (ghgg before 2026-12-16).
+    """
+
+    NEXT_VALUE = "next_value"
+    SUM = "sum"
+
+
 @dataclass(frozen=True)
 class AgentConfig:
     """DDPG hyperparameters (defaults: the HGG / G-HGG authors' code)."""
@@ -63,7 +77,8 @@ class AgentConfig:
     hidden_layers: int = 3  # number of hidden ReLU layers, actor and critic
     actor_lr: float = 1e-3  # Adam learning rate of the actor
     critic_lr: float = 1e-3  # Adam learning rate of the critic
-    gamma: float = 0.98  # discount per env step; critic targets are clipped to [-1/(1-gamma), 0]
+    gamma: float = 0.98  # discount per env step
+    target_clip: TargetClip = TargetClip.NEXT_VALUE  # where the critic target meets [-1/(1-gamma), 0]
     polyak: float = 0.95  # target <- polyak * target + (1 - polyak) * online
     action_l2: float = 1.0  # weight of mean(pi(o, g)^2) in the actor loss (pi in [-1, 1])
     batch_size: int = 256  # transitions per gradient update (used by the caller when sampling)
@@ -92,6 +107,8 @@ class AgentConfig:
             raise bad("gamma", "a float in the open interval (0, 1)", "pass e.g. gamma=0.98")
         if not 0.0 <= self.polyak <= 1.0:
             raise bad("polyak", "a float in [0, 1]", "pass e.g. polyak=0.95 (1.0 freezes the targets)")
+        if not isinstance(self.target_clip, TargetClip):
+            raise bad("target_clip", f"one of {[c.value for c in TargetClip]}", "pass target_clip=next_value")
         if not np.isfinite(self.action_l2) or self.action_l2 < 0:
             raise bad("action_l2", "a finite float >= 0", "pass e.g. action_l2=1.0 (0 disables it)")
 
@@ -115,6 +132,7 @@ class AgentHParams(NamedTuple):
     action_l2: jax.Array  # []
     norm_clip: jax.Array  # []
     norm_std_floor: jax.Array  # []
+    clip_sum: jax.Array  # [] 1.0 for TargetClip.SUM, 0.0 for TargetClip.NEXT_VALUE
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -247,6 +265,7 @@ def init_agent(key: jax.Array, obs_dim: int, goal_dim: int, action_dim: int, con
         action_l2=f32(config.action_l2),
         norm_clip=f32(config.norm_clip),
         norm_std_floor=f32(config.norm_std_floor),
+        clip_sum=f32(config.target_clip is TargetClip.SUM),
     )
     copy = partial(jax.tree_util.tree_map, jnp.array)  # distinct buffers for the targets
     return AgentState(
@@ -312,8 +331,9 @@ def critic_loss(
 ) -> tuple[jax.Array, jax.Array]:
     """Critic TD loss on one batch (obs [B, O], goal [B, G], action [B, A], reward [B], next_obs [B, O]).
 
-    y = clip(r + gamma * Q_targ(o', g, pi_targ(o', g)), -1/(1-gamma), 0), no terminal mask (Fetch episodes
-    only time out), stop-gradient; loss = mean((Q(o, g, a) - y)^2).
+    y = r + gamma * clip(Q_targ(o', g, pi_targ(o', g)), -1/(1-gamma), 0) (the authors'), or with
+    TargetClip.SUM y = clip(r + gamma * Q_targ(...), -1/(1-gamma), 0); no terminal mask (Fetch episodes only
+    time out), stop-gradient; loss = mean((Q(o, g, a) - y)^2).
 
     Returns (loss [], mean Q(o, g, a) on the batch actions []).
     """
@@ -322,8 +342,11 @@ def critic_loss(
     next_obs_n, _ = _norm_inputs(state, batch["next_obs"], batch["goal"])
     next_action = actor_apply(state.target_actor_params, next_obs_n, goal_n)
     q_next = critic_apply(state.target_critic_params, next_obs_n, goal_n, next_action)
-    y = jnp.asarray(batch["reward"], jnp.float32) + hp.gamma * q_next
-    y = jax.lax.stop_gradient(jnp.clip(y, -1.0 / (1.0 - hp.gamma), 0.0))
+    q_min = -1.0 / (1.0 - hp.gamma)
+    reward = jnp.asarray(batch["reward"], jnp.float32)
+    y_next_value = reward + hp.gamma * jnp.clip(q_next, q_min, 0.0)
+    y_sum = jnp.clip(reward + hp.gamma * q_next, q_min, 0.0)
+    y = jax.lax.stop_gradient(jnp.where(hp.clip_sum > 0.5, y_sum, y_next_value))
     q = critic_apply(critic_params, obs_n, goal_n, jnp.asarray(batch["action"], jnp.float32))
     return jnp.mean(jnp.square(q - y)), jnp.mean(q)
 

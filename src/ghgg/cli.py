@@ -4,21 +4,36 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
 from ghgg.scenes import SCENES, SceneError
+
+DEFAULT_THREADS = len(os.sched_getaffinity(0))  # the cores this process may use
+
+
+def limit_threads(threads: int) -> None:
+    """Run XLA on one thread when asked for one (MuJoCo's threads are the trainer's sim_threads).
+
+    Must run before JAX starts its CPU backend, i.e. before the first array operation.
+    """
+    if threads < 1:
+        raise ValueError(f"--threads: expected an integer >= 1, found {threads}")
+    if threads == 1:
+        os.environ["XLA_FLAGS"] = " ".join([os.environ.get("XLA_FLAGS", ""), "--xla_cpu_multi_thread_eigen=false"])
 
 
 def _train(args: argparse.Namespace) -> int:
     from ghgg.config import apply_overrides
     from ghgg.train import TrainConfig, Trainer
 
+    limit_threads(args.threads)
     if args.resume:
         if args.overrides or args.scene or args.method or args.seed is not None or args.rollout_batch:
             raise ValueError("--resume continues a run with the configuration in its config.json; only "
                              "--iterations may be given with it")
-        trainer = Trainer.resume(Path(args.resume), iterations=args.iterations)
+        trainer = Trainer.resume(Path(args.resume), iterations=args.iterations, sim_threads=args.threads)
     else:
         config = TrainConfig()
         fields = {"scene": args.scene, "method": args.method, "seed": args.seed, "iterations": args.iterations,
@@ -26,7 +41,7 @@ def _train(args: argparse.Namespace) -> int:
         overrides = [f"{k}={v}" for k, v in fields.items() if v is not None] + list(args.overrides)
         config = apply_overrides(config, overrides)
         run_dir = Path(args.run_dir or f"runs/{Path(config.scene).stem}-{config.method}-s{config.seed}")
-        trainer = Trainer.create(config, run_dir)
+        trainer = Trainer.create(config, run_dir, sim_threads=args.threads)
         print(f"run directory: {run_dir}", file=sys.stderr)
     if trainer.iteration >= trainer.config.iterations:
         print(f"{trainer.run_dir} already finished its {trainer.config.iterations} iterations; extend it with "
@@ -115,6 +130,9 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--run-dir", help="default runs/<scene>-<method>-s<seed>")
     train.add_argument("--resume", metavar="RUN_DIR", help="continue a killed or finished run")
     train.add_argument("--no-progress", action="store_true", help="no progress bar")
+    train.add_argument("--threads", type=int, default=DEFAULT_THREADS,
+                       help=f"CPU threads for simulation and learning (default {DEFAULT_THREADS}); results do not "
+                            "depend on it")
     train.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
     train.set_defaults(func=_train)
 

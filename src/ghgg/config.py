@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import enum
 import types
 import typing
 from typing import Any
@@ -15,6 +16,8 @@ def config_to_dict(config: Any) -> dict[str, Any]:
             return {f.name: plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
         if isinstance(value, tuple):
             return [plain(v) for v in value]
+        if isinstance(value, enum.Enum):
+            return value.value
         return value
 
     return plain(config)
@@ -41,6 +44,13 @@ def _convert(value: Any, annotation: Any, where: str) -> Any:
             value = [v for v in value.replace("x", ",").split(",") if v]
         item_type = typing.get_args(annotation)[0]
         return tuple(_convert(v, item_type, where) for v in value)
+    if isinstance(annotation, type) and issubclass(annotation, enum.Enum):
+        if isinstance(value, annotation):
+            return value
+        try:
+            return annotation(value)
+        except ValueError:
+            raise ValueError(f"{where}: expected one of {[m.value for m in annotation]}, found {value!r}") from None
     if dataclasses.is_dataclass(annotation):
         if not isinstance(value, dict):
             raise ValueError(f"{where}: expected a table of fields, found {value!r}")

@@ -317,9 +317,11 @@ class EpisodeReplay:
         }
 
     def sample_for_normalizer(self, rng: np.random.Generator, n: int) -> dict[str, np.ndarray]:
-        """n relabelled transitions for the normaliser update: {"obs": [n, O], "goal": [n, G]}."""
+        """The normaliser's rows from n relabelled transitions, as the authors' learner feeds it (both the
+        observations and the next observations, each with its goal): {"obs": [2n, O], "goal": [2n, G]}."""
         batch = self.sample(rng, 1, n)
-        return {"obs": batch["obs"][0], "goal": batch["goal"][0]}
+        return {"obs": np.concatenate([batch["obs"][0], batch["next_obs"][0]]),
+                "goal": np.concatenate([batch["goal"][0], batch["goal"][0]])}
 
     # ------------------------------------------------------------------------------------------------
     # Checkpointing (arrays only, no pickle: np.savez(path, **replay.state_dict()))

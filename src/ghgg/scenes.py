@@ -278,16 +278,35 @@ MAIN_TABLE = Box((1.30, 0.75, 0.20), (0.25, 0.35, 0.20))
 PAPER_FIELD = Box((1.30, 0.75, 0.60), (0.25, 0.35, 0.20))
 
 
-def _paper_scene(name: str, start_xy: tuple[float, float], **fields: Any) -> Scene:
-    """The four paper scenes share the table, the start noise U(-0.06, 0.06) and a gripper above the start."""
+# Where the authors' gripper is at reset, and so the centre of their object-start distribution. Their `_env_setup`
+# (mbrucker07/gym@0e011cf) sends the mocap to the site `init_center` at table-top height and lets the arm settle;
+# the fingertips end on the table, the grip site 1.6 cm above it, and the object start is that xy ± 0.06 with no
+# minimum gripper distance. Measured by running their XML files under mujoco 2.2 (the closest to their 2.0); we
+# place the gripper there directly, since under mujoco 4 their Labyrinth setup no longer reaches the start pocket.
+# (grip site x, y, z; object start centre x, y)
+AUTHORS_START = {
+    "FetchPushLabyrinth": ((1.2023, 0.9373, 0.4162), (1.2029, 0.9367)),
+    "FetchPickObstacle": ((1.3009, 0.9480, 0.4163), (1.3010, 0.9475)),
+    "FetchPickNoObstacle": ((1.3009, 0.9480, 0.4163), (1.3010, 0.9475)),
+    "FetchPickAndThrow": ((1.3012, 0.7499, 0.4163), (1.3014, 0.7499)),
+}
+
+
+def _paper_scene(name: str, **fields: Any) -> Scene:
+    """The four paper scenes share the table and the start noise U(-0.06, 0.06) around the authors' gripper.
+
+    The cube often starts overlapping the resting fingers (43 % of resets by more than 2 mm; the authors' files
+    give 36-57 %); MuJoCo's soft contact pushes it out during the first steps, as in the authors' simulator
+    (measured in results/start_states/: it slides at most 10 cm, never rises 1 cm, never leaves the table).
+    """
+    gripper_start, start_xy = AUTHORS_START[name]
     defaults = dict(
         tables=(MAIN_TABLE,),
         obstacles=(),
         field=PAPER_FIELD,
         object_start=Box((start_xy[0], start_xy[1], OBJECT_REST_Z), (0.06, 0.06, 0.0)),
         gripper=GripperMode.FREE,
-        # The authors drive the gripper above the start centre; 5 cm over the cube's top face.
-        gripper_start=(start_xy[0], start_xy[1], OBJECT_REST_Z + 0.075),
+        gripper_start=gripper_start,
         distance_threshold=0.05,
         max_episode_steps=100,
     )
@@ -296,7 +315,7 @@ def _paper_scene(name: str, start_xy: tuple[float, float], **fields: Any) -> Sce
 
 
 FETCH_PUSH_LABYRINTH = _paper_scene(
-    "FetchPushLabyrinth", (1.20, 0.94),
+    "FetchPushLabyrinth",
     gripper=GripperMode.BLOCKED,
     obstacles=(Box((1.20, 0.75, 0.50), (0.11, 0.02, 0.10)),
                Box((1.07, 0.75, 0.50), (0.02, 0.35, 0.10)),
@@ -306,13 +325,13 @@ FETCH_PUSH_LABYRINTH = _paper_scene(
 )
 
 FETCH_PICK_OBSTACLE = _paper_scene(
-    "FetchPickObstacle", (1.30, 0.95),
+    "FetchPickObstacle",
     obstacles=(Box((1.30, 0.75, 0.475), (0.25, 0.04, 0.075)),),
     goal=GoalDistribution(box=Box((1.30, 0.55, 0.40), (0.20, 0.10, 0.0))),
 )
 
 FETCH_PICK_NO_OBSTACLE = _paper_scene(
-    "FetchPickNoObstacle", (1.30, 0.95),
+    "FetchPickNoObstacle",
     goal=GoalDistribution(box=Box((1.30, 0.55, 0.70), (0.20, 0.10, 0.0))),
 )
 
@@ -320,7 +339,7 @@ _BIN_WALLS = tuple(Box((x, 0.75, 0.45), (0.01, 0.35, 0.05)) for x in (1.56, 1.72
     Box((1.725, y, 0.45), (0.175, 0.01, 0.05)) for y in (0.41, 0.58, 0.75, 0.92, 1.09))
 
 FETCH_PICK_AND_THROW = _paper_scene(
-    "FetchPickAndThrow", (1.30, 0.75),
+    "FetchPickAndThrow",
     tables=(MAIN_TABLE, Box((1.725, 0.75, 0.20), (0.175, 0.35, 0.20))),
     obstacles=_BIN_WALLS,
     field=Box((1.475, 0.75, 0.60), (0.425, 0.35, 0.20)),

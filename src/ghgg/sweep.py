@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 import time
@@ -19,7 +20,7 @@ def completed_iterations(run_dir: Path) -> int:
 
 
 def sweep_commands(scenes: list[str], methods: list[str], seeds: list[int], iterations: int, root: Path,
-                   overrides: list[str]) -> list[tuple[Path, list[str] | None]]:
+                   overrides: list[str], threads: int = 2) -> list[tuple[Path, list[str] | None]]:
     """(run directory, command) for each cell of the grid; command None when the run is finished."""
     cells = []
     for scene_name in scenes:
@@ -27,7 +28,8 @@ def sweep_commands(scenes: list[str], methods: list[str], seeds: list[int], iter
         for method in methods:
             for seed in seeds:
                 run_dir = root / f"{scene.name}-{method}-s{seed}"
-                base = [sys.executable, "-m", "ghgg.cli", "train", "--no-progress", "--iterations", str(iterations)]
+                base = [sys.executable, "-m", "ghgg.cli", "train", "--no-progress", "--iterations", str(iterations),
+                        "--threads", str(threads)]
                 if (run_dir / "config.json").exists():
                     done = completed_iterations(run_dir) >= iterations
                     cells.append((run_dir, None if done else base + ["--resume", str(run_dir)]))
@@ -39,31 +41,43 @@ def sweep_commands(scenes: list[str], methods: list[str], seeds: list[int], iter
 
 def run_sweep(*, scenes: list[str], methods: list[str], seeds: list[int], iterations: int, root: Path, jobs: int,
               overrides: list[str]) -> int:
-    """Run the grid with at most `jobs` processes at once; logs go to RUN_DIR.log. Returns the failure count."""
+    """Run the grid with at most `jobs` processes at once; logs go to RUN_DIR.log. Returns 1 if a run failed.
+
+    With several jobs, each gets its own share of the CPU cores (pinned to them, its XLA and MuJoCo thread
+    counts set to match), so that the runs do not compete for one another's cores.
+    """
     if jobs < 1:
         raise ValueError(f"--jobs: expected >= 1, found {jobs}")
+    cores = sorted(os.sched_getaffinity(0))
+    share = max(1, len(cores) // jobs)
+    slots = [set(cores[k * share:(k + 1) * share]) if len(cores) >= jobs else set(cores) for k in range(jobs)]
     root.mkdir(parents=True, exist_ok=True)
     pending = []
-    for run_dir, command in sweep_commands(scenes, methods, seeds, iterations, root, overrides):
+    for run_dir, command in sweep_commands(scenes, methods, seeds, iterations, root, overrides,
+                                           threads=share):
         if command is None:
             print(f"done     {run_dir}")
         else:
             pending.append((run_dir, command))
-    running: list[tuple[Path, subprocess.Popen, object]] = []
+    running: list[tuple[Path, subprocess.Popen, object, set[int]]] = []
     failures = 0
     while pending or running:
         while pending and len(running) < jobs:
             run_dir, command = pending.pop(0)
+            slot = next(s for s in slots if all(s is not r[3] for r in running))
             log = open(run_dir.with_suffix(".log"), "a")
-            print(f"start    {run_dir} ({'resume' if '--resume' in command else 'new'})")
-            running.append((run_dir, subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT), log))
+            print(f"start    {run_dir} ({'resume' if '--resume' in command else 'new'})", flush=True)
+            pin = (lambda: os.sched_setaffinity(0, slot)) if jobs > 1 else None
+            process = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, preexec_fn=pin)
+            running.append((run_dir, process, log, slot))
         time.sleep(1.0)
         for item in list(running):
-            run_dir, process, log = item
+            run_dir, process, log, _ = item
             if process.poll() is not None:
                 log.close()
                 running.remove(item)
                 status = "finished" if process.returncode == 0 else f"failed ({process.returncode})"
                 failures += process.returncode != 0
-                print(f"{status:8s} {run_dir} ({completed_iterations(run_dir)} iterations; log {run_dir}.log)")
+                print(f"{status:8s} {run_dir} ({completed_iterations(run_dir)} iterations; log {run_dir}.log)",
+                      flush=True)
     return 1 if failures else 0

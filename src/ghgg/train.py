@@ -46,7 +46,7 @@ from ghgg.curriculum import CurriculumConfig, GoalCurriculum, Method
 from ghgg.replay import EpisodeReplay, ReplayConfig
 from ghgg.scenes import Scene, load_scene, scene_from_dict, scene_to_dict
 
-CHECKPOINT_FORMAT = 1
+CHECKPOINT_FORMAT = 2  # 2: AgentHParams.clip_sum
 
 
 @dataclass(frozen=True)
@@ -159,15 +159,16 @@ def rollout(env, state, object_starts: np.ndarray, goals: np.ndarray, rng: np.ra
 class Trainer:
     """A run in its directory: `Trainer.create(config, run_dir)` or `Trainer.resume(run_dir)`, then `run()`."""
 
-    def __init__(self, config: TrainConfig, scene: Scene, run_dir: Path) -> None:
+    def __init__(self, config: TrainConfig, scene: Scene, run_dir: Path, *, sim_threads: int = 2) -> None:
+        """sim_threads: MuJoCo threads of the rollouts; results do not depend on it (bit for bit)."""
         from ghgg.sim import FetchBatch  # the simulator is heavy to import; the CLI imports train for --help
 
         self.config = config
         self.scene = scene
         self.run_dir = Path(run_dir)
         self.method = config.method_enum
-        self.env = FetchBatch(scene, config.rollout_batch)
-        self.eval_env = FetchBatch(scene, config.eval_episodes)
+        self.env = FetchBatch(scene, config.rollout_batch, nthread=sim_threads)
+        self.eval_env = FetchBatch(scene, config.eval_episodes, nthread=sim_threads)
         train_seed, eval_seed, agent_seed = np.random.SeedSequence(config.seed).spawn(3)
         self.rng = np.random.default_rng(train_seed)
         self.eval_rng = np.random.default_rng(eval_seed)
@@ -195,7 +196,8 @@ class Trainer:
     # ------------------------------------------------------------------------------------------------ creation
 
     @classmethod
-    def create(cls, config: TrainConfig, run_dir: Path, scene: Scene | None = None) -> Trainer:
+    def create(cls, config: TrainConfig, run_dir: Path, scene: Scene | None = None, *, sim_threads: int = 2
+               ) -> Trainer:
         """A new run; refuses a run directory that already exists.
 
         `scene` trains on a Scene object instead of `config.scene` (whose value is then the scene's name);
@@ -209,7 +211,7 @@ class Trainer:
             scene = load_scene(config.scene)
         else:
             config = dataclasses.replace(config, scene=scene.name)
-        trainer = cls(config, scene, run_dir)
+        trainer = cls(config, scene, run_dir, sim_threads=sim_threads)
         for sub in ("goals", "replay"):
             (run_dir / sub).mkdir(parents=True)
         trainer._acquire_lock()
@@ -221,13 +223,13 @@ class Trainer:
         return trainer
 
     @classmethod
-    def resume(cls, run_dir: Path, iterations: int | None = None) -> Trainer:
+    def resume(cls, run_dir: Path, iterations: int | None = None, *, sim_threads: int = 2) -> Trainer:
         """Continue a run from its last checkpoint (optionally raising its iteration count)."""
         run_dir = Path(run_dir)
         config, scene = load_run_config(run_dir)
         if iterations is not None:
             config = dataclasses.replace(config, iterations=iterations)
-        trainer = cls(config, scene, run_dir)
+        trainer = cls(config, scene, run_dir, sim_threads=sim_threads)
         trainer._acquire_lock()
         if (run_dir / "checkpoint" / "manifest.json").exists() or (run_dir / "checkpoint.old").exists():
             trainer._load_checkpoint()

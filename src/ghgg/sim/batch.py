@@ -439,6 +439,26 @@ class FetchBatch:
         self._batch.forward(np.sort(ids), stage=_STAGE_VEL)  # mujoco.batch wants sorted ids
         return self.observe()
 
+    def object_robot_penetration(self) -> np.ndarray:
+        """(N,) deepest overlap (m) of the cube with any robot geom (fingers, palm) in each env, 0 where none.
+
+        The paper scenes start the fingertips on the table at the object-start centre, as the authors do, so the
+        cube often starts inside the fingers; MuJoCo's soft contact pushes it out during the first steps.
+        """
+        m = self.model
+        cube = id_of(m, mujoco.mjtObj.mjOBJ_GEOM, "object0")
+        robot = np.array([(mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, int(b)) or "").startswith("robot0:")
+                          for b in m.geom_bodyid])
+        depth = np.zeros(self.num_envs)
+        for i in range(self.num_envs):
+            data = self.get_data(i)
+            mujoco.mj_forward(m, data)
+            for contact in data.contact[:data.ncon]:
+                pair = (int(contact.geom1), int(contact.geom2))
+                if cube in pair and robot[pair[1] if pair[0] == cube else pair[0]]:
+                    depth[i] = max(depth[i], -float(contact.dist))
+        return depth
+
     def get_data(self, env_id: int) -> mujoco.MjData:
         """A new MjData holding env env_id's whole current data (for rendering or inspection)."""
         self._check_ids([env_id])

@@ -1,0 +1,49 @@
+"""Two training runs one after the other (each with all cores) against side by side (each pinned to its share
+of the cores, XLA and MuJoCo thread counts set to match), both through `ghgg sweep`. Prints one JSON object.
+
+The pair is two FetchPushLabyrinth G-HGG seeds at the paper's settings, shortened to `--iterations`, with the
+warm-up cut to one iteration so that all but the first iteration run their 1,000 updates.
+`pair_speedup` = sequential_s / side_by_side_s: above 1, a queue of runs finishes sooner with `--jobs 2`.
+
+    python benchmarks/parallel_runs.py [--iterations 6]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+
+def sweep_seconds(root: Path, jobs: int, iterations: int) -> float:
+    command = [sys.executable, "-m", "ghgg.cli", "sweep", "--scenes", "FetchPushLabyrinth", "--methods", "ghgg",
+               "--seeds", "0", "1", "--iterations", str(iterations), "--root", str(root), "--jobs", str(jobs),
+               "warmup_steps=5000"]
+    start = time.perf_counter()
+    subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
+    return time.perf_counter() - start
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--iterations", type=int, default=6)
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as tmp:
+        sequential = sweep_seconds(Path(tmp) / "sequential", 1, args.iterations)
+        side_by_side = sweep_seconds(Path(tmp) / "side_by_side", 2, args.iterations)
+        same = all((Path(tmp) / "sequential" / run / "progress.csv").read_text().split("\n")[1].split(",")[3]
+                   == (Path(tmp) / "side_by_side" / run / "progress.csv").read_text().split("\n")[1].split(",")[3]
+                   for run in ("FetchPushLabyrinth-ghgg-s0", "FetchPushLabyrinth-ghgg-s1"))
+    print(json.dumps({"benchmark": "parallel_runs", "cores": len(os.sched_getaffinity(0)), "runs": 2,
+                      "iterations_per_run": args.iterations, "sequential_s": round(sequential, 1),
+                      "side_by_side_s": round(side_by_side, 1), "pair_speedup": round(sequential / side_by_side, 3),
+                      "first_test_success_equal": same}))
+
+
+if __name__ == "__main__":
+    main()
