@@ -1,4 +1,15 @@
-"""`ghgg sweep`: a grid of scenes × methods × seeds as local `ghgg train` processes."""
+"""`ghgg sweep`: grids of scenes × methods × seeds as local `ghgg train` processes.
+
+A plan file (TOML) lists several grids that share one queue, run in the order given::
+
+    [[grid]]
+    scenes = ["FetchPushLabyrinth"]
+    methods = ["ghgg"]
+    seeds = [0, 1, 2]
+    iterations = 300
+    root = "runs/labyrinth"
+    overrides = []            # optional KEY=VALUE strings
+"""
 
 from __future__ import annotations
 
@@ -6,6 +17,7 @@ import os
 import subprocess
 import sys
 import time
+import tomllib
 from pathlib import Path
 
 from ghgg.scenes import load_scene
@@ -39,8 +51,44 @@ def sweep_commands(scenes: list[str], methods: list[str], seeds: list[int], iter
     return cells
 
 
+PLAN_KEYS = {"scenes", "methods", "seeds", "iterations", "root", "overrides"}
+
+
+def read_plan(path: Path) -> list[dict]:
+    """The grids of a plan file, each {scenes, methods, seeds, iterations, root: Path, overrides}."""
+    try:
+        raw = tomllib.loads(Path(path).read_text())
+    except (OSError, tomllib.TOMLDecodeError) as error:
+        raise ValueError(f"plan {path}: {error}") from None
+    grids = raw.get("grid")
+    if not isinstance(grids, list) or not grids or set(raw) != {"grid"}:
+        raise ValueError(f"plan {path}: expected one or more [[grid]] tables and nothing else")
+    out = []
+    for i, grid in enumerate(grids):
+        where = f"plan {path}: grid[{i}]"
+        unknown, missing = set(grid) - PLAN_KEYS, PLAN_KEYS - {"overrides"} - set(grid)
+        if unknown or missing:
+            raise ValueError(f"{where}: unknown keys {sorted(unknown)}, missing keys {sorted(missing)}; "
+                             f"the keys are {sorted(PLAN_KEYS)}")
+        for key in ("scenes", "methods", "seeds"):
+            if not isinstance(grid[key], list) or not grid[key]:
+                raise ValueError(f"{where}.{key}: expected a non-empty list, found {grid[key]!r}")
+        if not all(isinstance(seed, int) for seed in grid["seeds"]):
+            raise ValueError(f"{where}.seeds: expected integers, found {grid['seeds']!r}")
+        if not isinstance(grid["iterations"], int) or grid["iterations"] < 1:
+            raise ValueError(f"{where}.iterations: expected an integer >= 1, found {grid['iterations']!r}")
+        out.append({**grid, "root": Path(grid["root"]), "overrides": list(grid.get("overrides", []))})
+    return out
+
+
 def run_sweep(*, scenes: list[str], methods: list[str], seeds: list[int], iterations: int, root: Path, jobs: int,
               overrides: list[str]) -> int:
+    """One grid; see `run_grids`."""
+    return run_grids([{"scenes": scenes, "methods": methods, "seeds": seeds, "iterations": iterations,
+                       "root": root, "overrides": overrides}], jobs=jobs)
+
+
+def run_grids(grids: list[dict], *, jobs: int) -> int:
     """Run the grid with at most `jobs` processes at once; logs go to RUN_DIR.log. Returns 1 if a run failed.
 
     With several jobs, each gets its own share of the CPU cores (pinned to them, its XLA and MuJoCo thread
@@ -51,13 +99,15 @@ def run_sweep(*, scenes: list[str], methods: list[str], seeds: list[int], iterat
     cores = sorted(os.sched_getaffinity(0))
     share = max(1, len(cores) // jobs)
     slots = [set(cores[k * share:(k + 1) * share]) if len(cores) >= jobs else set(cores) for k in range(jobs)]
-    root.mkdir(parents=True, exist_ok=True)
+    cells = [cell for grid in grids for cell in sweep_commands(
+        grid["scenes"], grid["methods"], grid["seeds"], grid["iterations"], grid["root"], grid["overrides"],
+        threads=share)]  # every grid checked before anything starts
     pending = []
-    for run_dir, command in sweep_commands(scenes, methods, seeds, iterations, root, overrides,
-                                           threads=share):
+    for run_dir, command in cells:
         if command is None:
             print(f"done     {run_dir}")
         else:
+            run_dir.parent.mkdir(parents=True, exist_ok=True)
             pending.append((run_dir, command))
     running: list[tuple[Path, subprocess.Popen, object, set[int]]] = []
     failures = 0
