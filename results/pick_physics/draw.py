@@ -1,0 +1,64 @@
+"""Pictures of the scripted pick-and-place (ghgg.scripted.PickAndPlace) on the three pick scenes, seed 0:
+the block's and the gripper's paths over the scene's top, front and side views, and scripted.json with every
+seed's outcome. The same controller is the CI test tests/test_pick_physics.py.
+
+    .venv/bin/python results/pick_physics/draw.py
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ghgg.plots import _save, draw_path, scene_figure
+from ghgg.scenes import SCENES
+from ghgg.scripted import PickAndPlace
+from ghgg.sim import FetchBatch
+
+HERE = Path(__file__).parent
+SEEDS = list(range(10))
+
+
+def run(name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(block path [T+1, N, 3], gripper path [T+1, N, 3], goals [N, 3], success [N]) of the 10 seeds."""
+    scene = SCENES[name]
+    batch = FetchBatch(scene, len(SEEDS))
+    obs = batch.reset(seed=SEEDS)
+    controller = PickAndPlace(scene, len(SEEDS))
+    block, grip = [obs["achieved_goal"]], [obs["observation"][:, :3]]
+    for _ in range(scene.max_episode_steps):
+        result = batch.step(controller(obs["observation"], obs["desired_goal"]))
+        obs = result.observation
+        block.append(obs["achieved_goal"])
+        grip.append(obs["observation"][:, :3])
+    return np.array(block), np.array(grip), obs["desired_goal"], result.success
+
+
+def main() -> None:
+    summary = {}
+    for name in ("FetchPickNoObstacle", "FetchPickObstacle", "FetchPickAndThrow"):
+        block, grip, goals, success = run(name)
+        distance = np.linalg.norm(block[-1] - goals, axis=1)
+        summary[name] = {"seeds": SEEDS, "success": success.astype(int).tolist(),
+                         "final_distance_m": distance.round(4).tolist(),
+                         "block_max_lift_m": (block[..., 2].max(axis=0) - block[0, :, 2]).round(3).tolist()}
+        figure, axes, handles = scene_figure(SCENES[name], title=f"{name}: scripted pick-and-place, seed 0 "
+                                                                 f"({'placed' if success[0] else 'missed'}; "
+                                                                 f"{success.sum()}/10 seeds placed)")
+        for view in ("top", "front", "side"):
+            handles_view = draw_path(axes[view], grip[:, 0], view=view, color="#555555", label="gripper",
+                                     linewidth=1.2, linestyle=(0, (3, 2)))
+            handles_view += draw_path(axes[view], block[:, 0], view=view, color="#1f77b4", label="block")
+            axes[view].scatter(*goals[0, [{"top": 0, "front": 0, "side": 1}[view],
+                                          {"top": 1, "front": 2, "side": 2}[view]]],
+                               marker="x", color="black", s=40, zorder=9)
+        axes["legend"].legend(handles=handles + handles_view, loc="upper left", fontsize=7.5, frameon=False)
+        out = _save(figure, HERE / f"{name}.png")
+        print(out, f"{success.sum()}/10")
+    (HERE / "scripted.json").write_text(json.dumps(summary, indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,95 @@
+"""Scripted controllers for the Fetch scenes: physics checks and demonstrations, not learners.
+
+`PickAndPlace` moves the open gripper over the block, descends, closes, lifts to a carrying height, carries the
+block over the obstacles to the goal (or as far towards it as the arm reaches), lowers it and, for a goal on a
+surface, lets go: on FetchPickAndThrow the far row of bins lies beyond the arm's reach, and the block is dropped
+into them from the reach limit. Each env follows its own phase (batched, no Python per
+env); actions are proportional to the position error and saturate at 5 cm of error (a full action).
+"""
+
+from __future__ import annotations
+
+import enum
+
+import numpy as np
+
+from ghgg.scenes import Scene
+
+GAIN = 20.0  # action per metre of error: a full action (5 cm per step) at 5 cm of error
+OPEN, CLOSED = 1.0, -1.0  # finger commands
+
+
+class Phase(enum.IntEnum):
+    RAISE = 0  # up from the start, fingers closed (they may start touching the block)
+    ABOVE = 1  # over the block, fingers open
+    DESCEND = 2  # grip site down to the block's centre
+    CLOSE = 3  # fingers close for CLOSE_STEPS
+    LIFT = 4  # straight up to the carrying height
+    CARRY = 5  # over to the goal at the carrying height
+    LOWER = 6  # down to the goal, still holding
+    RELEASE = 7  # fingers open over a goal that lies on a surface (a goal in the air is held)
+
+
+CLOSE_STEPS = 6
+
+
+class PickAndPlace:
+    """Pick the block and place it at the goal, over every obstacle.
+
+    Args:
+      scene: the scene (its obstacles set the carrying height: 5 cm of clearance above the highest one).
+      num_envs: N.
+    """
+
+    def __init__(self, scene: Scene, num_envs: int):
+        tops = [box.high[2] for box in scene.obstacles] + [box.high[2] for box in scene.tables]
+        self.carry_z = max(tops) + scene.object_half_size + 0.05
+        self.rest_z = max(box.high[2] for box in scene.tables) + scene.object_half_size
+        self.phase = np.full(num_envs, Phase.RAISE, dtype=np.int64)
+        self.timer = np.zeros(num_envs, dtype=np.int64)
+        self.previous_grip = np.full((num_envs, 3), np.nan)
+
+    def __call__(self, obs: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        """obs [N, 25], goal [N, 3] -> actions [N, 4]; advances each env's phase."""
+        grip, block = obs[:, 0:3], obs[:, 3:6]
+        phase = self.phase
+        target = grip.copy()
+        fingers = np.full(len(grip), OPEN)
+
+        raise_ = phase == Phase.RAISE
+        target[raise_, 2] = block[raise_, 2] + 0.08
+        above = phase == Phase.ABOVE
+        target[above, :2], target[above, 2] = block[above, :2], block[above, 2] + 0.08
+        descend = phase == Phase.DESCEND
+        target[descend] = block[descend]
+        close = phase == Phase.CLOSE
+        target[close] = block[close]
+        # Closed while rising: the fingers start at the block, and opening them there flicks it away.
+        fingers[(phase >= Phase.CLOSE) | raise_] = CLOSED
+        lift = phase == Phase.LIFT
+        target[lift, 2] = self.carry_z
+        carry = phase == Phase.CARRY
+        target[carry, :2], target[carry, 2] = goal[carry, :2], self.carry_z
+        lower = phase >= Phase.LOWER
+        target[lower] = goal[lower]
+        target[lower, 2] = np.maximum(goal[lower, 2], self.rest_z)
+        release = phase == Phase.RELEASE
+        fingers[release] = OPEN
+
+        error = target - grip
+        near_xy = np.linalg.norm(error[:, :2], axis=1) < 0.01
+        near_z = np.abs(error[:, 2]) < 0.01
+        # The arm's reach ends before the far bins of FetchPickAndThrow: stopped there counts as arrived.
+        stalled = np.linalg.norm(grip - self.previous_grip, axis=1) < 0.002
+        self.previous_grip = grip.copy()
+        self.timer[close] += 1
+        on_surface = goal[:, 2] <= self.rest_z
+        advance = ((raise_ & near_z) | (above & near_xy) | (descend & near_xy & near_z)
+                   | (close & (self.timer >= CLOSE_STEPS)) | (lift & near_z) | (carry & (near_xy | stalled))
+                   | ((phase == Phase.LOWER) & ((near_xy & near_z) | stalled) & on_surface))
+        self.phase = np.where(advance, np.minimum(phase + 1, Phase.RELEASE), phase)
+
+        action = np.empty((len(grip), 4))
+        action[:, :3] = np.clip(error * GAIN, -1.0, 1.0)
+        action[:, 3] = fingers
+        return action
