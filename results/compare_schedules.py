@@ -1,6 +1,6 @@
 """Compare G-HGG runs that differ only in their rollout schedule (`rollout_batch`) on one picture and in JSON.
 
-    python results/compare_schedules.py results/labyrinth/runs/FetchPushLabyrinth-ghgg-s* \
+    python results/compare_schedules.py results/labyrinth/gripper_above_start/runs/FetchPushLabyrinth-ghgg-s* \
         results/labyrinth_schedule/runs/FetchPushLabyrinth-ghgg-s0 --out results/labyrinth_schedule/schedules.png
 
 Each run is drawn on its own (5-iteration centred moving average of its test success), coloured by its
