@@ -71,6 +71,13 @@ def _sweep(args: argparse.Namespace) -> int:
                      root=Path(args.root), jobs=args.jobs, overrides=args.overrides)
 
 
+def _report(args: argparse.Namespace) -> int:
+    from ghgg.report import write_report
+
+    print(write_report(args.summaries, args.out, readme=args.readme))
+    return 0
+
+
 def _graph(args: argparse.Namespace) -> int:
     from ghgg.graph import describe_graph
     from ghgg.scenes import load_scene
@@ -165,6 +172,12 @@ def build_parser() -> argparse.ArgumentParser:
     plot.add_argument("--out", help="output file (goals, curves) or directory (scene)")
     plot.add_argument("--no-paper", action="store_true", help="curves: leave out the paper's curve")
     plot.set_defaults(func=_plot)
+
+    report = commands.add_parser("report", help="the results page: every summary against the paper, judged")
+    report.add_argument("summaries", nargs="+", metavar="SUMMARY_JSON", help="summary.json files of results folders")
+    report.add_argument("--out", default="results/README.md", help="the page (default results/README.md)")
+    report.add_argument("--readme", help="also put the table between the results markers of this file")
+    report.set_defaults(func=_report)
 
     graph = commands.add_parser("graph", help="obstacle graph statistics and picture")
     graph.add_argument("--scene", required=True)

@@ -1,0 +1,182 @@
+"""The results page: every measured (scene, method) against the paper, each number marked reproduced or not.
+
+Input: the `summary.json` files of the results folders (`ghgg.summary.write_summary`). For each scene and method
+the page gives the first iterations at which the smoothed median test success reaches 0.8 and 0.9, and the final
+smoothed median, beside the paper's, and judges each against the paper's 25-75 % band (its quartile curves,
+smoothed as the medians are):
+
+- **first iteration ≥ t**: reproduced when ours lies between the iteration where the paper's 75 % curve first
+  reaches t and the one where its 25 % curve does (no upper end when the 25 % curve never gets there; when even
+  the 75 % curve never does, reproduced means ours never does either);
+- **final**: our final smoothed median, at our last iteration F, within the paper's band at F, widened by
+  `FINAL_TOLERANCE` (one test evaluation is 100 episodes, so success moves in steps of 0.01).
+
+A judgement that more iterations could still change is "pending" (a run still going, or runs shorter than the
+paper's band needs).
+
+    ghgg report results/*/summary.json --out results/README.md [--readme README.md]
+
+With --readme, the part of that file between the `RESULTS_START` and `RESULTS_END` markers is replaced by the table.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ghgg.summary import METHODS, SCENE_ORDER, SMOOTH_WINDOW, first_reaching, moving_average, paper_curve
+
+FINAL_TOLERANCE = 0.02
+JUDGED_THRESHOLDS = (0.8, 0.9)
+RESULTS_START = "<!-- results table: made by `ghgg report`, do not edit by hand -->"
+RESULTS_END = "<!-- end of results table -->"
+MARKS = {"reproduced": "✓", "not reproduced": "✗", "pending": "…"}
+METHOD_NAMES = {"ghgg": "G-HGG", "hgg": "HGG", "her": "HER"}
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """One judged number: ours, the paper's, its band, and the judgement (a key of MARKS)."""
+
+    ours: str
+    paper: str
+    band: str
+    judgement: str
+
+    def cell(self) -> str:
+        return f"{self.ours} / {self.paper} ({self.band}) {MARKS[self.judgement]}"
+
+
+def _iteration(value: int | None) -> str:
+    return "never" if value is None else str(value)
+
+
+def judge_first(ours: int | None, completed: int, band_low: int | None, band_high: int | None,
+                paper: int | None) -> Verdict:
+    """Our first iteration at a threshold against the paper's band of first iterations [band_low, band_high].
+
+    band_low: where the paper's 75 % curve first reaches the threshold; band_high: where its 25 % curve does
+    (None: never, within the paper's iterations).
+    """
+    band = "band: never" if band_low is None else f"band {band_low}–{_iteration(band_high)}"
+    if band_low is None:
+        judgement = "not reproduced" if ours is not None else "reproduced"
+    elif ours is not None:
+        judgement = "reproduced" if band_low <= ours and (band_high is None or ours <= band_high) else "not reproduced"
+    elif band_high is not None and completed >= band_high:
+        judgement = "not reproduced"
+    elif band_high is None and completed >= band_low:
+        judgement = "reproduced"  # not yet there, and a quarter of the paper's runs never get there
+    else:
+        judgement = "pending"
+    return Verdict(_iteration(ours), _iteration(paper), band, judgement)
+
+
+def judge_final(ours: float | None, at: int, finished: bool, paper_curve_: dict[str, np.ndarray]) -> Verdict:
+    """Our final smoothed median at iteration `at` against the paper's smoothed band there."""
+    iterations = paper_curve_["iteration"]
+    index = int(np.searchsorted(iterations, min(at, int(iterations[-1]))))
+    median, q25, q75 = (moving_average(paper_curve_[k], SMOOTH_WINDOW)[index] for k in ("median", "q25", "q75"))
+    inside = ours is not None and q25 - FINAL_TOLERANCE <= ours <= q75 + FINAL_TOLERANCE
+    judgement = "pending" if not finished else ("reproduced" if inside else "not reproduced")
+    return Verdict("–" if ours is None else f"{ours:.2f}", f"{median:.2f}", f"band {q25:.2f}–{q75:.2f}", judgement)
+
+
+def judge_setting(scene: str, method: str, stats: dict[str, Any]) -> dict[str, Any] | None:
+    """Verdicts of one (scene, method) summary entry, or None when the paper has no curve for it."""
+    curve = paper_curve(scene, method)
+    if curve is None:
+        return None
+    completed = int(stats["iterations_completed"])
+    planned = max(int(n) for n in stats["iterations_planned"])
+    smoothed = {k: moving_average(curve[k], SMOOTH_WINDOW) for k in ("median", "q25", "q75")}
+    first = {}
+    for t in JUDGED_THRESHOLDS:
+        band_low = first_reaching(curve["iteration"], smoothed["q75"], t)
+        band_high = first_reaching(curve["iteration"], smoothed["q25"], t)
+        paper = first_reaching(curve["iteration"], smoothed["median"], t)
+        first[t] = judge_first(stats["first_iteration"][f"{t:g}"], completed, band_low, band_high, paper)
+    final = judge_final(stats["final_median_smoothed"], completed, completed >= planned, curve)
+    return {"runs": stats["runs"], "seeds": stats["seeds"], "completed": completed, "planned": planned,
+            "first": first, "final": final}
+
+
+def load_summaries(paths: Sequence[str | Path]) -> dict[str, dict[str, tuple[Path, dict[str, Any]]]]:
+    """{scene: {method: (summary file, its entry)}} from summary.json files; a setting in two files is an error."""
+    settings: dict[str, dict[str, tuple[Path, dict[str, Any]]]] = {}
+    for path in map(Path, paths):
+        try:
+            summary = json.loads(path.read_text())
+            scenes = summary["scenes"]
+        except (OSError, ValueError, KeyError, TypeError) as error:
+            raise ValueError(f"{path}: not a ghgg summary.json ({error})") from None
+        for scene, methods in scenes.items():
+            for method, stats in methods.items():
+                if method in settings.get(scene, {}):
+                    raise ValueError(f"{scene} {method} is summarised twice: in {settings[scene][method][0]} "
+                                     f"and {path}; give each setting's summary once")
+                settings.setdefault(scene, {})[method] = (path, stats)
+    return settings
+
+
+def results_table(settings: dict[str, dict[str, tuple[Path, dict[str, Any]]]], *, link_root: Path) -> str:
+    """The markdown table of every judged setting, paper scenes first; links relative to link_root."""
+    lines = ["| scene | method | seeds | first ≥ 0.8: ours / paper (band) | first ≥ 0.9: ours / paper (band) "
+             "| final: ours / paper (band) |", "|---|---|---|---|---|---|"]
+    order = {name: i for i, name in enumerate(SCENE_ORDER)}
+    for scene in sorted(settings, key=lambda s: (order.get(s, len(order)), s)):
+        for method in sorted(settings[scene], key=lambda m: METHODS.index(m) if m in METHODS else len(METHODS)):
+            path, stats = settings[scene][method]
+            verdict = judge_setting(scene, method, stats)
+            if verdict is None:
+                continue
+            folder = Path(path).parent
+            try:
+                link = folder.resolve().relative_to(link_root.resolve())
+            except ValueError:
+                link = folder
+            progress = "" if verdict["completed"] >= verdict["planned"] else \
+                f", {verdict['completed']}/{verdict['planned']} it."
+            seeds = f"{verdict['runs']}{progress}"
+            final = verdict["final"]
+            lines.append(f"| [{scene}]({link.as_posix()}/) | {METHOD_NAMES.get(method, method)} | {seeds} | "
+                         f"{verdict['first'][0.8].cell()} | {verdict['first'][0.9].cell()} | "
+                         f"at it. {verdict['completed']}: {final.cell()} |")
+    return "\n".join(lines)
+
+
+PAGE_INTRO = """# Results against the paper
+
+Made by `ghgg report` from the summaries of the results folders; do not edit by hand. Each number is the
+smoothed median over seeds (centred moving average over 5 iterations, `ghgg.summary`) beside the paper's median
+of 5 runs, and is judged against the paper's 25–75 % band (its quartile curves, smoothed the same way):
+✓ reproduced, ✗ not, … pending (runs still going or not long enough to tell). A first iteration is reproduced when
+it lies between the iterations at which the paper's 75 % and 25 % curves first reach the threshold; a final value
+when it lies within the paper's band at the same iteration (± 0.02). Our runs are shorter than the paper's
+(300 iterations of FetchPushLabyrinth against 400, ...), so "final" is at our last iteration, and a paper
+threshold first reached after it is judged on what our runs show by then.
+"""
+
+
+def write_report(summaries: Sequence[str | Path], out: str | Path, readme: str | Path | None = None) -> str:
+    """Write the results page to `out` (and its table into `readme` between the markers); returns the table."""
+    out = Path(out)
+    table = results_table(load_summaries(summaries), link_root=out.parent)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(PAGE_INTRO + "\n" + table + "\n")
+    if readme is not None:
+        readme = Path(readme)
+        text = readme.read_text()
+        if RESULTS_START not in text or RESULTS_END not in text:
+            raise ValueError(f"{readme}: no results markers; put the lines\n{RESULTS_START}\n{RESULTS_END}\n"
+                             "where the table should go")
+        head, rest = text.split(RESULTS_START, 1)
+        _, tail = rest.split(RESULTS_END, 1)
+        readme_table = results_table(load_summaries(summaries), link_root=readme.parent)
+        readme.write_text(f"{head}{RESULTS_START}\n{readme_table}\n{RESULTS_END}{tail}")
+    return table

@@ -1,0 +1,69 @@
+"""ghgg.report: the results page's judgements against the paper's band."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from ghgg.report import RESULTS_END, RESULTS_START, judge_final, judge_first, write_report
+from ghgg.summary import first_reaching, moving_average, paper_curve
+
+
+@pytest.mark.parametrize("ours, completed, low, high, expected", [
+    (165, 300, 162, 170, "reproduced"),
+    (206, 300, 162, 170, "not reproduced"),
+    (150, 300, 162, 170, "not reproduced"),  # faster than three quarters of the paper's runs
+    (None, 300, 162, 170, "not reproduced"),  # every quartile of the paper got there by 170
+    (None, 120, 162, 170, "pending"),
+    (None, 300, 250, None, "reproduced"),  # a quarter of the paper's runs never get there
+    (None, 200, 250, None, "pending"),
+    (None, 300, None, None, "reproduced"),
+    (40, 300, None, None, "not reproduced"),
+])
+def test_first_iteration_is_judged_against_the_band_of_first_iterations(ours, completed, low, high, expected):
+    assert judge_first(ours, completed, low, high, paper=None).judgement == expected
+
+
+def test_final_is_judged_against_the_paper_band_at_our_last_iteration():
+    curve = {"iteration": np.arange(1, 11), "median": np.full(10, 0.5), "q25": np.full(10, 0.4),
+             "q75": np.full(10, 0.6)}
+    curve["q25"][-3:], curve["q75"][-3:] = 0.8, 0.9  # the band moves up at the end
+    assert judge_final(0.5, 5, True, curve).judgement == "reproduced"
+    assert judge_final(0.5, 10, True, curve).judgement == "not reproduced"
+    assert judge_final(0.62, 5, True, curve).judgement == "reproduced"  # within the 0.02 tolerance
+    assert judge_final(0.63, 5, True, curve).judgement == "not reproduced"
+    assert judge_final(0.1, 5, False, curve).judgement == "pending"
+
+
+def fake_summary(first_08, first_09, final, completed=300, planned=300) -> dict:
+    return {"scenes": {"FetchPushLabyrinth": {"ghgg": {
+        "runs": 3, "seeds": [0, 1, 2], "iterations_completed": completed, "iterations_planned": [planned] * 3,
+        "first_iteration": {"0.5": None, "0.8": first_08, "0.9": first_09}, "final_median_smoothed": final}}}}
+
+
+def test_page_and_readme_section_are_written_from_summaries(tmp_path):
+    folder = tmp_path / "results" / "labyrinth"
+    folder.mkdir(parents=True)
+    (folder / "summary.json").write_text(json.dumps(fake_summary(165, 240, 0.93)))
+    readme = tmp_path / "README.md"
+    readme.write_text(f"# title\n\n{RESULTS_START}\nold table\n{RESULTS_END}\n\nafter\n")
+    table = write_report([folder / "summary.json"], tmp_path / "results" / "README.md", readme=readme)
+    assert "[FetchPushLabyrinth](labyrinth/) | G-HGG | 3 | 165 / 164" in table
+    assert table.count("✓") == 3
+    page = (tmp_path / "results" / "README.md").read_text()
+    assert page.startswith("# Results against the paper") and table in page
+    text = readme.read_text()
+    assert "old table" not in text and "(results/labyrinth/)" in text and text.endswith("\n\nafter\n")
+    # The paper's 0.8 band on the Labyrinth, as the table states it, is where its quartile curves cross 0.8.
+    curve = paper_curve("FetchPushLabyrinth", "ghgg")
+    low, high = (first_reaching(curve["iteration"], moving_average(curve[q]), 0.8) for q in ("q75", "q25"))
+    assert f"band {low}–{high}" in table and low < 164 < high
+
+
+def test_a_setting_summarised_twice_is_refused(tmp_path):
+    for name in ("a", "b"):
+        (tmp_path / f"{name}.json").write_text(json.dumps(fake_summary(None, None, 0.0, completed=10)))
+    with pytest.raises(ValueError, match="summarised twice"):
+        write_report([tmp_path / "a.json", tmp_path / "b.json"], tmp_path / "out.md")
