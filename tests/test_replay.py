@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from ghgg.replay import EpisodeReplay, ReplayConfig, energy
+from ghgg.replay import EpisodeReplay, Prioritization, ReplayConfig, energy
 
 THRESHOLD = 0.05
 
@@ -48,7 +48,7 @@ def make_buffer(horizon=10, capacity=100, **kw) -> EpisodeReplay:
 
 def test_her_future_relabelling_on_hand_made_episodes():
     T = 10
-    buf = make_buffer(T, prioritization="uniform")
+    buf = make_buffer(T, prioritization=Prioritization.UNIFORM)
     obs, ag, dg, action = make_episodes(3, T)
     buf.store(obs, ag, dg, action)
     batch = buf.sample(np.random.default_rng(0), 20, 2500)  # 50,000 transitions
@@ -221,7 +221,7 @@ def test_all_zero_energy_falls_back_to_uniform():
 
 def test_uniform_prioritization_ignores_energy():
     T = 10
-    buf = make_buffer(T, prioritization="uniform")
+    buf = make_buffer(T, prioritization=Prioritization.UNIFORM)
     buf.store(*make_episodes(4, T, speed=np.array([0.0, 0.001, 0.004, 0.006])))
     counts = episode_counts(buf, 4, seed=5)
     assert counts[0] > 0
@@ -327,7 +327,7 @@ def test_store_rejects_wrong_shapes():
 
 def test_config_and_constructor_errors():
     with pytest.raises(ValueError, match=r"prioritization.*\['energy', 'uniform'\].*'rank'"):
-        ReplayConfig(prioritization="rank")
+        ReplayConfig(prioritization="rank")  # the enum, not its string: the command line parses strings
     with pytest.raises(ValueError, match="relabel_ratio"):
         ReplayConfig(relabel_ratio=1.5)
     with pytest.raises(ValueError, match="capacity_episodes"):

@@ -17,14 +17,20 @@ A sampled transition is (o_t, g, a_t, r, o_{t+1}) with r = compute_reward(ag_{t+
 
 from __future__ import annotations
 
+import enum
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["PRIORITIZATIONS", "EpisodeReplay", "ReplayConfig", "energy"]
+__all__ = ["EpisodeReplay", "Prioritization", "ReplayConfig", "energy"]
 
-PRIORITIZATIONS = ("energy", "uniform")
+
+class Prioritization(enum.Enum):
+    """How episodes are drawn: ENERGY in proportion to their EBP energy (the authors'), or UNIFORM."""
+
+    ENERGY = "energy"
+    UNIFORM = "uniform"
 
 
 @dataclass(frozen=True)
@@ -36,7 +42,7 @@ class ReplayConfig:
     energy_clip: float = 0.5  # per-transition energy increase is clipped to [0, energy_clip]
     step_time: float = 0.04  # seconds per env step, for velocities in the kinetic energy
     gravity: float = 9.81  # m/s², for the potential energy
-    prioritization: str = "energy"  # episode sampling: "energy" (∝ EBP energy) or "uniform"
+    prioritization: Prioritization = Prioritization.ENERGY  # episode sampling
 
     def __post_init__(self) -> None:
         self.validate()
@@ -57,10 +63,10 @@ class ReplayConfig:
                 raise ValueError(f"ReplayConfig.{name}: expected a finite float > 0, found {v!r}.")
         if not np.isfinite(self.gravity) or self.gravity < 0:
             raise ValueError(f"ReplayConfig.gravity: expected a finite float >= 0, found {self.gravity!r}.")
-        if self.prioritization not in PRIORITIZATIONS:
+        if not isinstance(self.prioritization, Prioritization):
             raise ValueError(
-                f"ReplayConfig.prioritization: expected one of {list(PRIORITIZATIONS)}, "
-                f"found {self.prioritization!r}."
+                f"ReplayConfig.prioritization: expected one of {[p.value for p in Prioritization]} "
+                f"(a Prioritization), found {self.prioritization!r}."
             )
 
 
@@ -245,7 +251,7 @@ class EpisodeReplay:
 
     def _episode_probabilities_cdf(self) -> np.ndarray | None:
         """Normalised CDF over stored episodes for energy sampling, or None for uniform sampling."""
-        if self.config.prioritization == "uniform":
+        if self.config.prioritization is Prioritization.UNIFORM:
             return None
         e = self._energy[: self._size]
         cdf = np.cumsum(e)

@@ -177,7 +177,6 @@ class FetchBatch:
         self._actuator_qadr = finger_actuator_joint_qpos_adr(m)  # (nu,)
         self._free_gripper = self.scene.gripper is GripperMode.FREE
         self._step_time = self.scene.step_time
-        self._setup_error = 0.0
         self._initial_state = self._settle()  # (nstate,)
 
         self._batch = _MjBatch(m, self.num_envs, nthread=min(int(nthread), self.num_envs), persistent=True)
@@ -224,7 +223,6 @@ class FetchBatch:
         finally:
             m.opt.disableflags = flags
         mujoco.mj_forward(m, d)
-        self._setup_error = float(np.linalg.norm(d.site_xpos[site] - self.scene.gripper_start))
         # The reset state: the settled robot; object at the start centre at rest; warmstart and controls zeroed as
         # mj_resetData leaves them (a step overwrites the controls before they act).
         d.qpos[self._obj_qadr:self._obj_qadr + 7] = (*self.scene.object_start.center, 1.0, 0.0, 0.0, 0.0)
@@ -253,11 +251,6 @@ class FetchBatch:
     def goals(self) -> np.ndarray:
         """(N, 3) float64 copy of the desired goals."""
         return self._goals.copy()
-
-    @property
-    def setup_error(self) -> float:
-        """Distance (m) between the settled grip site and scene.gripper_start after setup."""
-        return self._setup_error
 
     @property
     def rngs(self) -> tuple[np.random.Generator, ...]:
@@ -420,8 +413,6 @@ class FetchBatch:
         Args:
           positions: (k, 3) object centres (m), k = N or len(env_ids).
           env_ids: (k,) distinct env indices, or None for all N.
-          object_positions: (k, 3) object starts to use instead of drawing them (a trainer's own task draws).
-          goals: (k, 3) goals to use instead of drawing them.
 
         Returns:
           The observation dict of all N envs.
