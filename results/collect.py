@@ -26,18 +26,23 @@ from pathlib import Path
 import numpy as np
 
 from ghgg.plots import plot_curves, plot_goals
+from ghgg.scenes import SCENES, TABLE_TOP_Z
 from ghgg.summary import find_runs, write_summary
 
-# FetchPushLabyrinth in xy: walls x = 1.07 (left), y = 0.75 for x < 1.31 (middle), x = 1.33 for 0.55 < y < 0.95.
+LABYRINTH = SCENES["FetchPushLabyrinth"]
+MIDDLE_WALL, LEFT_WALL, RIGHT_WALL = LABYRINTH.obstacles  # y = 0.75 for x < 1.31; x = 1.07; x = 1.33
+PRESSED_WITHIN = 0.05  # goals this close to the middle wall's face are "pressed against" it (m)
+_between_side_walls = lambda x: (x > LEFT_WALL.high[0]) & (x < RIGHT_WALL.low[0])  # noqa: E731
 REGIONS = {
-    "start_pocket": lambda x, y: (x > 1.09) & (x < 1.31) & (y > 0.77),
-    "pressed_against_wall": lambda x, y: (x > 1.09) & (x < 1.31) & (y > 0.77) & (y < 0.82),
-    "corridor": lambda x, y: x > 1.35,
-    "goal_pocket": lambda x, y: (x > 1.09) & (x < 1.31) & (y < 0.73),
+    "start_pocket": lambda x, y: _between_side_walls(x) & (y > MIDDLE_WALL.high[1]),
+    "pressed_against_wall": lambda x, y: _between_side_walls(x) & (y > MIDDLE_WALL.high[1])
+    & (y < MIDDLE_WALL.high[1] + PRESSED_WITHIN),
+    "corridor": lambda x, y: x > RIGHT_WALL.high[0],
+    "goal_pocket": lambda x, y: _between_side_walls(x) & (y < MIDDLE_WALL.low[1]),
 }
 
-
-TABLE_TOP, WALL_TOP, BLOCK_HALF = 0.40, 0.60, 0.025
+TABLE_TOP, BLOCK_HALF = TABLE_TOP_Z, LABYRINTH.object_half_size
+WALL_TOP = max(float(wall.high[2]) for wall in LABYRINTH.obstacles)
 RAISED_BY = 0.025  # a block centre this far above its resting height counts as raised (more than tilting)
 RAISED_Z = TABLE_TOP + BLOCK_HALF + RAISED_BY
 
