@@ -38,7 +38,7 @@ def _convert(value: Any, annotation: Any, where: str) -> Any:
                 return _convert(value, option, where)
             except ValueError:
                 continue
-        raise ValueError(f"{where}: cannot read {value!r} as {annotation}")
+        raise ValueError(f"{where}: expected {annotation}, found {value!r}")
     if origin is tuple:
         if isinstance(value, str):
             value = [v for v in value.replace("x", ",").split(",") if v]
@@ -64,10 +64,14 @@ def _convert(value: Any, annotation: Any, where: str) -> Any:
     if annotation is int:
         if isinstance(value, bool):
             raise ValueError(f"{where}: expected an integer, found {value!r}")
+        original = value
         if isinstance(value, str):
-            value = float(value) if any(c in value for c in ".eE") else int(value)
-        if isinstance(value, float) and not value.is_integer():
-            raise ValueError(f"{where}: expected an integer, found {value!r}")
+            try:
+                value = float(value) if any(c in value for c in ".eE") else int(value)
+            except ValueError:
+                raise ValueError(f"{where}: expected an integer, found {original!r}") from None
+        if not isinstance(value, (int, float)) or (isinstance(value, float) and not value.is_integer()):
+            raise ValueError(f"{where}: expected an integer, found {original!r}")
         return int(value)
     if annotation is float:
         try:
