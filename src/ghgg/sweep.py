@@ -1,4 +1,13 @@
-"""`ghgg sweep`: grids of scenes × methods × seeds as local `ghgg train` processes.
+"""`ghgg sweep`: grids of scenes × methods × seeds as `ghgg train` processes, here or on a Ray cluster.
+
+Each run is one `ghgg train` process writing ROOT/<scene>-<method>-s<seed>/ (its log beside it, RUN_DIR.log).
+A finished run is skipped and an unfinished one resumed (``--resume``), so a sweep is safe to start again at
+any time. Two backends run the same commands (`cell_command`):
+
+- local (`run_grids`): at most ``--jobs`` processes at once on this machine, each pinned to its share of the cores;
+- ray (`run_grids_ray`): each run a Ray task asking for the CPUs it uses, on a local Ray instance or a cluster
+  (``--address``). The task decides new / resume / done when it starts, on its node, so a task that Ray retries
+  after its node died resumes the run from its last checkpoint. ROOT must be a path every node sees.
 
 A plan file (TOML) lists several grids that share one queue, run in the order given::
 
@@ -13,11 +22,15 @@ A plan file (TOML) lists several grids that share one queue, run in the order gi
 
 from __future__ import annotations
 
+import ctypes
 import os
+import signal
+import socket
 import subprocess
 import sys
 import time
 import tomllib
+from collections.abc import Iterator
 from pathlib import Path
 
 from ghgg.scenes import load_scene
@@ -31,24 +44,34 @@ def completed_iterations(run_dir: Path) -> int:
     return max(0, sum(1 for line in path.read_text().splitlines() if line.strip()) - 1)
 
 
+def cell_command(scene_name: str, method: str, seed: int, iterations: int, root: Path, overrides: list[str],
+                 threads: int = 2) -> tuple[Path, list[str] | None]:
+    """(run directory, command) of one run as its directory is now: None when finished, else a new run or a resume."""
+    run_dir = Path(root) / f"{load_scene(scene_name).name}-{method}-s{seed}"
+    base = [sys.executable, "-m", "ghgg.cli", "train", "--no-progress", "--iterations", str(iterations),
+            "--threads", str(threads)]
+    if (run_dir / "config.json").exists():
+        done = completed_iterations(run_dir) >= iterations
+        return run_dir, None if done else base + ["--resume", str(run_dir)]
+    return run_dir, base + ["--scene", scene_name, "--method", method, "--seed", str(seed), "--run-dir", str(run_dir),
+                            *overrides]
+
+
+def grid_cells(grid: dict) -> Iterator[tuple[str, str, int]]:
+    """(scene, method, seed) of each run of a grid, scene by scene; an unknown scene fails before its first run."""
+    for scene_name in grid["scenes"]:
+        load_scene(scene_name)
+        for method in grid["methods"]:
+            for seed in grid["seeds"]:
+                yield scene_name, method, seed
+
+
 def sweep_commands(scenes: list[str], methods: list[str], seeds: list[int], iterations: int, root: Path,
                    overrides: list[str], threads: int = 2) -> list[tuple[Path, list[str] | None]]:
     """(run directory, command) for each cell of the grid; command None when the run is finished."""
-    cells = []
-    for scene_name in scenes:
-        scene = load_scene(scene_name)  # fail before starting anything on a bad name
-        for method in methods:
-            for seed in seeds:
-                run_dir = root / f"{scene.name}-{method}-s{seed}"
-                base = [sys.executable, "-m", "ghgg.cli", "train", "--no-progress", "--iterations", str(iterations),
-                        "--threads", str(threads)]
-                if (run_dir / "config.json").exists():
-                    done = completed_iterations(run_dir) >= iterations
-                    cells.append((run_dir, None if done else base + ["--resume", str(run_dir)]))
-                else:
-                    cells.append((run_dir, base + ["--scene", scene_name, "--method", method, "--seed", str(seed),
-                                                   "--run-dir", str(run_dir), *overrides]))
-    return cells
+    grid = {"scenes": scenes, "methods": methods, "seeds": seeds}
+    return [cell_command(scene_name, method, seed, iterations, root, overrides, threads)
+            for scene_name, method, seed in list(grid_cells(grid))]  # every scene checked before any command
 
 
 PLAN_KEYS = {"scenes", "methods", "seeds", "iterations", "root", "overrides"}
@@ -102,6 +125,7 @@ def run_grids(grids: list[dict], *, jobs: int) -> int:
     cells = [cell for grid in grids for cell in sweep_commands(
         grid["scenes"], grid["methods"], grid["seeds"], grid["iterations"], grid["root"], grid["overrides"],
         threads=share)]  # every grid checked before anything starts
+    start = time.monotonic()
     pending = []
     for run_dir, command in cells:
         if command is None:
@@ -109,6 +133,7 @@ def run_grids(grids: list[dict], *, jobs: int) -> int:
         else:
             run_dir.parent.mkdir(parents=True, exist_ok=True)
             pending.append((run_dir, command))
+    skipped = len(cells) - len(pending)
     running: list[tuple[Path, subprocess.Popen, object, set[int]]] = []
     failures = 0
     while pending or running:
@@ -130,4 +155,100 @@ def run_grids(grids: list[dict], *, jobs: int) -> int:
                 failures += process.returncode != 0
                 print(f"{status:8s} {run_dir} ({completed_iterations(run_dir)} iterations; log {run_dir}.log)",
                       flush=True)
+    print(summary(len(cells), skipped, failures, time.monotonic() - start), flush=True)
+    return 1 if failures else 0
+
+
+def summary(total: int, skipped: int, failed: int, seconds: float) -> str:
+    """The sweep's last line."""
+    return (f"sweep: {total} runs: {total - skipped - failed} finished now, {skipped} already done, {failed} failed; "
+            f"{seconds / 60:.1f} min")
+
+
+# ---------------------------------------------------------------------------------------------------- Ray
+
+class BackendMissing(RuntimeError):
+    """The chosen backend's library is not installed."""
+
+
+def _die_with_parent() -> None:
+    """In the child, before exec: be killed when the Ray worker that started it dies (Linux prctl PDEATHSIG).
+
+    Otherwise a worker killed on a live node would leave its `ghgg train` running, holding the run's lock, and the
+    retried task could not resume the run.
+    """
+    ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL))  # 1 = PR_SET_PDEATHSIG
+
+
+def run_cell(scene_name: str, method: str, seed: int, iterations: int, root: str, overrides: list[str],
+             threads: int) -> dict:
+    """One run, as the body of a Ray task: decide new / resume / done now, run it, report.
+
+    Deciding here rather than when the sweep is submitted is what makes Ray's retry after a lost node a resume.
+    """
+    run_dir, command = cell_command(scene_name, method, seed, iterations, Path(root), overrides, threads)
+    code = 0
+    if command is not None:
+        run_dir.parent.mkdir(parents=True, exist_ok=True)
+        with open(run_dir.with_suffix(".log"), "a") as log:
+            code = subprocess.run(command, stdout=log, stderr=subprocess.STDOUT, preexec_fn=_die_with_parent,
+                                  check=False).returncode
+    return {"run_dir": str(run_dir), "returncode": code, "iterations": completed_iterations(run_dir),
+            "node": socket.gethostname()}
+
+
+def run_grids_ray(grids: list[dict], *, address: str | None = None, cpus_per_run: int = 2,
+                  max_retries: int = 3) -> int:
+    """Run the grids as Ray tasks, one per unfinished run; returns 1 if a run failed.
+
+    address: a running cluster to join ("auto", "HOST:6379" or "ray://HOST:10001"); None starts a local Ray
+    instance on this machine, unless this process already called ``ray.init``. Each task asks for `cpus_per_run`
+    CPUs and gives its `ghgg train` as many threads; Ray retries it up to `max_retries` times when its worker or
+    node dies. Paths are made absolute here, so ROOT (and a .toml scene) must lie where every node sees them.
+    """
+    try:
+        import ray
+    except ImportError:
+        raise BackendMissing("--backend ray: expected the ray package, found it not installed; "
+                             "pip install 'ghgg[ray]'") from None
+    if cpus_per_run < 1:
+        raise ValueError(f"--cpus-per-run: expected an integer >= 1, found {cpus_per_run}")
+    start = time.monotonic()
+    cells = []
+    for grid in grids:  # every grid checked before anything starts
+        root = Path(grid["root"]).absolute()
+        for scene_name, method, seed in list(grid_cells(grid)):
+            scene_arg = str(Path(scene_name).absolute()) if scene_name.endswith(".toml") else scene_name
+            args = (scene_arg, method, seed, grid["iterations"], str(root), list(grid["overrides"]), cpus_per_run)
+            run_dir, command = cell_command(*args)
+            cells.append((args, run_dir, command is None))
+    for _, run_dir, done in cells:
+        if done:
+            print(f"done     {run_dir}")
+    todo = [(args, run_dir) for args, run_dir, done in cells if not done]
+    skipped = len(cells) - len(todo)
+    if todo and not ray.is_initialized():
+        ray.init(address=address, include_dashboard=False)
+    task = ray.remote(num_cpus=cpus_per_run, max_retries=max_retries)(run_cell)
+    running = {task.remote(*args): run_dir for args, run_dir in todo}
+    print(f"sweep: {len(running)} runs submitted to Ray ({cpus_per_run} CPUs each), {skipped} already done",
+          flush=True)
+    failures = finished = 0
+    while running:
+        (ref,), _ = ray.wait(list(running), num_returns=1)
+        run_dir = running.pop(ref)
+        finished += 1
+        try:
+            result = ray.get(ref)
+        except Exception as error:  # noqa: BLE001  (a task that failed for good: its node died max_retries times)
+            failures += 1
+            print(f"[{finished}/{len(todo)}] failed   {run_dir} ({type(error).__name__}; "
+                  f"{completed_iterations(run_dir)} iterations; log {run_dir}.log)", flush=True)
+            continue
+        ok = result["returncode"] == 0
+        failures += not ok
+        status = "finished" if ok else f"failed ({result['returncode']})"
+        print(f"[{finished}/{len(todo)}] {status:8s} {run_dir} ({result['iterations']} iterations on "
+              f"{result['node']}; log {run_dir}.log)", flush=True)
+    print(summary(len(cells), skipped, failures, time.monotonic() - start), flush=True)
     return 1 if failures else 0

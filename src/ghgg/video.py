@@ -1,0 +1,425 @@
+"""`ghgg video`: test episodes of a trained, scripted or random policy, rendered offscreen to an MP4 or a GIF.
+
+Frames come from MuJoCo's own renderer (`mujoco.Renderer`) on an offscreen OpenGL context: EGL, or OSMesa where
+EGL cannot make one. MuJoCo fixes its backend from ``MUJOCO_GL`` when it is first imported, and a backend that
+failed cannot be swapped for another in the same process, so `select_gl` tries each candidate in a short
+subprocess and sets ``MUJOCO_GL`` before this process imports mujoco.
+
+Each frame is the scene from Gymnasium's Fetch camera (`ghgg.sim.gym_env.CAMERA`), with the goal (red sphere) and
+the obstacles, above a banner giving the policy, the episode, the step and whether the block is at the goal.
+Episodes are drawn as the trainer's test episodes (`ghgg.train.evaluate_run`): object starts, then goals, from
+``np.random.default_rng(seed)``.
+
+Files: ``.mp4`` through imageio with imageio-ffmpeg, whose wheel ships an ffmpeg binary
+(``pip install 'ghgg[video]'``); ``.gif`` through Pillow alone, with every other step left out by default to keep
+it small (3 FetchPushLabyrinth episodes at 256 px: about 1 MB).
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+
+from ghgg.scenes import GripperMode, Scene
+
+GL_BACKENDS = ("egl", "osmesa")  # offscreen backends, in the order tried
+_GL_PROBE = "import mujoco; c = mujoco.GLContext(16, 16); c.make_current(); c.free()"
+GL_PACKAGES = ("EGL: Debian's libegl1 and libegl-mesa0; OSMesa: Debian's libosmesa6; both need PyOpenGL "
+               "(pip install PyOpenGL, a mujoco dependency)")
+BANNER = 32  # banner height (px) under the rendered image; 256 + 32 is a multiple of 16, as H.264 encoders want
+FPS = 25  # real time: one env step is 0.04 s in every built-in scene
+
+
+class RenderError(RuntimeError):
+    """No offscreen OpenGL context, or no encoder for the requested file type."""
+
+
+def select_gl(candidates: tuple[str, ...] = GL_BACKENDS) -> str:
+    """Set ``MUJOCO_GL`` to the first candidate that makes an OpenGL context here (`find_gl`), and return it.
+
+    A ``MUJOCO_GL`` already set is kept as it is (the user chose it), and so is whatever mujoco chose if it was
+    imported before this call (the choice cannot be changed then; `make_renderer` will say if it fails).
+    """
+    if os.environ.get("MUJOCO_GL") or "mujoco" in sys.modules:
+        return os.environ.get("MUJOCO_GL", "glfw")
+    name = find_gl(candidates)
+    os.environ["MUJOCO_GL"] = name
+    return name
+
+
+def find_gl(candidates: tuple[str, ...] = GL_BACKENDS) -> str:
+    """The first ``MUJOCO_GL`` value of `candidates` with which a fresh process makes an OpenGL context.
+
+    Raises:
+      RenderError: none does; the one-line message gives each failure and the packages that provide them.
+    """
+    failures = []
+    for name in candidates:
+        try:
+            probe = subprocess.run([sys.executable, "-c", _GL_PROBE], env={**os.environ, "MUJOCO_GL": name},
+                                   capture_output=True, text=True, timeout=120)
+        except subprocess.TimeoutExpired:
+            failures.append(f"MUJOCO_GL={name} timed out")
+            continue
+        if probe.returncode == 0:
+            return name
+        last = (probe.stderr.strip().splitlines() or ["no message"])[-1]
+        failures.append(f"MUJOCO_GL={name} failed ({last[:160]})")
+    raise RenderError(f"no offscreen OpenGL context: {'; '.join(failures)}. Install one: {GL_PACKAGES}")
+
+
+# ---------------------------------------------------------------------------------------------------- policies
+
+
+class Policy(Protocol):
+    """One env's observation dict {observation (25,), achieved_goal (3,), desired_goal (3,)} -> action (4,)."""
+
+    label: str
+
+    def reset(self) -> None: ...
+
+    def __call__(self, obs: dict[str, np.ndarray]) -> np.ndarray: ...
+
+
+class AgentPolicy:
+    """The deterministic policy π(o, g) of a trained agent (no exploration noise), as in the test episodes."""
+
+    def __init__(self, state: Any, label: str) -> None:
+        self.state, self.label = state, label
+
+    def reset(self) -> None:
+        pass
+
+    def __call__(self, obs: dict[str, np.ndarray]) -> np.ndarray:
+        from ghgg import agent
+
+        return np.asarray(agent.act(self.state, obs["observation"][None], obs["desired_goal"][None]))[0]
+
+
+class RandomPolicy:
+    """Uniform random actions in [-1, 1]^4, from its own seeded generator."""
+
+    label = "random"
+
+    def __init__(self, seed: int) -> None:
+        self.rng = np.random.default_rng(seed)
+
+    def reset(self) -> None:
+        pass
+
+    def __call__(self, obs: dict[str, np.ndarray]) -> np.ndarray:
+        return self.rng.uniform(-1.0, 1.0, size=4)
+
+
+def _toward(grip: np.ndarray, target: np.ndarray, scene: Scene, fingers: float) -> np.ndarray:
+    """The action that moves the gripper to `target` (at most action_scale per axis and step)."""
+    return np.append(np.clip((target - grip) / scene.action_scale, -1.0, 1.0), fingers)
+
+
+class ScriptedPush:
+    """Blocked-gripper scenes: lift, move behind the block as seen from the goal, lower, push in a straight line.
+
+    It knows nothing of obstacles: where a wall stands between the block and the goal (FetchPushLabyrinth) it
+    pushes the block into the wall. When the block slips off the pushing line it lifts and starts again.
+    """
+
+    label = "scripted push"
+
+    def __init__(self, scene: Scene) -> None:
+        self.scene = scene
+        self.phase = "lift"
+
+    def reset(self) -> None:
+        self.phase = "lift"
+
+    def __call__(self, obs: dict[str, np.ndarray]) -> np.ndarray:
+        scene, half = self.scene, self.scene.object_half_size
+        grip, block, goal = obs["observation"][:3], obs["achieved_goal"], obs["desired_goal"]
+        offset = goal[:2] - block[:2]
+        distance = float(np.linalg.norm(offset))
+        if distance < scene.distance_threshold / 2:
+            return np.zeros(4)  # there: hold still
+        direction = offset / distance
+        behind = block[:2] - direction * (half + 0.02)  # gripper centre 2 cm behind the block's back face
+        low, high = block[2], block[2] + 0.08
+        relative = grip[:2] - block[:2]
+        along = float(relative @ direction)
+        lateral = float(np.linalg.norm(relative - along * direction))
+        if self.phase == "push" and not (along < -half and lateral < half and grip[2] < low + 0.02):
+            self.phase = "lift"  # the block slipped sideways: go round again
+        if self.phase == "lift":
+            target = np.array([*grip[:2], high])
+            if grip[2] > high - 0.01:
+                self.phase = "over"
+        if self.phase == "over":
+            target = np.array([*behind, high])
+            if np.linalg.norm(grip[:2] - behind) < 0.01:
+                self.phase = "lower"
+        if self.phase == "lower":
+            target = np.array([*behind, low])
+            if grip[2] < low + 0.01:
+                self.phase = "push"
+        if self.phase == "push":
+            # Track the line through the block to the goal, at most 3 cm ahead, slower near the goal.
+            target = np.array([*(behind + direction * min(distance, 0.03)), low])
+        return _toward(grip, target, scene, -1.0)
+
+
+class ScriptedPick:
+    """Free-gripper scenes: open, go above the block, lower, close, rise above every obstacle, carry to the goal.
+
+    It flies level above the highest obstacle and descends onto the goal; it does not throw, so it misses the
+    FetchPickAndThrow bins beyond the arm's reach, and it takes no care of the fingers meeting a wall on the way
+    down. A dropped block is picked again.
+    """
+
+    label = "scripted pick"
+    GRASP_STEPS = 5  # steps with the fingers closing before lifting
+
+    def __init__(self, scene: Scene) -> None:
+        self.scene = scene
+        tops = [obstacle.high[2] for obstacle in scene.obstacles]
+        self.clear_z = max(tops, default=0.0) + 2 * scene.object_half_size + 0.02  # block's centre over the walls
+        self.reset()
+
+    def reset(self) -> None:
+        self.phase, self.closing, self.cruise = "over", 0, 0.0
+
+    def __call__(self, obs: dict[str, np.ndarray]) -> np.ndarray:
+        scene = self.scene
+        grip, block, goal = obs["observation"][:3], obs["achieved_goal"], obs["desired_goal"]
+        if self.phase == "carry" and np.linalg.norm(grip - block) > 0.03:
+            self.phase = "over"  # dropped it
+        if self.phase == "over":
+            if grip[2] < block[2] + 0.06:
+                # Straight up with the fingers held as they are: the paper scenes start the fingertips around the
+                # block, and opening them there, or moving sideways, can fling it off the table.
+                return _toward(grip, np.array([*grip[:2], block[2] + 0.08]), scene, 0.0)
+            target = block + np.array([0.0, 0.0, 0.08])
+            if np.linalg.norm(grip - target) < 0.015:
+                self.phase = "lower"
+            return _toward(grip, target, scene, 1.0)
+        if self.phase == "lower":
+            if np.linalg.norm(grip - block) < 0.01:
+                self.phase, self.closing = "grasp", 0
+            return _toward(grip, block, scene, 1.0)
+        if self.phase == "grasp":
+            self.closing += 1
+            if self.closing >= self.GRASP_STEPS:
+                # The flight height, fixed now: the block rises with the gripper from here on.
+                self.phase, self.cruise = "carry", max(self.clear_z, goal[2], block[2] + 0.1)
+            return _toward(grip, block, scene, -1.0)
+        cruise = self.cruise
+        if np.linalg.norm(grip[:2] - goal[:2]) > 0.02:
+            # Rise first, then fly level: the straight line from the table to the goal could cross a wall.
+            target = np.array([*grip[:2], cruise]) if grip[2] < cruise - 0.02 else np.array([*goal[:2], cruise])
+        else:
+            target = goal
+        return _toward(grip, target, scene, -1.0)
+
+
+def scripted_policy(scene: Scene) -> Policy:
+    """`ScriptedPush` for a blocked gripper, `ScriptedPick` for a free one."""
+    return ScriptedPush(scene) if scene.gripper is GripperMode.BLOCKED else ScriptedPick(scene)
+
+
+def load_agent_policy(run_dir: Path, which: str = "latest") -> tuple[Scene, AgentPolicy, int | None]:
+    """A run's scene and its latest or best agent as a policy, loaded as `ghgg.train.evaluate_run` does.
+
+    The arrays are read into an `init_agent` template after `verify_manifest` checked their sizes and hashes;
+    nothing is unpickled.
+    """
+    import jax
+
+    from ghgg import agent
+    from ghgg.checkpoint import CheckpointError, arrays_to_pytree, read_arrays, verify_manifest
+    from ghgg.sim.batch import ACTION_DIM, GOAL_DIM, OBS_DIM
+    from ghgg.train import CHECKPOINT_FORMAT, load_run_config
+
+    if which not in ("latest", "best"):
+        raise ValueError(f"checkpoint: expected 'latest' or 'best', found {which!r}")
+    run_dir = Path(run_dir)
+    config, scene = load_run_config(run_dir)
+    directory = run_dir / ("checkpoint" if which == "latest" else "best")
+    if not (directory / "manifest.json").exists():
+        raise FileNotFoundError(f"{directory / 'manifest.json'} does not exist: the run has no {which} checkpoint "
+                                "yet (one is written after every iteration)")
+    manifest = verify_manifest(directory)
+    if manifest.get("format") != CHECKPOINT_FORMAT:
+        raise CheckpointError(f"{directory}: checkpoint format {manifest.get('format')!r}, this ghgg reads "
+                              f"{CHECKPOINT_FORMAT}")
+    template = agent.init_agent(jax.random.key(0), OBS_DIM, GOAL_DIM, ACTION_DIM, config.agent)
+    state = arrays_to_pytree(template, read_arrays(directory / "agent.npz"), "agent")
+    iteration = manifest.get("iteration")
+    label = f"{config.method} s{config.seed} {which} it {iteration}"
+    return scene, AgentPolicy(state, label), iteration
+
+
+# ---------------------------------------------------------------------------------------------------- recording
+
+
+@dataclass
+class Recording:
+    """Frames of some episodes, with what each shows.
+
+    frames[k] is (size + BANNER, size, 3) uint8; states[k] the env's ``mjSTATE_INTEGRATION`` row at that frame
+    (``mujoco.mj_setState`` loads it), goals[k] its goal, steps[k] its (episode, step, at goal).
+    """
+
+    frames: list[np.ndarray] = field(default_factory=list)
+    states: list[np.ndarray] = field(default_factory=list)
+    goals: list[np.ndarray] = field(default_factory=list)
+    steps: list[tuple[int, int, bool]] = field(default_factory=list)
+    successes: list[bool] = field(default_factory=list)  # per episode, at its last step
+
+
+def frame_steps(horizon: int, every: int) -> list[int]:
+    """The steps shown of an episode of `horizon` steps: 0, every, 2 every, ..., and always the last one."""
+    if every < 1:
+        raise ValueError(f"--every: expected an integer >= 1, found {every}")
+    steps = list(range(0, horizon + 1, every))
+    return steps if steps[-1] == horizon else steps + [horizon]
+
+
+def make_camera():
+    """Gymnasium's Fetch camera, as `FetchGoalEnv.render` uses it."""
+    import mujoco
+
+    from ghgg.sim.gym_env import CAMERA
+
+    camera = mujoco.MjvCamera()
+    camera.distance, camera.azimuth, camera.elevation = CAMERA["distance"], CAMERA["azimuth"], CAMERA["elevation"]
+    camera.lookat[:] = CAMERA["lookat"]
+    return camera
+
+
+def make_renderer(model, size: int):
+    """A `mujoco.Renderer` of size x size pixels, with a clear error where no OpenGL context can be made."""
+    import warnings
+
+    import mujoco
+
+    model.vis.global_.offwidth = max(model.vis.global_.offwidth, size)
+    model.vis.global_.offheight = max(model.vis.global_.offheight, size)
+    try:
+        with warnings.catch_warnings():  # GLFW warns before failing without a display; the error says it all
+            warnings.simplefilter("ignore")
+            return mujoco.Renderer(model, size, size)
+    except Exception as error:  # noqa: BLE001  (GLFW, EGL and OSMesa each raise their own type)
+        raise RenderError(f"no OpenGL context with MUJOCO_GL={os.environ.get('MUJOCO_GL', '(unset: glfw)')} "
+                          f"({type(error).__name__}: {error}); run `ghgg video`, which picks egl or osmesa, or set "
+                          f"MUJOCO_GL=egl or osmesa before mujoco is imported. {GL_PACKAGES}") from error
+
+
+def banner(width: int, title: str, line: str, success: bool) -> np.ndarray:
+    """A (BANNER, width, 3) strip: the title, then the step line in green when at the goal, else white."""
+    from PIL import Image, ImageDraw, ImageFont
+
+    image = Image.new("RGB", (width, BANNER), (24, 24, 24))
+    draw = ImageDraw.Draw(image)
+    font = ImageFont.load_default(size=12)
+    draw.text((4, 1), title, fill=(200, 200, 200), font=font)
+    draw.text((4, 16), line, fill=(90, 230, 90) if success else (240, 240, 240), font=font)
+    return np.asarray(image)
+
+
+def record(scene: Scene, policy: Policy, *, episodes: int = 3, seed: int = 12345, every: int = 1,
+           size: int = 256) -> Recording:
+    """Run `episodes` test episodes of `policy` and render every `every`-th step (see `frame_steps`)."""
+    import mujoco
+
+    from ghgg.sim import FetchBatch
+    from ghgg.sim.model import GOAL_SITE, id_of
+
+    if episodes < 1:
+        raise ValueError(f"--episodes: expected an integer >= 1, found {episodes}")
+    if size < 64 or size % 16:
+        raise ValueError(f"--size: expected a multiple of 16 (as H.264 encoders want) >= 64, found {size}")
+    rng = np.random.default_rng(seed)
+    starts, goals = scene.sample_object_starts(rng, episodes), scene.goal.sample(rng, episodes)
+    env = FetchBatch(scene, 1, nthread=1)
+    model, camera = env.model, make_camera()  # the batch steps a copy of env.model: moving the goal site is safe
+    goal_site = id_of(model, mujoco.mjtObj.mjOBJ_SITE, GOAL_SITE)
+    horizon = scene.max_episode_steps
+    shown = set(frame_steps(horizon, every))
+    renderer = make_renderer(model, size)
+    out = Recording()
+    try:
+        for episode in range(episodes):
+            obs = env.reset(object_positions=starts[episode:episode + 1], goals=goals[episode:episode + 1])
+            obs = {key: value[0] for key, value in obs.items()}
+            policy.reset()
+            success = bool(scene.is_success(obs["achieved_goal"], obs["desired_goal"]))
+            model.site_pos[goal_site] = goals[episode]
+            for step in range(horizon + 1):
+                if step in shown:
+                    data = env.get_data(0)
+                    mujoco.mj_forward(model, data)
+                    renderer.update_scene(data, camera=camera)
+                    line = (f"episode {episode + 1}/{episodes}  step {step}/{horizon}  "
+                            f"{'at goal' if success else 'not at goal'}")
+                    out.frames.append(np.concatenate(
+                        [renderer.render(), banner(size, f"{scene.name}  {policy.label}", line, success)]))
+                    out.states.append(env.get_states()[0])
+                    out.goals.append(goals[episode].copy())
+                    out.steps.append((episode, step, success))
+                if step < horizon:
+                    result = env.step(np.asarray(policy(obs), np.float64)[None])
+                    obs = {key: value[0] for key, value in result.observation.items()}
+                    success = bool(result.success[0])
+            out.successes.append(success)
+    finally:
+        renderer.close()
+        env.close()
+    return out
+
+
+def check_output(path: Path) -> str:
+    """The format of an output file name, "mp4" or "gif", where this machine can write it.
+
+    Raises:
+      ValueError: another suffix.
+      RenderError: an .mp4 where imageio or imageio-ffmpeg is not installed.
+    """
+    import importlib.util
+
+    suffix = Path(path).suffix.lower()
+    if suffix not in (".mp4", ".gif"):
+        raise ValueError(f"--out {path}: expected a file name ending in .mp4 or .gif, found {suffix or 'no suffix'}")
+    if suffix == ".mp4" and not mp4_available():
+        missing = [name for name in ("imageio", "imageio_ffmpeg") if importlib.util.find_spec(name) is None]
+        raise RenderError(f"{path}: an .mp4 needs imageio and imageio-ffmpeg (its wheel ships ffmpeg); {missing} "
+                          "not installed here: pip install 'ghgg[video]', or write a .gif")
+    return suffix[1:]
+
+
+def write_video(frames: list[np.ndarray], path: Path, fps: float) -> None:
+    """Frames to an .mp4 (H.264 through imageio-ffmpeg) or a .gif (Pillow, one palette per frame, looping)."""
+    path = Path(path)
+    kind = check_output(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if kind == "gif":
+        from PIL import Image
+
+        images = [Image.fromarray(frame) for frame in frames]
+        images[0].save(path, save_all=True, append_images=images[1:], duration=round(1000 / fps), loop=0)
+    else:
+        import imageio.v2 as imageio
+
+        with imageio.get_writer(path, fps=fps, codec="libx264", quality=7, macro_block_size=16,
+                                ffmpeg_log_level="error") as writer:
+            for frame in frames:
+                writer.append_data(frame)
+
+
+def mp4_available() -> bool:
+    """Whether .mp4 files can be written here (imageio with imageio-ffmpeg)."""
+    import importlib.util
+
+    return all(importlib.util.find_spec(name) is not None for name in ("imageio", "imageio_ffmpeg"))
