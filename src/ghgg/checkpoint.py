@@ -4,13 +4,21 @@ Every write goes to a temporary file in the same directory and is renamed into p
 leaves either the old file or the new one, never half of one. `manifest.json` records the size and SHA-256
 of every file of a checkpoint; it is written last and checked on load, so a truncated or foreign file is
 reported instead of being half-read.
+
+A checkpoint *directory* is replaced as a whole (`replace_directory`): the new one is written under
+NAME.tmp, the old one renamed to NAME.old, the new one renamed to NAME, NAME.old removed. A process killed
+at any step leaves the newest complete checkpoint under one of the three names; `newest_complete` finds it
+and `settle` moves it back to NAME and removes the others.
 """
 
 from __future__ import annotations
 
 import hashlib
+import importlib.metadata
 import json
 import os
+import platform
+import shutil
 import zipfile
 from pathlib import Path
 from typing import Any
@@ -21,6 +29,37 @@ import numpy as np
 
 class CheckpointError(RuntimeError):
     """A checkpoint is missing, truncated, corrupt or from an incompatible configuration or version."""
+
+
+class GhggWarning(UserWarning):
+    """Something the user should know that does not stop the command."""
+
+
+class VersionWarning(GhggWarning):
+    """A checkpoint was written under other library versions: a resume may not be bit-for-bit exact."""
+
+
+VERSIONED = ("jax", "jaxlib", "mujoco", "numpy")  # the libraries whose version can change a run's numbers
+
+
+def library_versions() -> dict[str, str]:
+    """Python's and the numerically relevant libraries' versions, recorded in every manifest."""
+    versions = {"python": platform.python_version()}
+    for name in VERSIONED:
+        try:
+            versions[name] = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            versions[name] = "not installed"
+    return versions
+
+
+def version_differences(recorded: dict[str, str] | None) -> list[str]:
+    """'name recorded -> now' for every version that differs from this process's (none when not recorded)."""
+    if not recorded:
+        return []
+    now = library_versions()
+    return [f"{name} {recorded[name]} -> {now.get(name)}" for name in sorted(recorded)
+            if recorded[name] != now.get(name)]
 
 
 def _atomic_write(path: Path, write) -> None:
@@ -113,3 +152,74 @@ def verify_manifest(directory: Path) -> dict[str, Any]:
                                   f"with sha256 {expected['sha256'][:12]}…, found {found['size']} bytes with "
                                   f"sha256 {found['sha256'][:12]}…")
     return manifest
+
+
+# ------------------------------------------------------------------------------------- checkpoint directories
+
+def _siblings(final: Path) -> tuple[Path, Path, Path]:
+    final = Path(final)
+    return final, final.with_name(final.name + ".tmp"), final.with_name(final.name + ".old")
+
+
+def staging_directory(final: Path) -> Path:
+    """An empty NAME.tmp beside `final` to write a new checkpoint into (a leftover one is removed)."""
+    _, staging, _ = _siblings(final)
+    shutil.rmtree(staging, ignore_errors=True)
+    staging.mkdir()
+    return staging
+
+
+def replace_directory(final: Path) -> None:
+    """Make the complete NAME.tmp the checkpoint NAME; at every step one complete checkpoint is on disk.
+
+    Called only when NAME is complete or absent (as it is after `settle`), so NAME.old holds nothing needed.
+    """
+    final, staging, old = _siblings(final)
+    shutil.rmtree(old, ignore_errors=True)  # left by an earlier save whose clean-up failed
+    if final.exists():
+        final.rename(old)
+    staging.rename(final)
+    shutil.rmtree(old, ignore_errors=True)
+
+
+def _complete(directory: Path) -> dict[str, Any] | None:
+    """The manifest of a checkpoint directory whose files all match it, else None."""
+    if not (directory / "manifest.json").is_file():
+        return None
+    try:
+        return verify_manifest(directory)
+    except CheckpointError:
+        return None
+
+
+def newest_complete(final: Path) -> tuple[Path, dict[str, Any]] | None:
+    """The newest complete checkpoint among NAME, NAME.tmp and NAME.old, with its manifest; None if there is none.
+
+    Raises:
+        CheckpointError: NAME exists but is incomplete while NAME.tmp is not complete. A save never leaves
+            that (NAME is only replaced by renames, and only removed when a complete NAME.tmp exists), so
+            NAME was damaged afterwards; the error names the file and its checksum.
+    """
+    final, staging, old = _siblings(final)
+    found = [(d, m) for d in (final, staging, old) if d.is_dir() and (m := _complete(d)) is not None]
+    if final.exists() and not any(d in (final, staging) for d, _ in found):
+        verify_manifest(final)  # raises with the name and checksum of the damaged file
+        raise CheckpointError(f"{final} is not a complete checkpoint")
+    if not found:
+        return None
+    return max(found, key=lambda item: item[1].get("iteration", -1))  # max keeps the first of equals: NAME
+
+
+def settle(final: Path, chosen: Path | None) -> None:
+    """Leave only `chosen` (one of NAME, NAME.tmp, NAME.old; None: none of them), under the name NAME.
+
+    Every step keeps `chosen` intact, so a kill here is recovered by the next `newest_complete` + `settle`.
+    """
+    final, staging, old = _siblings(final)
+    for directory in (staging, old):
+        if directory != chosen:
+            shutil.rmtree(directory, ignore_errors=True)
+    if chosen != final:
+        shutil.rmtree(final, ignore_errors=True)
+        if chosen is not None:
+            chosen.rename(final)

@@ -6,6 +6,7 @@ import argparse
 import json
 import os
 import sys
+import warnings
 from pathlib import Path
 
 from ghgg.scenes import SCENES, SceneError
@@ -30,7 +31,8 @@ def _train(args: argparse.Namespace) -> int:
 
     limit_threads(args.threads)
     if args.resume:
-        if args.overrides or args.scene or args.method or args.seed is not None or args.rollout_batch:
+        if (args.overrides or args.scene or args.method or args.seed is not None or args.rollout_batch
+                or args.run_dir):
             raise ValueError("--resume continues a run with the configuration in its config.json; only "
                              "--iterations may be given with it")
         trainer = Trainer.resume(Path(args.resume), iterations=args.iterations, sim_threads=args.threads)
@@ -43,11 +45,14 @@ def _train(args: argparse.Namespace) -> int:
         run_dir = Path(args.run_dir or f"runs/{Path(config.scene).stem}-{config.method}-s{config.seed}")
         trainer = Trainer.create(config, run_dir, sim_threads=args.threads)
         print(f"run directory: {run_dir}", file=sys.stderr)
-    if trainer.iteration >= trainer.config.iterations:
-        print(f"{trainer.run_dir} already finished its {trainer.config.iterations} iterations; extend it with "
-              f"--iterations N", file=sys.stderr)
-        return 0
-    rows = trainer.run(progress=not args.no_progress)
+    try:
+        if trainer.iteration >= trainer.config.iterations:
+            print(f"{trainer.run_dir} already finished its {trainer.config.iterations} iterations; extend it with "
+                  f"--iterations N", file=sys.stderr)
+            return 0
+        rows = trainer.run(progress=not args.no_progress)
+    finally:
+        trainer.close()
     if rows:
         print(json.dumps({"run_dir": str(trainer.run_dir), "iteration": rows[-1]["iteration"],
                           "test_success": rows[-1]["test_success"]}))
@@ -125,7 +130,9 @@ def _scenes(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="ghgg", description="G-HGG, HGG and HER on MuJoCo Fetch scenes.")
+    parser = _Parser(prog="ghgg", description="G-HGG, HGG and HER on MuJoCo Fetch scenes.")
+    parser.add_argument("--debug", action="store_true",
+                        help="on an error, show its traceback (also anywhere after the command, or GHGG_DEBUG=1)")
     commands = parser.add_subparsers(dest="command", required=True)
 
     train = commands.add_parser("train", help="train an agent (new run or --resume)",
@@ -142,7 +149,8 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--threads", type=int, default=DEFAULT_THREADS,
                        help=f"CPU threads for simulation and learning (default {DEFAULT_THREADS}); results do not "
                             "depend on it")
-    train.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
+    train.add_argument("overrides", nargs="*", metavar="KEY=VALUE",
+                       help="config overrides, anywhere among the options")
     train.set_defaults(func=_train)
 
     evaluate = commands.add_parser("eval", help="success rate of a run's agent")
@@ -192,18 +200,59 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from ghgg.checkpoint import CheckpointError
-    from ghgg.train import RunDirectoryError
+    """The `ghgg` command. Every error is one line on stderr and a non-zero exit status (2; 1 for an unexpected
+    one); `--debug` anywhere on the command line, or GHGG_DEBUG=1, shows its traceback instead."""
+    from ghgg.checkpoint import CheckpointError, GhggWarning
+    from ghgg.train import RunDirectoryError, TrainingDiverged
 
-    args = build_parser().parse_args(argv)
+    argv = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in argv or os.environ.get("GHGG_DEBUG", "") not in ("", "0")
+    argv = [arg for arg in argv if arg != "--debug"]
+    parser = build_parser()
     try:
-        return args.func(args)
-    except (SceneError, CheckpointError, RunDirectoryError, ValueError, FileNotFoundError) as error:
-        print(f"ghgg {args.command}: error: {error}", file=sys.stderr)
+        args, extra = parser.parse_known_args(argv)
+    except SystemExit as exit_:  # --help, or a usage error already printed on one line
+        return exit_.code if isinstance(exit_.code, int) else 0
+    # KEY=VALUE overrides may stand anywhere among the options; argparse leaves those after an option over.
+    if extra and hasattr(args, "overrides") and all("=" in arg and not arg.startswith("-") for arg in extra):
+        args.overrides = list(args.overrides) + extra
+    elif extra:
+        print(f"ghgg {args.command}: error: unrecognized arguments: {' '.join(extra)} (see ghgg {args.command} "
+              f"--help)", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("interrupted; resume with `ghgg train --resume RUN_DIR`", file=sys.stderr)
-        return 130
+    expected = (SceneError, CheckpointError, RunDirectoryError, TrainingDiverged, ValueError, OSError, ImportError)
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", GhggWarning)  # ghgg's own warnings come once per event anyway
+        warnings.showwarning = lambda message, category, *_, **__: print(
+            f"ghgg {args.command}: warning: {_one_line(message)}", file=sys.stderr)
+        try:
+            return args.func(args)
+        except KeyboardInterrupt:
+            if debug:
+                raise
+            hint = "; resume with `ghgg train --resume RUN_DIR`" if args.command == "train" else ""
+            print(f"ghgg {args.command}: interrupted{hint}", file=sys.stderr)
+            return 130
+        except Exception as error:
+            if debug:
+                raise
+            if isinstance(error, expected):
+                print(f"ghgg {args.command}: error: {_one_line(error)}", file=sys.stderr)
+                return 2
+            print(f"ghgg {args.command}: error: {type(error).__name__}: {_one_line(error)} (unexpected; "
+                  f"GHGG_DEBUG=1 or --debug shows the traceback)", file=sys.stderr)
+            return 1
+
+
+def _one_line(message: object) -> str:
+    return " ".join(str(message).split())
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse whose usage errors are one line (the usage itself is in --help); sub-parsers inherit it."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
 if __name__ == "__main__":

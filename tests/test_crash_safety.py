@@ -1,0 +1,458 @@
+"""No run is ever lost or silently redone: kills at every file operation of a save, damaged and racing run
+directories, and the divergence guard.
+
+A kill is simulated by raising `Killed` (a BaseException, so that no `except Exception` clean-up runs, as
+none would after kill -9) at the k-th file operation (mkdir, rename, replace, unlink, rmdir, fsync) of a
+chosen step, for every k; the run is then resumed and must end exactly as the uninterrupted one.
+"""
+
+import contextlib
+import csv
+import dataclasses
+import importlib.machinery
+import json
+import os
+import shutil
+import sys
+import types
+
+import numpy as np
+import pytest
+
+from ghgg import train
+from ghgg.agent import AgentConfig
+from ghgg.checkpoint import CheckpointError, GhggWarning, VersionWarning, library_versions, read_arrays
+from ghgg.cli import main
+from ghgg.curriculum import CurriculumConfig
+from ghgg.replay import ReplayConfig
+from ghgg.scenes import SCENES
+from ghgg.train import TIMING_COLUMNS, RunDirectoryError, TrainConfig, Trainer, TrainingDiverged
+
+# Seconds-long runs: 10-step episodes, 2 per iteration, updates from the first iteration on, a replay buffer of
+# 3 episodes (wraps, and old replay files are deleted, from iteration 3 on), G-HGG with its obstacle graph.
+SCENE = SCENES["FetchPushLabyrinth"].replace(max_episode_steps=10)
+KILL = TrainConfig(
+    scene="FetchPushLabyrinth", method="ghgg", iterations=4, seed=3, episodes_per_iteration=2, rollout_batch=2,
+    updates_per_episode=2, target_update_every=2, warmup_steps=20, eval_episodes=1,
+    normalizer_samples_per_episode=8, agent=AgentConfig(hidden_size=8, hidden_layers=1, batch_size=4),
+    replay=ReplayConfig(capacity_episodes=3),
+    curriculum=CurriculumConfig(pool_size=4, max_dis_samples=10, graph_shape=(14, 19, 3)),
+)
+FILE_OPERATIONS = ("mkdir", "rename", "replace", "unlink", "rmdir", "fsync")
+
+
+def config(**changes):
+    return dataclasses.replace(KILL, **changes)
+
+
+class Killed(BaseException):
+    """A simulated kill -9."""
+
+
+@contextlib.contextmanager
+def file_operations(kill_at=None):
+    """Log the file operations made inside (as 'name path ...'); raise Killed instead of the kill_at-th (from 1)."""
+    log = []
+    real = {name: getattr(os, name) for name in FILE_OPERATIONS}
+
+    def wrap(name):
+        def operation(*args, **kwargs):
+            log.append(" ".join([name, *map(str, args[:2])]))
+            if len(log) == kill_at:
+                raise Killed(log[-1])
+            return real[name](*args, **kwargs)
+        return operation
+
+    for name in FILE_OPERATIONS:
+        setattr(os, name, wrap(name))
+    try:
+        yield log
+    finally:
+        for name, function in real.items():
+            setattr(os, name, function)
+
+
+@contextlib.contextmanager
+def kill_in_save(monkeypatch, iteration, kill_at=None):
+    """Arm `file_operations` during the end-of-iteration save (goals, replay, best, checkpoint, row) of one
+    iteration."""
+    real_write = Trainer._write_iteration
+    logs = []
+
+    def write(self, row, *args):
+        if row["iteration"] != iteration:
+            return real_write(self, row, *args)
+        with file_operations(kill_at) as log:
+            logs.append(log)
+            return real_write(self, row, *args)
+
+    monkeypatch.setattr(Trainer, "_write_iteration", write)
+    try:
+        yield logs
+    finally:
+        monkeypatch.setattr(Trainer, "_write_iteration", real_write)
+
+
+def metric_rows(run_dir):
+    with open(run_dir / "progress.csv", newline="") as handle:
+        return [{k: v for k, v in row.items() if k not in TIMING_COLUMNS} for row in csv.DictReader(handle)]
+
+
+def listing(run_dir):
+    return sorted(str(p.relative_to(run_dir)) for p in run_dir.rglob("*"))
+
+
+def final_state(run_dir):
+    """What must not depend on kills: progress without timings, every file's name, the agent, best/, config."""
+    best_manifest = json.loads((run_dir / "best" / "manifest.json").read_text())
+    return {"rows": metric_rows(run_dir), "files": listing(run_dir),
+            "agent": read_arrays(run_dir / "checkpoint" / "agent.npz"),
+            "curriculum": read_arrays(run_dir / "checkpoint" / "curriculum.npz"),
+            "best": read_arrays(run_dir / "best" / "agent.npz"), "best_iteration": best_manifest["iteration"],
+            "config": json.loads((run_dir / "config.json").read_text())}
+
+
+def assert_same_state(found, expected, what):
+    for key in ("rows", "files", "best_iteration", "config"):
+        assert found[key] == expected[key], f"{what}: {key}"
+    for key in ("agent", "curriculum", "best"):
+        assert found[key].keys() == expected[key].keys(), f"{what}: {key}"
+        for name, value in expected[key].items():
+            np.testing.assert_array_equal(found[key][name], value, err_msg=f"{what}: {key} {name}")
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """The uninterrupted run, and a copy of it as it was after each iteration."""
+    root = tmp_path_factory.mktemp("reference")
+    trainer = Trainer.create(KILL, root / "run", scene=SCENE)
+    snapshots = {}
+    while trainer.iteration < KILL.iterations:
+        trainer.run_iteration()
+        snapshots[trainer.iteration] = root / f"after-{trainer.iteration}"
+        shutil.copytree(root / "run", snapshots[trainer.iteration])
+    trainer.close()
+    return final_state(root / "run"), snapshots
+
+
+def resume_to_the_end(run_dir):
+    trainer = Trainer.resume(run_dir)
+    trainer.run(progress=False)
+    trainer.close()
+
+
+def kill_and_resume(monkeypatch, run_dir, iteration, kill_at):
+    """Run run_dir (a copy of the reference after iteration - 1, or a new run) until the kill, then resume."""
+    with kill_in_save(monkeypatch, iteration, kill_at):
+        trainer = Trainer.resume(run_dir) if run_dir.exists() else Trainer.create(KILL, run_dir, scene=SCENE)
+        try:
+            with pytest.raises(Killed):
+                trainer.run(progress=False)
+        finally:
+            trainer.close()  # what the kill does to the lock
+    resume_to_the_end(run_dir)
+
+
+def save_operations(monkeypatch, tmp_path, reference, iteration):
+    _, snapshots = reference
+    run_dir = tmp_path / "count"
+    if iteration > 1:
+        shutil.copytree(snapshots[iteration - 1], run_dir)
+    with kill_in_save(monkeypatch, iteration) as logs:
+        trainer = Trainer.resume(run_dir) if run_dir.exists() else Trainer.create(KILL, run_dir, scene=SCENE)
+        trainer.run_iteration()
+        trainer.close()
+    return [op.replace(str(run_dir), "RUN") for op in logs[0]]
+
+
+@pytest.mark.parametrize("iteration", [1, 3])
+def test_a_kill_at_any_file_operation_of_a_save_resumes_to_the_uninterrupted_state(monkeypatch, tmp_path, reference,
+                                                                                    iteration):
+    # Iteration 1: the first checkpoint and best/; iteration 3: checkpoint.old exists, a replay file expires.
+    expected, snapshots = reference
+    operations = save_operations(monkeypatch, tmp_path, reference, iteration)
+    for needed in ("rename RUN/checkpoint.tmp RUN/checkpoint", "fsync"):
+        assert any(op.startswith(needed) for op in operations), operations
+    if iteration == 1:
+        assert "rename RUN/best.tmp RUN/best" in operations
+    else:
+        assert "rename RUN/checkpoint RUN/checkpoint.old" in operations
+        assert any(op.startswith("unlink RUN/replay/000001.npz") for op in operations)
+    for kill_at, operation in enumerate(operations, start=1):
+        run_dir = tmp_path / f"killed-{kill_at}"
+        if iteration > 1:
+            shutil.copytree(snapshots[iteration - 1], run_dir)
+        kill_and_resume(monkeypatch, run_dir, iteration, kill_at)
+        assert_same_state(final_state(run_dir), expected, f"killed at operation {kill_at} ({operation})")
+
+
+def test_kill_after_the_renames_before_checkpoint_old_is_removed(monkeypatch, tmp_path, reference):
+    # The reported case: every later resume crashed with "Directory not empty: checkpoint -> checkpoint.old".
+    expected, snapshots = reference
+    operations = save_operations(monkeypatch, tmp_path, reference, 3)
+    # The operation after the second rename: the first file removed from checkpoint.old (by name, rmtree
+    # works relative to the folder).
+    kill_at = 1 + operations.index("rename RUN/checkpoint.tmp RUN/checkpoint") + 1
+    assert operations[kill_at - 1] == "unlink agent.npz", operations
+    run_dir = tmp_path / "run"
+    shutil.copytree(snapshots[2], run_dir)
+    with kill_in_save(monkeypatch, 3, kill_at):
+        trainer = Trainer.resume(run_dir)
+        with pytest.raises(Killed):
+            trainer.run(progress=False)
+        trainer.close()
+    assert (run_dir / "checkpoint.old").is_dir() and (run_dir / "checkpoint" / "manifest.json").is_file()
+    resume_to_the_end(run_dir)
+    assert not (run_dir / "checkpoint.old").exists()
+    assert_same_state(final_state(run_dir), expected, "killed before checkpoint.old was removed")
+
+
+def test_best_of_a_resumed_run_equals_the_uninterrupted_runs(tmp_path, reference):
+    # Stopped after iteration 1 (whose test success set best/), resumed to the end.
+    expected, snapshots = reference
+    run_dir = tmp_path / "run"
+    shutil.copytree(snapshots[1], run_dir)
+    resume_to_the_end(run_dir)
+    assert_same_state(final_state(run_dir), expected, "resumed after iteration 1")
+
+
+def test_a_kill_at_any_file_operation_of_creating_a_run_leaves_it_whole_or_absent(monkeypatch, tmp_path,
+                                                                                     reference):
+    expected, _ = reference
+    with file_operations() as operations:
+        Trainer.create(KILL, tmp_path / "count", scene=SCENE).close()
+    assert operations[-1].startswith("rename") and operations[-1].endswith(str(tmp_path / "count"))
+    for kill_at in range(1, len(operations) + 1):
+        root = tmp_path / f"killed-{kill_at}"
+        root.mkdir()
+        with file_operations(kill_at), pytest.raises(Killed):
+            Trainer.create(KILL, root / "run", scene=SCENE)
+        # The run is not there at all: a new `ghgg train` creates it (and removes the half-built copy).
+        assert not (root / "run").exists()
+        trainer = Trainer.create(KILL, root / "run", scene=SCENE)
+        trainer.run(progress=False)
+        trainer.close()
+        assert [p.name for p in root.iterdir()] == ["run"], f"killed at operation {kill_at}"
+        assert_same_state(final_state(root / "run"), expected, f"creation killed at operation {kill_at}")
+
+
+def test_two_runs_created_at_once_on_one_directory(monkeypatch, tmp_path, capsys):
+    # The second process's checks pass before the first renames its directory into place: exactly that
+    # moment is forced here by creating the run (the "other process") inside the second one's final rename.
+    run_dir = tmp_path / "run"
+    real_rename = os.rename
+    other = []
+
+    def rename(source, target):
+        if str(target) == str(run_dir) and not other:
+            other.append(None)  # the other process's own rename goes through
+            other[0] = Trainer.create(KILL, run_dir, scene=SCENE)
+        return real_rename(source, target)
+
+    monkeypatch.setattr(os, "rename", rename)
+    with pytest.raises(RunDirectoryError, match="already exists"):
+        Trainer.create(KILL, run_dir, scene=SCENE)
+    monkeypatch.setattr(os, "rename", real_rename)
+    assert [p.name for p in tmp_path.iterdir()] == ["run"]  # the loser's half-built copy is gone
+    other[0].run(progress=False)  # the winner's run is intact
+    other[0].close()
+    assert len(metric_rows(run_dir)) == KILL.iterations
+
+
+# ------------------------------------------------------------------------------- damaged run directories
+
+
+@pytest.fixture
+def two_iterations(tmp_path, reference):
+    _, snapshots = reference
+    run_dir = tmp_path / "run"
+    shutil.copytree(snapshots[2], run_dir)
+    return run_dir
+
+
+def test_resume_refuses_a_run_whose_manifest_is_deleted(two_iterations, capsys):
+    run_dir = two_iterations
+    (run_dir / "checkpoint" / "manifest.json").unlink()
+    before = {path: path.read_bytes() for path in run_dir.rglob("*") if path.is_file()}
+    with pytest.raises(CheckpointError, match=r"manifest.json is missing.*progress.csv has 2 rows.*"
+                                              r"replay/ holds iterations 1-2.*To recover"):
+        Trainer.resume(run_dir)
+    assert {path: path.read_bytes() for path in run_dir.rglob("*") if path.is_file()} == before  # nothing written
+    assert main(["train", "--resume", str(run_dir), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "manifest.json is missing" in err
+
+
+@pytest.mark.parametrize("iterations", [1, 2])
+def test_resume_refuses_a_run_whose_checkpoint_is_deleted(tmp_path, reference, iterations, capsys):
+    _, snapshots = reference
+    run_dir = tmp_path / "run"
+    shutil.copytree(snapshots[iterations], run_dir)
+    shutil.rmtree(run_dir / "checkpoint")
+    before = (run_dir / "progress.csv").read_text()
+    with pytest.raises(RunDirectoryError, match=f"progress.csv has {iterations} rows.*no complete checkpoint.*"
+                                                f"silently redo iterations 1-{iterations}.*To recover"):
+        Trainer.resume(run_dir)
+    assert (run_dir / "progress.csv").read_text() == before
+    assert main(["train", "--resume", str(run_dir)]) == 2
+    assert "no complete checkpoint" in capsys.readouterr().err
+
+
+def test_resume_names_a_garbage_progress_row(two_iterations):
+    path = two_iterations / "progress.csv"
+    lines = path.read_text().splitlines(keepends=True)
+    path.write_text(lines[0] + "abc,def\r\n" + lines[2])
+    with pytest.raises(RunDirectoryError, match=r"progress.csv line 2: expected the row of iteration 1.*found 'abc,def'"):
+        Trainer.resume(two_iterations)
+    path.unlink()
+    with pytest.raises(RunDirectoryError, match=r"progress.csv is missing"):
+        Trainer.resume(two_iterations)
+
+
+def test_a_row_cut_short_by_a_kill_is_restored_from_the_checkpoint(two_iterations, reference):
+    # Killed while appending the row of iteration 2 (after its checkpoint): the checkpoint holds the row.
+    path = two_iterations / "progress.csv"
+    text = path.read_text()
+    path.write_text(text[:-20])
+    resume_to_the_end(two_iterations)
+    assert_same_state(final_state(two_iterations), reference[0], "row cut short")
+
+
+def test_resume_with_more_iterations_records_them(two_iterations, capsys):
+    run_dir = two_iterations
+    assert main(["train", "--resume", str(run_dir), "--iterations", "5", "--no-progress"]) == 0
+    assert json.loads((run_dir / "config.json").read_text())["config"]["iterations"] == 5
+    assert len(metric_rows(run_dir)) == 5
+    capsys.readouterr()
+    assert main(["train", "--resume", str(run_dir)]) == 0  # a plain resume knows the new length
+    assert "already finished its 5 iterations" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="expected at least the 5 iterations"):
+        Trainer.resume(run_dir, iterations=3)
+
+
+def test_the_manifest_records_versions_and_a_resume_under_others_warns(two_iterations, capsys):
+    run_dir = two_iterations
+    manifest = json.loads((run_dir / "checkpoint" / "manifest.json").read_text())
+    assert manifest["versions"] == library_versions()
+    assert set(manifest["versions"]) == {"python", "jax", "jaxlib", "mujoco", "numpy"}
+    manifest["versions"]["numpy"] = "0.0.1"
+    (run_dir / "checkpoint" / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.warns(VersionWarning, match=r"numpy 0.0.1 -> .*may no longer be bit-for-bit"):
+        Trainer.resume(run_dir).close()
+    assert main(["train", "--resume", str(run_dir), "--iterations", "3", "--no-progress"]) == 0
+    err = capsys.readouterr().err
+    assert "ghgg train: warning:" in err and "numpy 0.0.1 ->" in err and "Traceback" not in err
+    assert len(metric_rows(run_dir)) == 3  # and it went on
+
+
+class FakeSummaryWriter:
+    scalars = []
+
+    def __init__(self, logdir):
+        self.logdir = logdir
+
+    def add_scalar(self, key, value, step):
+        self.scalars.append((key, step))
+
+    def close(self):
+        pass
+
+
+def test_tensorboard_without_tensorboardx_is_refused_before_anything_is_written(monkeypatch, tmp_path):
+    monkeypatch.setitem(sys.modules, "tensorboardX", None)  # not importable
+    with pytest.raises(ValueError, match=r"tensorboard=true: expected the package tensorboardX.*pip install"):
+        Trainer.create(config(tensorboard=True), tmp_path / "run", scene=SCENE)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_tensorboard_run_resumes_without_tensorboardx(monkeypatch, tmp_path):
+    fake = types.ModuleType("tensorboardX")
+    fake.__spec__ = importlib.machinery.ModuleSpec("tensorboardX", None)
+    fake.SummaryWriter = FakeSummaryWriter
+    monkeypatch.setitem(sys.modules, "tensorboardX", fake)
+    trainer = Trainer.create(config(tensorboard=True, iterations=1), tmp_path / "run", scene=SCENE)
+    trainer.run(progress=False)
+    trainer.close()
+    assert ("test_success", 20) in FakeSummaryWriter.scalars
+    monkeypatch.setitem(sys.modules, "tensorboardX", None)
+    with pytest.warns(GhggWarning, match="tensorboardX is not installed"):
+        trainer = Trainer.resume(tmp_path / "run", iterations=2)
+    trainer.run(progress=False)
+    trainer.close()
+    assert len(metric_rows(tmp_path / "run")) == 2
+
+
+# -------------------------------------------------------------------------------------- divergence guard
+
+
+def test_huge_learning_rates_stop_the_run_and_keep_the_last_checkpoint(tmp_path, capsys):
+    huge = config(iterations=10, agent=dataclasses.replace(KILL.agent, actor_lr=1e3, critic_lr=1e3))
+    trainer = Trainer.create(huge, tmp_path / "run", scene=SCENE)
+    with pytest.raises(TrainingDiverged, match=r"diverged in iteration 3: the critic's mean Q was outside "
+                                               r".*agent.actor_lr=1000, agent.critic_lr=1000"):
+        trainer.run(progress=False)
+    trainer.close()
+    manifest = json.loads((tmp_path / "run" / "checkpoint" / "manifest.json").read_text())
+    assert manifest["iteration"] == 2 and len(metric_rows(tmp_path / "run")) == 2
+    # From the command line: one line, non-zero.
+    assert main(["train", "--scene", "FetchPush", "--run-dir", str(tmp_path / "cli"), "--iterations", "3",
+                 "--no-progress", "episodes_per_iteration=2", "rollout_batch=2", "warmup_steps=0",
+                 "eval_episodes=1", "updates_per_episode=2", "agent.hidden_size=8", "agent.hidden_layers=1",
+                 "agent.batch_size=4", "agent.actor_lr=1e6", "agent.critic_lr=1e6"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[0].startswith("run directory:") and len(err) == 2  # the information line, then the error
+    assert err[1].startswith("ghgg train: error: training diverged in iteration 1") and "agent.critic_lr=1e+06" in err[1]
+
+
+def fake_q(monkeypatch, q_by_iteration, trainer):
+    """Make agent.update_many report q_by_iteration[the trainer's iteration] as its mean Q."""
+    real = train.agent.update_many
+
+    def update_many(state, batches, **kwargs):
+        state, metrics = real(state, batches, **kwargs)
+        return state, {**metrics, "q_mean": q_by_iteration[trainer.iteration + 1]}
+
+    monkeypatch.setattr(train.agent, "update_many", update_many)
+
+
+def test_the_guard_fires_after_three_iterations_in_a_row_of_q_far_outside_its_range(monkeypatch, tmp_path):
+    trainer = Trainer.create(config(iterations=6), tmp_path / "run", scene=SCENE)
+    # For gamma 0.98 (clip range [-50, 0]) the limits are -550 and 500, 10 range widths beyond it: -540 is not
+    # far; two stray iterations are not enough; three in a row are.
+    fake_q(monkeypatch, {1: -600.0, 2: 1e4, 3: -540.0, 4: -1e6, 5: 600.0, 6: -1e6}, trainer)
+    with pytest.raises(TrainingDiverged, match=r"diverged in iteration 6: .* for 3 iterations in a row, "
+                                               r"now q_mean=-1e\+06.*last checkpoint \(iteration 5\)"):
+        trainer.run(progress=False)
+    trainer.close()
+    assert len(metric_rows(tmp_path / "run")) == 5
+
+
+def test_the_guard_count_survives_a_resume(monkeypatch, tmp_path):
+    trainer = Trainer.create(config(iterations=2), tmp_path / "run", scene=SCENE)
+    q = {1: -1e6, 2: -1e6, 3: -1e6}
+    fake_q(monkeypatch, q, trainer)
+    trainer.run(progress=False)
+    trainer.close()
+    trainer = Trainer.resume(tmp_path / "run", iterations=3)
+    fake_q(monkeypatch, q, trainer)
+    with pytest.raises(TrainingDiverged, match="diverged in iteration 3"):
+        trainer.run(progress=False)
+    trainer.close()
+
+
+def test_a_non_finite_parameter_stops_the_run_at_once(monkeypatch, tmp_path):
+    trainer = Trainer.create(config(iterations=3), tmp_path / "run", scene=SCENE)
+    real = train.agent.update_many
+
+    def update_many(state, batches, **kwargs):
+        state, metrics = real(state, batches, **kwargs)
+        if trainer.iteration == 1:  # in iteration 2
+            layer = dict(state.actor_params[0], b=state.actor_params[0]["b"].at[0].set(np.nan))
+            state = state._replace(actor_params=(layer, *state.actor_params[1:]))
+        return state, metrics
+
+    monkeypatch.setattr(train.agent, "update_many", update_many)
+    with pytest.raises(TrainingDiverged, match=r"iteration 2: non-finite agent state \(.actor_params\[0\]\['b'\]\)"):
+        trainer.run(progress=False)
+    trainer.close()
+    assert json.loads((tmp_path / "run" / "checkpoint" / "manifest.json").read_text())["iteration"] == 1
