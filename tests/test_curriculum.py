@@ -6,7 +6,7 @@ import pytest
 from ghgg.curriculum import (
     CurriculumConfig, EuclideanMetric, GoalCurriculum, Method, TrajectoryPool, close_fraction, match_goals,
 )
-from ghgg.scenes import SCENES, Box, GoalDistribution
+from ghgg.scenes import SCENES, GoalDistribution
 
 
 def zero_value(obs, goals):
@@ -73,6 +73,42 @@ def test_graph_metric_goes_around_the_wall_where_euclidean_presses_against_it():
     assert graph_match[0] == 1 and np.allclose(graph_goal[0], around[-1], atol=1e-6)
 
 
+def polyline(*points, n=101):
+    """n points evenly spaced along the straight segments through `points` (an achieved trajectory)."""
+    points = np.asarray(points, float)
+    arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))])
+    t = np.linspace(0.0, arc[-1], n)
+    return np.stack([np.interp(t, arc, points[:, k]) for k in range(3)], axis=1).astype(np.float32)
+
+
+@pytest.mark.parametrize("method", [Method.GHGG, Method.HGG])
+def test_ghgg_matches_around_the_labyrinth_wall_where_hgg_presses_against_it(method):
+    # The real FetchPushLabyrinth metric of each method (G-HGG: the scene's ObstacleGraph, HGG: Euclidean),
+    # nothing injected. Two achieved trajectories from the upper pocket: one pushed straight at the goal pocket
+    # and stopped by the middle wall (2.5 cm from it), one taken up, right around the right-hand wall and down
+    # the corridor. Euclidean: the pressed end is nearer the target (0.24 m vs 0.27 m); through the graph it is
+    # much farther (0.89 m, back out of the pocket and around, vs 0.36 m).
+    scene = SCENES["FetchPushLabyrinth"]
+    z = 0.425
+    start = (1.20, 0.90, z)
+    pressed = polyline(start, (1.20, 0.80, z))
+    around = polyline(start, (1.20, 1.02, z), (1.45, 1.02, z), (1.45, 0.66, z))
+    curriculum = GoalCurriculum(scene, method, CurriculumConfig(pool_size=2, goal_noise=False), obs_dim=25,
+                                gamma=0.98)
+    assert type(curriculum.metric).__name__ == ("ObstacleGraph" if method is Method.GHGG else "EuclideanMetric")
+    curriculum.add_trajectories(np.stack([pressed, around]), np.zeros((2, 25), np.float32))
+
+    def value(obs, goals):  # a hand-made critic: the same middling value everywhere, -20 of [-50, 0]
+        return np.full(len(goals), -20.0)
+
+    goal = curriculum.exploration_goals(2, np.array([start]), np.array([[1.20, 0.56, 0.40]]), value,
+                                        np.random.default_rng(0))[0]
+    if method is Method.GHGG:
+        assert any(np.allclose(goal, point) for point in around) and goal[0] > 1.35 and goal[1] < 0.75, goal
+    else:
+        assert np.allclose(goal, pressed[-1]), goal  # pressed against the wall, right above the target
+
+
 def test_pool_keeps_only_moved_trajectories_and_pads_by_cycling():
     scene = SCENES["FetchPushLabyrinth"]
     curriculum = GoalCurriculum(scene, Method.HGG, CurriculumConfig(pool_size=4), obs_dim=25, gamma=0.98)
@@ -133,12 +169,17 @@ def test_stop_condition_fires_exactly_when_the_close_fraction_passes_delta(close
     rng = np.random.default_rng(0)
     curriculum.max_dis = 0.5
     goals = curriculum.exploration_goals(7, starts, targets, zero_value, rng)
+    # Without noise the goals are exactly the matched points: the trajectories' ends where they reached the
+    # target, else their nearest point to it (the start).
+    at_target = np.all(goals == np.float32([1.2, 0.56, 0.4]), axis=1)
+    assert at_target.sum() == close_goals and np.all(goals[~at_target] == np.float32([1.2, 0.94, 0.425]))
     assert curriculum.last_close_fraction == close_goals / 50
     assert (curriculum.stopped_at == 7) is fires
+    following = curriculum.exploration_goals(8, starts, targets, zero_value, rng)
     if fires:  # from then on: the target goals, for good
-        assert np.array_equal(curriculum.exploration_goals(8, starts, targets, zero_value, rng), targets)
-    else:
-        assert not np.array_equal(goals, targets)
+        assert np.array_equal(following, targets) and curriculum.stopped_at == 7
+    else:  # still matching
+        assert np.array_equal(following, goals) and curriculum.stopped_at is None
 
 
 def test_state_dict_round_trip():
@@ -158,7 +199,6 @@ def test_config_and_method_errors_name_the_field():
         CurriculumConfig(stop_fraction=1.5)
     with pytest.raises(ValueError, match="method: expected one of"):
         Method.parse("hgg2")
-    assert Box((0, 0, 0), (1, 1, 1)).contains(np.zeros(3))
 
 
 def test_stop_condition_is_not_checked_on_the_target_goals_of_the_first_iteration():
