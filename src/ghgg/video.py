@@ -17,9 +17,12 @@ it small (3 FetchPushLabyrinth episodes at 256 px: about 1 MB).
 
 from __future__ import annotations
 
+import contextlib
 import os
 import subprocess
 import sys
+import warnings
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
@@ -53,6 +56,14 @@ def select_gl(candidates: tuple[str, ...] = GL_BACKENDS) -> str:
     return name
 
 
+@contextlib.contextmanager
+def _quiet_fork() -> Iterator[None]:
+    """Without JAX's warning on fork: the children here (the GL probe, ffmpeg) exec at once and use no JAX."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="os.fork", category=RuntimeWarning)
+        yield
+
+
 def find_gl(candidates: tuple[str, ...] = GL_BACKENDS) -> str:
     """The first ``MUJOCO_GL`` value of `candidates` with which a fresh process makes an OpenGL context.
 
@@ -62,8 +73,9 @@ def find_gl(candidates: tuple[str, ...] = GL_BACKENDS) -> str:
     failures = []
     for name in candidates:
         try:
-            probe = subprocess.run([sys.executable, "-c", _GL_PROBE], env={**os.environ, "MUJOCO_GL": name},
-                                   capture_output=True, text=True, timeout=120)
+            with _quiet_fork():
+                probe = subprocess.run([sys.executable, "-c", _GL_PROBE], env={**os.environ, "MUJOCO_GL": name},
+                                       capture_output=True, text=True, timeout=120)
         except subprocess.TimeoutExpired:
             failures.append(f"MUJOCO_GL={name} timed out")
             continue
@@ -232,13 +244,13 @@ def scripted_policy(scene: Scene) -> Policy:
 def load_agent_policy(run_dir: Path, which: str = "latest") -> tuple[Scene, AgentPolicy, int | None]:
     """A run's scene and its latest or best agent as a policy, loaded as `ghgg.train.evaluate_run` does.
 
-    The arrays are read into an `init_agent` template after `verify_manifest` checked their sizes and hashes;
-    nothing is unpickled.
+    The newest complete checkpoint (`newest_complete`: its files' sizes and hashes checked against the manifest)
+    is read into an `init_agent` template; nothing is unpickled.
     """
     import jax
 
     from ghgg import agent
-    from ghgg.checkpoint import CheckpointError, arrays_to_pytree, read_arrays, verify_manifest
+    from ghgg.checkpoint import CheckpointError, arrays_to_pytree, newest_complete, read_arrays
     from ghgg.sim.batch import ACTION_DIM, GOAL_DIM, OBS_DIM
     from ghgg.train import CHECKPOINT_FORMAT, load_run_config
 
@@ -246,11 +258,11 @@ def load_agent_policy(run_dir: Path, which: str = "latest") -> tuple[Scene, Agen
         raise ValueError(f"checkpoint: expected 'latest' or 'best', found {which!r}")
     run_dir = Path(run_dir)
     config, scene = load_run_config(run_dir)
-    directory = run_dir / ("checkpoint" if which == "latest" else "best")
-    if not (directory / "manifest.json").exists():
-        raise FileNotFoundError(f"{directory / 'manifest.json'} does not exist: the run has no {which} checkpoint "
-                                "yet (one is written after every iteration)")
-    manifest = verify_manifest(directory)
+    name = "checkpoint" if which == "latest" else "best"
+    found = newest_complete(run_dir / name)  # a run killed during a save may hold it as checkpoint.tmp
+    if found is None:
+        raise CheckpointError(f"{run_dir} has no complete {name}/ yet: expected one after its first iteration")
+    directory, manifest = found
     if manifest.get("format") != CHECKPOINT_FORMAT:
         raise CheckpointError(f"{directory}: checkpoint format {manifest.get('format')!r}, this ghgg reads "
                               f"{CHECKPOINT_FORMAT}")
@@ -301,8 +313,6 @@ def make_camera():
 
 def make_renderer(model, size: int):
     """A `mujoco.Renderer` of size x size pixels, with a clear error where no OpenGL context can be made."""
-    import warnings
-
     import mujoco
 
     model.vis.global_.offwidth = max(model.vis.global_.offwidth, size)
@@ -412,8 +422,8 @@ def write_video(frames: list[np.ndarray], path: Path, fps: float) -> None:
     else:
         import imageio.v2 as imageio
 
-        with imageio.get_writer(path, fps=fps, codec="libx264", quality=7, macro_block_size=16,
-                                ffmpeg_log_level="error") as writer:
+        with _quiet_fork(), imageio.get_writer(path, fps=fps, codec="libx264", quality=7, macro_block_size=16,
+                                               ffmpeg_log_level="error") as writer:
             for frame in frames:
                 writer.append_data(frame)
 
