@@ -53,9 +53,9 @@ def test_non_positive_box_size_names_the_field():
 
 
 def test_obstacle_covering_the_start_or_goal_region_is_refused():
-    with pytest.raises(SceneError, match=r"obstacles\[0\].*object start"):
+    with pytest.raises(SceneError, match=r"^object_start: .* inside obstacles\[0\].*towards [+-][xy]"):
         LABYRINTH.replace(obstacles=(Box((1.20, 0.94, 0.45), (0.1, 0.1, 0.1)),))
-    with pytest.raises(SceneError, match=r"obstacles\[0\].*goal"):
+    with pytest.raises(SceneError, match=r"^goal\.box: .* inside obstacles\[0\].*towards [+-][xy]"):
         LABYRINTH.replace(obstacles=(Box((1.20, 0.56, 0.45), (0.1, 0.1, 0.1)),))
 
 

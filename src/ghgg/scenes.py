@@ -30,11 +30,20 @@ A user scene loads from TOML with `load_scene("path.toml")`; the file mirrors th
     object_start = { center = [1.3, 0.95, 0.425], half_size = [0.06, 0.06, 0.0] }
     [goal]
     box = { center = [1.3, 0.55, 0.425], half_size = [0.2, 0.1, 0.0] }   # or: points = [[x, y, z], ...]
+
+Every Scene is validated (`validate_scene`): besides types and ranges, no object start may put the cube (its
+half-size included) inside a table or an obstacle, no goal may lie inside one, the goals must lie in the field,
+and the gripper start and the object start region must be within the arm's reach (`gripper_reach`). A TOML
+scene is also checked by `check_scene` when it loads: G-HGG's obstacle graph must join the start region to the
+goal region. Each failure raises one SceneError line naming the file, the field, what was found and the fix.
+`describe_scene` (``ghgg scenes my_scene.toml``) reports the fields, the graph and the check;
+`ghgg.register_scene("my_scene.toml")` gives the scene a Gymnasium id ``ghgg/<name>-v0``.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import enum
 import math
 import tomllib
@@ -204,20 +213,150 @@ class Scene:
 
 # --------------------------------------------------------------------------------------------------- validation
 
+# The Fetch arm's reach: the farthest horizontal distance from the shoulder's pan axis (at SHOULDER_XY; the robot
+# base stands where `ghgg.sim.batch.INITIAL_QPOS` puts it in every scene) that the grip site gets to when driven
+# straight outwards at height z, for 150 env steps (mujoco 4.0.1, along the robot's x axis; 0.4 and 0.8 rad to
+# the side it gets up to 2.4 cm farther, hence REACH_TOLERANCE). The mocap weld is soft: near the limit the grip
+# lags its target by up to 5 cm, and it follows within 1 cm out to about 0.9 m. Above z = 1.344 m it gets nowhere.
+SHOULDER_XY = (0.7245, 0.7441)
+_REACH_Z = (0.413, 0.460, 0.507, 0.554, 0.601, 0.649, 0.696, 0.743, 0.790, 0.838, 0.885,
+            0.932, 0.979, 1.026, 1.073, 1.120, 1.166, 1.213, 1.259, 1.304, 1.344)
+_REACH_R = (1.012, 1.028, 1.040, 1.051, 1.059, 1.066, 1.070, 1.071, 1.071, 1.069, 1.065,
+            1.059, 1.051, 1.041, 1.029, 1.015, 0.999, 0.981, 0.961, 0.939, 0.918)
+REACH_TOLERANCE = 0.03  # m: how far beyond the tabulated reach a gripper or object start may lie before refusal
+
+_TOUCH = 1e-6  # m: boxes closer than this count as touching, not overlapping (a cube resting on a table)
+_AXES = "xyz"
+
+
+def gripper_reach(z: float) -> float:
+    """How far (m, horizontally from the shoulder axis at `SHOULDER_XY`) the grip site reaches at height z.
+
+    Interpolated in the measured table; 0 above z = 1.344 m, the lowest measured height's value below it.
+    """
+    return float(np.interp(z, _REACH_Z, _REACH_R, right=0.0))
+
+
+def shoulder_distance(points: np.ndarray) -> np.ndarray:
+    """Horizontal distance (m) of points [..., 3] from the shoulder's pan axis: [...]."""
+    return np.linalg.norm(np.asarray(points, float)[..., :2] - np.asarray(SHOULDER_XY), axis=-1)
+
+
+def _fmt(values: Any) -> str:
+    """Plain numbers, e.g. (1.41, 0.56, 0.4): rounded to 0.1 mm, no numpy reprs."""
+    return "(" + ", ".join(f"{round(float(v), 4) + 0.0:g}" for v in values) + ")"
+
+
+def _span(low: np.ndarray, high: np.ndarray) -> str:
+    return f"[{_fmt(low)} .. {_fmt(high)}]"
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _is_vec3(values: Any) -> bool:
+    return isinstance(values, (tuple, list)) and len(values) == 3 and all(_is_number(v) for v in values)
+
+
 def _check_box(box: Box, where: str, *, allow_zero: bool) -> None:
     for attr in ("center", "half_size"):
         values = getattr(box, attr)
-        if len(values) != 3 or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in values):
+        if not _is_vec3(values):
             raise SceneError(f"{where}.{attr}: expected 3 finite numbers, found {values!r}")
-    bad = [h for h in box.half_size if (h < 0 if allow_zero else h <= 0)]
-    if bad:
-        allowed = ">= 0" if allow_zero else "> 0"
-        raise SceneError(f"{where}.half_size: every half-size must be {allowed}, found {tuple(box.half_size)}; "
-                         "a box needs a positive extent on each axis")
+    if allow_zero and any(h < 0 for h in box.half_size):
+        raise SceneError(f"{where}.half_size: expected half-sizes >= 0 (0 = no spread on that axis), found "
+                         f"{_fmt(box.half_size)}")
+    if not allow_zero and any(h <= 0 for h in box.half_size):
+        raise SceneError(f"{where}.half_size: expected half-sizes > 0 (a solid box has extent on every axis), "
+                         f"found {_fmt(box.half_size)}")
+
+
+def _static_boxes(scene: Scene) -> list[tuple[str, Box]]:
+    return [(f"tables[{i}]", b) for i, b in enumerate(scene.tables)] + [
+        (f"obstacles[{i}]", b) for i, b in enumerate(scene.obstacles)]
+
+
+def _inside(low: np.ndarray, high: np.ndarray, box: Box, *, bottom_face: bool) -> bool:
+    """Whether the closed region [low, high] reaches into the box's interior (touching a face does not count).
+
+    With bottom_face, touching the box's bottom face counts: a goal on the table top under a wall is inside it.
+    """
+    reaches = (low < box.high - _TOUCH) & (high > box.low + _TOUCH)
+    if bottom_face:
+        reaches[2] = low[2] < box.high[2] - _TOUCH and high[2] > box.low[2] - _TOUCH
+    return bool(np.all(reaches))
+
+
+def _clearing_move(low: np.ndarray, high: np.ndarray, box: Box) -> str:
+    """The shortest move of the region [low, high] along x or y that takes it out of the box, in words.
+
+    Not along z: regions lie on tables, and lifting a start onto an obstacle's top is seldom what was meant.
+    """
+    moves = [(float(box.high[a] - low[a]), f"+{_AXES[a]}") for a in range(2)]
+    moves += [(float(high[a] - box.low[a]), f"-{_AXES[a]}") for a in range(2)]
+    distance, direction = min(moves)
+    return f"{distance:.3g} m towards {direction}"
+
+
+def _check_clear_of_static_boxes(scene: Scene) -> None:
+    """Refuse an object start that could put the cube inside a table or obstacle, and goals inside one."""
+    h = scene.object_half_size
+    start = scene.object_start
+    cube_low, cube_high = start.low - h, start.high + h  # everything a cube started in object_start can occupy
+    for what, box in _static_boxes(scene):
+        if _inside(cube_low, cube_high, box, bottom_face=False):
+            bad_low, bad_high = np.maximum(start.low, box.low - h), np.minimum(start.high, box.high + h)
+            raise SceneError(
+                f"object_start: cube centres in {_span(bad_low, bad_high)} put the cube (half-size {h:g} m) inside "
+                f"{what} {_span(box.low, box.high)}; every start must leave the cube clear of the tables and "
+                f"obstacles. Move object_start {_clearing_move(cube_low, cube_high, box)}, or shrink it, or move "
+                f"{what}")
+    goal = scene.goal
+    for what, box in _static_boxes(scene):
+        if goal.box is not None and _inside(goal.box.low, goal.box.high, box, bottom_face=True):
+            bad_low, bad_high = np.maximum(goal.box.low, box.low), np.minimum(goal.box.high, box.high)
+            raise SceneError(
+                f"goal.box: goals in {_span(bad_low, bad_high)} lie inside {what} {_span(box.low, box.high)}, where "
+                f"the block cannot be. Move goal.box {_clearing_move(goal.box.low, goal.box.high, box)}, or shrink "
+                f"it, or move {what}")
+        for i, point in enumerate(np.asarray(goal.points, float).reshape(-1, 3)):
+            if _inside(point, point, box, bottom_face=True):
+                raise SceneError(f"goal.points[{i}]: {_fmt(point)} lies inside {what} {_span(box.low, box.high)}, "
+                                 f"where the block cannot be. Move it {_clearing_move(point, point, box)}, or "
+                                 f"move {what}")
+
+
+def _check_reach(scene: Scene) -> None:
+    """Refuse a gripper start or an object start region the arm cannot reach (see `gripper_reach`)."""
+    gripper = np.asarray(scene.gripper_start, float)
+    distance, reach = float(shoulder_distance(gripper)), gripper_reach(gripper[2])
+    if distance > reach + REACH_TOLERANCE:
+        raise SceneError(f"gripper_start: {_fmt(gripper)} lies {distance:.3f} m from the Fetch shoulder axis "
+                         f"{_fmt(SHOULDER_XY)} (horizontally), beyond the arm's reach of {reach:.3f} m at z = "
+                         f"{gripper[2]:g}; move it closer to the robot (the grip site rises no higher than "
+                         f"{_REACH_Z[-1]} m)")
+    start = scene.object_start
+    # The region's corner farthest from the shoulder, at its lowest z.
+    corners = np.array([(x, y, start.low[2]) for x in (start.low[0], start.high[0])
+                        for y in (start.low[1], start.high[1])])
+    far = corners[np.argmax(shoulder_distance(corners))]
+    # The fingers still move a cube whose near face they reach, half a cube short of its centre.
+    distance, reach = float(shoulder_distance(far)), gripper_reach(far[2]) + scene.object_half_size
+    if distance > reach + REACH_TOLERANCE:
+        raise SceneError(f"object_start: its corner {_fmt(far)} lies {distance:.3f} m from the Fetch shoulder axis "
+                         f"{_fmt(SHOULDER_XY)} (horizontally), beyond the {reach:.3f} m at which the gripper still "
+                         "touches a cube; move or shrink object_start towards the robot")
 
 
 def validate_scene(scene: Scene) -> None:
-    """Raise SceneError naming the offending field for an inconsistent scene."""
+    """Raise SceneError naming the offending field for an inconsistent scene.
+
+    Besides types and ranges: the goal distribution must lie in the field; no object start may put the cube
+    (its half-size included) inside a table or an obstacle, and no goal may lie inside one; the gripper start
+    and the object start region must be within the arm's reach (`gripper_reach`). The obstacle graph's
+    reachability is checked by `check_scene` (when a TOML file loads), since it needs the graph.
+    """
     if not scene.name or not isinstance(scene.name, str):
         raise SceneError(f"name: expected a non-empty string, found {scene.name!r}")
     if not isinstance(scene.gripper, GripperMode):
@@ -236,40 +375,34 @@ def validate_scene(scene: Scene) -> None:
     if goal.box is not None:
         _check_box(goal.box, "goal.box", allow_zero=True)
     for i, point in enumerate(goal.points):
-        if len(point) != 3 or not all(math.isfinite(v) for v in point):
+        if not _is_vec3(point):
             raise SceneError(f"goal.points[{i}]: expected 3 finite numbers, found {point!r}")
-    if not 0.0 <= goal.air_probability <= 1.0:
-        raise SceneError(f"goal.air_probability: expected a value in [0, 1], found {goal.air_probability}")
-    for name, low, value in (("distance_threshold", 0.0, scene.distance_threshold),
-                             ("action_scale", 0.0, scene.action_scale),
-                             ("timestep", 0.0, scene.timestep),
-                             ("object_half_size", 0.0, scene.object_half_size),
-                             ("object_mass", 0.0, scene.object_mass)):
-        if not (isinstance(value, (int, float)) and math.isfinite(value) and value > low):
-            raise SceneError(f"{name}: expected a number > {low}, found {value!r}")
+    if not (_is_number(goal.air_probability) and 0.0 <= goal.air_probability <= 1.0):
+        raise SceneError(f"goal.air_probability: expected a number in [0, 1], found {goal.air_probability!r}")
+    for name, value in (("distance_threshold", scene.distance_threshold),
+                        ("action_scale", scene.action_scale),
+                        ("timestep", scene.timestep),
+                        ("object_half_size", scene.object_half_size),
+                        ("object_mass", scene.object_mass)):
+        if not (_is_number(value) and value > 0):
+            raise SceneError(f"{name}: expected a number > 0, found {value!r}")
     for name, value in (("max_episode_steps", scene.max_episode_steps), ("n_substeps", scene.n_substeps)):
         if not isinstance(value, int) or isinstance(value, bool) or value < 1:
             raise SceneError(f"{name}: expected an integer >= 1, found {value!r}")
-    if scene.object_min_gripper_distance < 0:
-        raise SceneError(f"object_min_gripper_distance: expected >= 0, found {scene.object_min_gripper_distance}")
-    if len(scene.gripper_start) != 3:
-        raise SceneError(f"gripper_start: expected 3 numbers, found {scene.gripper_start!r}")
+    if not (_is_number(scene.object_min_gripper_distance) and scene.object_min_gripper_distance >= 0):
+        raise SceneError(f"object_min_gripper_distance: expected a number >= 0, found "
+                         f"{scene.object_min_gripper_distance!r}")
+    if not _is_vec3(scene.gripper_start):
+        raise SceneError(f"gripper_start: expected 3 finite numbers, found {scene.gripper_start!r}")
 
     field_box = scene.field
     outside = ~field_box.contains(goal.support(), margin=1e-9)
     if np.any(outside):
         corner = goal.support()[np.argmax(outside)]
-        raise SceneError(f"goal: the goal distribution reaches {tuple(np.round(corner, 4))}, outside the field "
-                         f"[{tuple(field_box.low.round(4))}, {tuple(field_box.high.round(4))}]; enlarge `field` "
-                         "or shrink the goal distribution")
-    for i, obstacle in enumerate(scene.obstacles):
-        if obstacle.covers(scene.object_start):
-            raise SceneError(f"obstacles[{i}]: covers the whole object start region {scene.object_start}; "
-                             "no object start would be free")
-        if goal.box is not None and obstacle.covers(goal.box):
-            raise SceneError(f"obstacles[{i}]: covers the whole goal region {goal.box}; no goal would be reachable")
-        if goal.points and bool(np.all(obstacle.contains(np.asarray(goal.points, float)))):
-            raise SceneError(f"obstacles[{i}]: covers every goal point; no goal would be reachable")
+        raise SceneError(f"goal: the goal distribution reaches {_fmt(corner)}, outside the field "
+                         f"{_span(field_box.low, field_box.high)}; enlarge `field` or shrink the goal distribution")
+    _check_clear_of_static_boxes(scene)
+    _check_reach(scene)
 
 
 # ----------------------------------------------------------------------------------------------- built-in scenes
@@ -382,51 +515,86 @@ PAPER_SCENES = ("FetchPushLabyrinth", "FetchPickObstacle", "FetchPickNoObstacle"
 # ------------------------------------------------------------------------------------------------------ loading
 
 _SCENE_KEYS = {f.name for f in dataclasses.fields(Scene)}
+_REQUIRED_KEYS = {"name", "tables", "field", "object_start", "goal", "gripper", "gripper_start"}
 _BOX_KEYS = {"center", "half_size"}
 _GOAL_KEYS = {"box", "points", "air_probability"}
+_BOX_FORM = "{ center = [x, y, z], half_size = [hx, hy, hz] }"
 
 
 def _unknown(found: dict, allowed: set[str], where: str) -> None:
     unknown = sorted(set(found) - allowed)
     if unknown:
-        raise SceneError(f"{where}: unknown key(s) {unknown}; allowed keys are {sorted(allowed)}")
+        hints = [f"{close[0]!r} for {key!r}" for key in unknown
+                 if (close := difflib.get_close_matches(key, allowed, n=1, cutoff=0.7))]
+        hint = f" (did you mean {', '.join(hints)}?)" if hints else ""
+        raise SceneError(f"{where}: unknown key(s) {unknown}{hint}; allowed keys are {sorted(allowed)}")
+
+
+def _vec3(raw: Any, where: str, form: str = "[x, y, z]") -> Vec3:
+    if not _is_vec3(raw):
+        raise SceneError(f"{where}: expected 3 numbers {form}, found {raw!r}")
+    return tuple(float(v) for v in raw)  # type: ignore[return-value]
 
 
 def _box(raw: Any, where: str) -> Box:
     if not isinstance(raw, dict):
-        raise SceneError(f"{where}: expected a table {{center = [x, y, z], half_size = [hx, hy, hz]}}, found {raw!r}")
+        raise SceneError(f"{where}: expected a table {_BOX_FORM}, found {raw!r}")
     _unknown(raw, _BOX_KEYS, where)
     missing = sorted(_BOX_KEYS - set(raw))
     if missing:
-        raise SceneError(f"{where}: missing key(s) {missing}")
-    return Box(tuple(float(v) for v in raw["center"]), tuple(float(v) for v in raw["half_size"]))
+        raise SceneError(f"{where}: missing key(s) {missing}; expected {_BOX_FORM}")
+    return Box(_vec3(raw["center"], f"{where}.center"), _vec3(raw["half_size"], f"{where}.half_size", "[hx, hy, hz]"))
 
 
-def scene_from_dict(raw: dict[str, Any], where: str = "scene") -> Scene:
-    """Build and validate a Scene from plain data (as parsed from TOML)."""
-    _unknown(raw, _SCENE_KEYS, where)
-    missing = sorted({"name", "tables", "field", "object_start", "goal", "gripper", "gripper_start"} - set(raw))
-    if missing:
-        raise SceneError(f"{where}: missing key(s) {missing}")
-    values = dict(raw)
-    values["tables"] = tuple(_box(b, f"tables[{i}]") for i, b in enumerate(raw["tables"]))
-    values["obstacles"] = tuple(_box(b, f"obstacles[{i}]") for i, b in enumerate(raw.get("obstacles", [])))
-    values["field"] = _box(raw["field"], "field")
-    values["object_start"] = _box(raw["object_start"], "object_start")
-    goal = raw["goal"]
-    if not isinstance(goal, dict):
-        raise SceneError(f"goal: expected a table with `box` or `points`, found {goal!r}")
-    _unknown(goal, _GOAL_KEYS, "goal")
-    values["goal"] = GoalDistribution(
-        box=_box(goal["box"], "goal.box") if "box" in goal else None,
-        points=tuple(tuple(float(v) for v in p) for p in goal.get("points", [])),
-        air_probability=float(goal.get("air_probability", 1.0)))
+def _boxes(raw: Any, where: str) -> tuple[Box, ...]:
+    if not isinstance(raw, list):
+        raise SceneError(f"{where}: expected an array of boxes [{_BOX_FORM}, ...], found {raw!r}")
+    return tuple(_box(b, f"{where}[{i}]") for i, b in enumerate(raw))
+
+
+def _goal(raw: Any) -> GoalDistribution:
+    if not isinstance(raw, dict):
+        raise SceneError(f"goal: expected a table with `box` = {_BOX_FORM} or `points` = [[x, y, z], ...], "
+                         f"found {raw!r}")
+    _unknown(raw, _GOAL_KEYS, "goal")
+    points = raw.get("points", [])
+    if not isinstance(points, list):
+        raise SceneError(f"goal.points: expected an array of points [[x, y, z], ...], found {points!r}")
+    return GoalDistribution(
+        box=_box(raw["box"], "goal.box") if "box" in raw else None,
+        points=tuple(_vec3(p, f"goal.points[{i}]") for i, p in enumerate(points)),
+        air_probability=raw.get("air_probability", 1.0))  # validate_scene checks it
+
+
+def scene_from_dict(raw: dict[str, Any], where: str | None = None) -> Scene:
+    """Build and validate a Scene from plain data (as parsed from TOML).
+
+    Raises:
+        SceneError: naming the field (``obstacles[0].center: ...``), prefixed with ``where`` (e.g. the file).
+    """
     try:
+        if not isinstance(raw, dict):
+            raise SceneError(f"expected a table of scene fields, found {raw!r}")
+        _unknown(raw, _SCENE_KEYS, "scene")
+        missing = sorted(_REQUIRED_KEYS - set(raw))
+        if missing:
+            raise SceneError(f"scene: missing key(s) {missing}")
+        values = dict(raw)
+        values["tables"] = _boxes(raw["tables"], "tables")
+        values["obstacles"] = _boxes(raw.get("obstacles", []), "obstacles")
+        values["field"] = _box(raw["field"], "field")
+        values["object_start"] = _box(raw["object_start"], "object_start")
+        values["goal"] = _goal(raw["goal"])
+        modes = [m.value for m in GripperMode]
+        if raw["gripper"] not in modes:
+            raise SceneError(f"gripper: expected one of {modes}, found {raw['gripper']!r}")
         values["gripper"] = GripperMode(raw["gripper"])
-    except ValueError:
-        raise SceneError(f"gripper: expected one of {[m.value for m in GripperMode]}, found {raw['gripper']!r}") from None
-    values["gripper_start"] = tuple(float(v) for v in raw["gripper_start"])
-    return Scene(**values)
+        values["gripper_start"] = _vec3(raw["gripper_start"], "gripper_start")
+        return Scene(**values)
+    except SceneError as error:
+        if where is None:
+            raise
+        raise SceneError(f"{where}: {error}") from None
 
 
 def scene_to_dict(scene: Scene) -> dict[str, Any]:
@@ -451,7 +619,11 @@ def scene_to_dict(scene: Scene) -> dict[str, Any]:
 
 
 def load_scene(name_or_path: str | Path) -> Scene:
-    """A built-in scene by name, or a user scene from a TOML file."""
+    """A built-in scene by name, or a user scene from a TOML file (validated, then checked by `check_scene`).
+
+    Raises:
+        SceneError: an unknown name, a missing or invalid file; the message starts with the file's path.
+    """
     if str(name_or_path) in SCENES:
         return SCENES[str(name_or_path)]
     path = Path(name_or_path)
@@ -462,6 +634,193 @@ def load_scene(name_or_path: str | Path) -> Scene:
             raw = tomllib.loads(path.read_text())
         except tomllib.TOMLDecodeError as error:
             raise SceneError(f"scene file {path} is not valid TOML: {error}") from error
-        return scene_from_dict(raw, where=str(path))
+        scene = scene_from_dict(raw, where=str(path))
+        try:
+            check_scene(scene)
+        except SceneError as error:
+            raise SceneError(f"{path}: {error}") from None
+        return scene
     raise SceneError(f"unknown scene {str(name_or_path)!r}; built-in scenes are {sorted(SCENES)}, "
                      "or give the path of a .toml scene file")
+
+
+# ------------------------------------------------------------------------------------------- graph check
+
+CHECK_MARGIN = 0.02  # m: the G-HGG graph's obstacle margin the check uses (curriculum.graph_margin's default)
+CHECK_MAX_LATTICE = 200_000  # lattice points beyond which the check builds no graph (it would take seconds)
+
+
+@dataclass(frozen=True)
+class SceneCheck:
+    """What `check_scene` found about a scene's G-HGG obstacle graph and the arm's reach.
+
+    Attributes:
+        default_shape: the lattice G-HGG uses by default (`ghgg.graph.default_grid`).
+        density: the default lattice's density failures, described (empty when it is fine enough).
+        shape: the lattice the reachability check used (None when none was built); the default, made fine
+            enough for the obstacles, or twice as fine where only that joins the start and goal regions.
+        spacing, n_lattice, n_free, n_edges: that lattice's spacing (m), points, free points and edges.
+        graph_distance: graph distance (m) from the object start centre to the goal region centre.
+        euclidean_distance: the straight distance between the same points (m).
+        goal_point_distances: for a discrete goal set, the graph distance to each goal point (m).
+        limit_goal: the goal (a corner of the goal region, or a point) nearest to or farthest beyond the arm's
+            reach; goal_reach: its horizontal distance from the shoulder axis and the reach at its height (m).
+        notes: what G-HGG training needs beyond the defaults, or could not be checked.
+    """
+
+    default_shape: tuple[int, int, int]
+    density: tuple[str, ...]
+    shape: tuple[int, int, int] | None
+    spacing: tuple[float, float, float] | None = None
+    n_lattice: int = 0
+    n_free: int = 0
+    n_edges: int = 0
+    graph_distance: float | None = None
+    euclidean_distance: float | None = None
+    goal_point_distances: tuple[float, ...] = ()
+    limit_goal: Vec3 = (0.0, 0.0, 0.0)
+    goal_reach: tuple[float, float] = (0.0, 0.0)
+    notes: tuple[str, ...] = ()
+
+
+def _region_vertices(graph: Any, box: Box) -> np.ndarray:
+    """The graph vertices the points of `box` map to (per-axis rounding, then snapping, as G-HGG maps goals)."""
+    # Samples no farther apart than the lattice spacing land in every lattice cell the box touches.
+    counts = [1 if e <= 0 else int(math.ceil(e / s)) + 1
+              for e, s in zip(box.high - box.low, graph.spacing)]
+    axes = [np.linspace(lo, hi, n) for lo, hi, n in zip(box.low, box.high, counts)]
+    points = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    return np.unique(graph.nearest_vertex(points))
+
+
+def check_scene(scene: Scene) -> SceneCheck:
+    """Check what validation alone cannot: that G-HGG's obstacle graph joins the start and goal regions.
+
+    Builds `ghgg.graph.ObstacleGraph` on the default lattice (made fine enough for the obstacles if the
+    density criterion fails; twice as fine if only that joins the regions), and requires every vertex that an
+    object start or a goal maps to to lie in one connected part of the graph. Also measures the graph
+    distance from the start centre to the goal centre and how far the goals lie beyond the arm's reach.
+
+    Raises:
+        SceneError: ``goal: no path through the obstacle graph ...`` naming a start and a goal it cannot join.
+    """
+    import scipy.sparse.csgraph  # noqa: PLC0415
+
+    from ghgg.graph import GraphError, ObstacleGraph, default_grid, density_failures  # noqa: PLC0415  (imports us)
+
+    goal = scene.goal
+    support = goal.support()
+    beyond = shoulder_distance(support) - np.array([gripper_reach(z) for z in support[:, 2]])
+    far_goal = support[np.argmax(beyond)]
+    limit_goal = tuple(float(v) for v in far_goal)
+    goal_reach = (float(shoulder_distance(far_goal)), gripper_reach(far_goal[2]))
+    default = default_grid(scene.name)
+    failures = density_failures(scene, default, CHECK_MARGIN)
+    fine_enough = list(default)
+    for failure in failures:
+        fine_enough[failure.axis] = max(fine_enough[failure.axis], failure.n_needed)
+    density = tuple(f.describe() for f in failures)
+    notes = []
+    if failures:
+        notes.append(f"the default lattice {_shape(default)} is too coarse for the obstacles; G-HGG needs "
+                     f"curriculum.graph_shape={_shape(fine_enough)} or finer")
+    # A block held at the grip site succeeds within distance_threshold of the goal.
+    if goal_reach[0] > goal_reach[1] + scene.distance_threshold:
+        notes.append(f"the goal {_fmt(far_goal)} lies {goal_reach[0]:.3f} m from the shoulder axis, beyond the "
+                     f"arm's reach of {goal_reach[1]:.3f} m at its height (plus the {scene.distance_threshold:g} m "
+                     "success threshold): the block gets there only pushed or thrown")
+
+    shapes = [tuple(fine_enough), tuple(2 * n - 1 for n in fine_enough)]
+    for attempt, shape in enumerate(shapes):
+        if math.prod(shape) > CHECK_MAX_LATTICE:
+            unjoined = (f"the start and goal regions are not joined on the lattice {_shape(shapes[0])}; "
+                        if attempt else "")
+            notes.append(f"reachability not checked: {unjoined}the lattice {_shape(shape)} has {math.prod(shape)} "
+                         f"points, more than the check builds ({CHECK_MAX_LATTICE})")
+            return SceneCheck(default, density, None, limit_goal=limit_goal, goal_reach=goal_reach,
+                              notes=tuple(notes))
+        try:
+            graph = ObstacleGraph(scene, shape=shape, margin=CHECK_MARGIN, dtype=np.float64)
+        except GraphError as error:
+            raise SceneError(f"graph: {error}") from None
+        _, labels = scipy.sparse.csgraph.connected_components(graph.csgraph, directed=False)
+        starts = _region_vertices(graph, scene.object_start)
+        goals = (_region_vertices(graph, goal.box) if goal.box is not None
+                 else np.unique(graph.nearest_vertex(np.asarray(goal.points, float))))
+        if np.unique(labels[np.concatenate([starts, goals])]).size == 1:
+            break
+    else:
+        start = starts[0]
+        other_goals = goals[labels[goals] != labels[start]]
+        if other_goals.size:
+            start_point, goal_point = graph.vertex_positions[[start, other_goals[0]]]
+        else:  # every goal is joined to `start`, so some other start is joined to none
+            start_point, goal_point = graph.vertex_positions[[starts[labels[starts] != labels[start]][0], goals[0]]]
+        # A passage this wide keeps a line of free points of the default lattice between its walls.
+        default_spacing = (scene.field.high - scene.field.low) / (np.asarray(shapes[0]) - 1)
+        passage = 2 * CHECK_MARGIN + float(np.max(default_spacing))
+        raise SceneError(f"goal: no path through the obstacle graph joins the object start region (its lattice "
+                         f"point {_fmt(start_point)}) to the goal region (its lattice point {_fmt(goal_point)}) on "
+                         f"the lattices {_shape(shapes[0])} and {_shape(shapes[1])} with obstacles grown by "
+                         f"{CHECK_MARGIN} m: the obstacles wall the goals off from the starts. Open a passage wider "
+                         f"than {passage:.3f} m between them, or move goal / object_start")
+    if attempt == 1:
+        notes.append(f"the start and goal regions are joined only on the finer lattice {_shape(shape)} (a narrow "
+                     f"passage); G-HGG needs curriculum.graph_shape={_shape(shape)}")
+    start_centre = np.asarray(scene.object_start.center, float)
+    goal_centre = np.asarray(goal.region().center, float)
+    point_distances = () if goal.box is not None else tuple(
+        float(d) for d in graph.distance(start_centre, np.asarray(goal.points, float)))
+    return SceneCheck(
+        default_shape=default, density=density, shape=shape, spacing=tuple(float(s) for s in graph.spacing),
+        n_lattice=graph.n_lattice, n_free=graph.n_free, n_edges=int(graph.n_edges),
+        graph_distance=float(graph.distance(start_centre, goal_centre[None])[0]),
+        euclidean_distance=float(np.linalg.norm(goal_centre - start_centre)),
+        goal_point_distances=point_distances, limit_goal=limit_goal, goal_reach=goal_reach, notes=tuple(notes))
+
+
+def _shape(shape: Any) -> str:
+    return "x".join(str(int(n)) for n in shape)
+
+
+def describe_scene(scene: Scene) -> str:
+    """A plain-text description of a scene and of its `check_scene` results (for ``ghgg scenes FILE``).
+
+    Raises:
+        SceneError: as `check_scene`.
+    """
+    check = check_scene(scene)
+    box = lambda b: f"centre {_fmt(b.center)} half-size {_fmt(b.half_size)}"  # noqa: E731
+    goal = scene.goal
+    lines = [f"scene {scene.name}: gripper {scene.gripper.value}, {scene.max_episode_steps} steps per episode, "
+             f"success within {scene.distance_threshold:g} m, cube half-size {scene.object_half_size:g} m",
+             f"  gripper start  {_fmt(scene.gripper_start)}"]
+    lines += [f"  tables[{i}]      {box(b)}" for i, b in enumerate(scene.tables)]
+    lines += [f"  obstacles[{i}]   {box(b)}" for i, b in enumerate(scene.obstacles)]
+    lines += [f"  field          {box(scene.field)}",
+              f"  object start   {box(scene.object_start)}"]
+    if goal.box is not None:
+        lines.append(f"  goal           {box(goal.box)}, in the air with probability {goal.air_probability:g}")
+    else:
+        lines.append(f"  goal           one of {len(goal.points)} points: "
+                     + ", ".join(_fmt(p) for p in goal.points))
+    if check.shape is None:
+        lines.append(f"graph: not built (default lattice {_shape(check.default_shape)})")
+    else:
+        lines.append(f"graph: lattice {_shape(check.shape)} (spacing {_fmt(check.spacing)} m), {check.n_lattice} "
+                     f"points, {check.n_free} free, {check.n_edges} edges, obstacles grown by {CHECK_MARGIN} m")
+        lines.append(f"  density: {'fine' if not check.density else 'too coarse at ' + _shape(check.default_shape)}")
+        lines += [f"    {d}" for d in check.density]
+        lines.append("  reachability: every goal is joined to every object start through the graph")
+        lines.append(f"  object start centre -> goal region centre: graph distance {check.graph_distance:.3f} m "
+                     f"(straight {check.euclidean_distance:.3f} m)")
+        if check.goal_point_distances:
+            lines.append("  object start centre -> each goal point: "
+                         + ", ".join(f"{d:.3f}" for d in check.goal_point_distances) + " m")
+    lines.append(f"reach (horizontal distance from the shoulder axis {_fmt(SHOULDER_XY)} / the arm's reach at that "
+                 f"height): gripper start {float(shoulder_distance(scene.gripper_start)):.3f} / "
+                 f"{gripper_reach(scene.gripper_start[2]):.3f} m; goal nearest the limit {_fmt(check.limit_goal)} "
+                 f"{check.goal_reach[0]:.3f} / {check.goal_reach[1]:.3f} m")
+    lines += [f"note: {note}" for note in check.notes]
+    lines.append("ok" if not check.notes else "ok, with the notes above")
+    return "\n".join(lines)
