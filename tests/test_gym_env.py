@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-import ghgg  # noqa: F401  (registers the ids)
+import ghgg  # registers the ids
 from ghgg.scenes import SCENES
 from ghgg.sim import FetchGoalEnv, env_id, register_envs
 
@@ -109,3 +109,20 @@ def test_rgb_array_rendering_with_egl():
     run = subprocess.run([sys.executable, "-W", "error::UserWarning", "-c", _RENDER_SCRIPT],
                          env={**os.environ, "MUJOCO_GL": "egl"}, capture_output=True, text=True, timeout=120)
     assert run.returncode == 0 and "rendered" in run.stdout, run.stderr[-2000:]
+
+
+def test_a_registered_scene_of_ones_own_passes_check_env_with_its_time_limit():
+    scene = SCENES["FetchPush"].replace(name="GymEnvOwnPush", max_episode_steps=7)
+    gym_id = ghgg.register_scene(scene)
+    try:
+        assert gym_id == env_id("GymEnvOwnPush") and gym.spec(gym_id).max_episode_steps == 7
+        env = gym.make(gym_id)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            check_env(env.unwrapped, skip_render_check=True)
+        env.reset(seed=0)
+        assert [env.step(env.action_space.sample())[3] for _ in range(7)] == [False] * 6 + [True]
+        assert env.unwrapped.scene == scene
+        env.close()
+    finally:
+        gym.registry.pop(gym_id, None)

@@ -7,6 +7,7 @@
 | StepResult       | what FetchBatch.step returns (observation dict, reward, success)              | ghgg.sim.batch    |
 | FetchGoalEnv     | Gymnasium GoalEnv (Dict observation, Box action) wrapping a batch of one      | ghgg.sim.gym_env  |
 | register_envs    | register ``ghgg/<SceneName>-v0`` for every built-in scene                     | ghgg.sim.registration |
+| register_scene   | register a scene of one's own (a .toml file or a Scene), return its id       | ghgg.sim.registration |
 
 Attributes load lazily, so ``import ghgg.sim`` (and the registration ``import ghgg`` runs) does not import mujoco.
 """
@@ -16,7 +17,7 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from ghgg.sim.registration import env_id, register_envs
+from ghgg.sim.registration import env_id, register_envs, register_scene
 
 _LAZY = {
     "build_model": "ghgg.sim.model",
@@ -28,7 +29,7 @@ _LAZY = {
     "FetchGoalEnv": "ghgg.sim.gym_env",
 }
 
-__all__ = ["env_id", "register_envs", *_LAZY]
+__all__ = ["env_id", "register_envs", "register_scene", *_LAZY]
 
 
 def __getattr__(name: str) -> Any:

@@ -1,8 +1,19 @@
-"""Gymnasium registration of the built-in scenes as ``ghgg/<SceneName>-v0`` (imports neither mujoco nor the env)."""
+"""Gymnasium registration of scenes as ``ghgg/<SceneName>-v0`` (imports neither mujoco nor the env).
+
+`register_envs` registers the built-in scenes (``import ghgg`` calls it); `register_scene` registers a scene of
+one's own, e.g. a TOML file, with that scene's episode length.
+"""
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
+from typing import Any
+
 ENTRY_POINT = "ghgg.sim.gym_env:FetchGoalEnv"
+
+# id -> what `register_scene` registered it from (a resolved .toml path, or the Scene itself).
+_SOURCES: dict[str, Any] = {}
 
 
 def env_id(scene_name: str) -> str:
@@ -28,3 +39,53 @@ def register_envs() -> list[str]:
                                max_episode_steps=scene.max_episode_steps)
         ids.append(gym_id)
     return ids
+
+
+def register_scene(scene: Any) -> str:
+    """Register a scene of one's own with Gymnasium; return its id ``ghgg/<scene.name>-v0``.
+
+    ``gymnasium.make(register_scene("my_scene.toml"))`` then gives a `ghgg.sim.FetchGoalEnv` of that scene in
+    TimeLimit(scene.max_episode_steps) (``gymnasium.make("ghgg/FetchPush-v0", scene_or_name=...)`` would keep
+    FetchPush's 50 steps). The scene is loaded and checked once, here (`ghgg.scenes.load_scene`), and the id
+    makes envs of exactly that scene: after editing the file, register it again to pick up the change.
+
+    Args:
+        scene: a .toml path, a `ghgg.scenes.Scene`, or a built-in scene's name (its id is returned).
+
+    Raises:
+        SceneError: the file is invalid (the message names it and the field), the scene takes a built-in
+            scene's name, or the id is already registered from another file or a different Scene.
+    """
+    import gymnasium  # noqa: PLC0415
+
+    from ghgg.scenes import SCENES, Scene, SceneError, load_scene  # noqa: PLC0415
+
+    if isinstance(scene, Scene):
+        source: Any = scene
+    elif isinstance(scene, (str, os.PathLike)):
+        if str(scene) in SCENES:
+            register_envs()
+            return env_id(str(scene))
+        source = str(Path(scene).resolve())
+        scene = load_scene(scene)
+    else:
+        raise SceneError(f"register_scene: expected a .toml path or a Scene, found {scene!r}")
+    gym_id = env_id(scene.name)
+    prefix = f"{source}: " if isinstance(source, str) else ""  # errors name the file, as load_scene's do
+    if scene.name in SCENES:
+        if scene != SCENES[scene.name]:
+            raise SceneError(f"{prefix}name: {scene.name!r} is a built-in scene's ({gym_id}); give this scene its "
+                             "own name")
+        register_envs()
+        return gym_id
+    if gym_id in gymnasium.registry:
+        previous = _SOURCES.get(gym_id)
+        if previous != source:  # a file is known by its path, a Scene by its value
+            where = previous if isinstance(previous, str) else "elsewhere" if previous is None else "another Scene"
+            raise SceneError(f"{prefix}name: {gym_id} is already registered from {where}; give this scene another "
+                             "name")
+        del gymnasium.registry[gym_id]  # the same source again: take its current contents, without a warning
+    gymnasium.register(id=gym_id, entry_point=ENTRY_POINT, kwargs={"scene_or_name": scene},
+                       max_episode_steps=scene.max_episode_steps)
+    _SOURCES[gym_id] = source
+    return gym_id
