@@ -1,0 +1,359 @@
+"""A scene of one's own, as a new user writes it: a TOML file with two walls, loaded, checked, registered, refused."""
+
+from __future__ import annotations
+
+import copy
+import re
+import subprocess
+import sys
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import ghgg
+from ghgg import cli
+from ghgg.scenes import (
+    REACH_TOLERANCE, SCENES, Box, GoalDistribution, SceneError, check_scene, gripper_reach, load_scene,
+    shoulder_distance,
+)
+from ghgg.sim import registration
+
+# Two walls across a pushing table: the block starts behind the first, the goals lie beyond the second.
+TWO_WALLS = {
+    "name": "TwoWalls",
+    "gripper": "blocked",
+    "max_episode_steps": 80,
+    "gripper_start": [1.30, 0.95, 0.43],
+    "tables": [{"center": [1.3, 0.75, 0.2], "half_size": [0.25, 0.35, 0.2]}],
+    "obstacles": [{"center": [1.20, 0.80, 0.45], "half_size": [0.15, 0.02, 0.05]},   # y 0.78 .. 0.82
+                  {"center": [1.40, 0.65, 0.45], "half_size": [0.15, 0.02, 0.05]}],  # y 0.63 .. 0.67
+    "field": {"center": [1.3, 0.75, 0.5], "half_size": [0.25, 0.35, 0.1]},
+    "object_start": {"center": [1.3, 0.95, 0.425], "half_size": [0.06, 0.06, 0.0]},
+    "goal": {"box": {"center": [1.3, 0.50, 0.425], "half_size": [0.1, 0.06, 0.0]}},
+}
+
+
+def _toml(value) -> str:
+    if isinstance(value, dict):
+        return "{ " + ", ".join(f"{k} = {_toml(v)}" for k, v in value.items()) + " }"
+    if isinstance(value, list):
+        return "[" + ", ".join(_toml(v) for v in value) + "]"
+    if isinstance(value, bool):
+        return str(value).lower()
+    if isinstance(value, str):
+        return f'"{value}"'
+    return repr(value)
+
+
+def write_scene(path, raw=None, **changes):
+    """Write TWO_WALLS (or `raw`) with top-level `changes` as a TOML file; return its path as a string."""
+    raw = copy.deepcopy(TWO_WALLS if raw is None else raw)
+    raw.update(changes)
+    path.write_text("".join(f"{key} = {_toml(value)}\n" for key, value in raw.items()))
+    return str(path)
+
+
+def with_start(y_low: float, y_high: float, x=(1.15, 1.27)) -> dict:
+    return {"center": [sum(x) / 2, (y_low + y_high) / 2, 0.425], "half_size": [(x[1] - x[0]) / 2,
+                                                                                (y_high - y_low) / 2, 0.0]}
+
+
+def one_line_error(path: str, match: str) -> str:
+    """The SceneError loading `path` raises: one line, starting with the file's path, matching."""
+    with pytest.raises(SceneError) as caught:
+        load_scene(path)
+    message = str(caught.value)
+    assert "\n" not in message and message.startswith(f"{path}: ") and "np.float64" not in message, message
+    assert re.search(match, message), message
+    return message
+
+
+@pytest.fixture
+def gym_ids():
+    """Ids that a test registers, removed again afterwards (the registry is global to the process)."""
+    ids = []
+    yield ids
+    for gym_id in ids:
+        gym.registry.pop(gym_id, None)
+        registration._SOURCES.pop(gym_id, None)
+
+
+def test_the_two_wall_file_loads_and_the_graph_joins_start_and_goal(tmp_path):
+    scene = load_scene(write_scene(tmp_path / "two_walls.toml"))
+    assert scene.name == "TwoWalls" and len(scene.obstacles) == 2 and scene.max_episode_steps == 80
+    check = check_scene(scene)
+    assert check.shape == check.default_shape == (31, 31, 11) and not check.density and not check.notes
+    assert check.n_lattice == 31 * 31 * 11 and 0 < check.n_free < check.n_lattice
+    # The block goes round the walls: the graph distance is longer than the straight 0.45 m.
+    assert check.euclidean_distance == pytest.approx(0.45)
+    assert check.graph_distance > check.euclidean_distance + 0.05
+
+
+# ------------------------------------------------------------------------------------- object start and walls
+
+def test_an_object_start_partly_inside_a_wall_is_refused_with_the_wall_and_the_bad_starts(tmp_path):
+    # Starts y in 0.80 .. 0.92: cube centres below 0.845 put the cube (half-size 0.025) into wall 0 (y <= 0.82).
+    path = write_scene(tmp_path / "s.toml", object_start={"center": [1.3, 0.86, 0.425],
+                                                          "half_size": [0.06, 0.06, 0.0]})
+    message = one_line_error(path, r"object_start: .*obstacles\[0\]")
+    assert "cube centres in [(1.24, 0.8, 0.425) .. (1.36, 0.845, 0.425)]" in message
+    assert "half-size 0.025 m" in message and "[(1.05, 0.78, 0.4) .. (1.35, 0.82, 0.5)]" in message
+    assert "0.045 m towards +y" in message  # 0.82 - (0.80 - 0.025)
+
+
+def test_the_cube_half_size_decides_and_a_start_that_touches_a_wall_stays_put(tmp_path):
+    edge = 0.82 + 0.025  # wall 0's face plus the cube's half-size
+    gripper = [1.45, 1.0, 0.50]  # out of the way of the block
+    one_line_error(write_scene(tmp_path / "in.toml", gripper_start=gripper,
+                               object_start=with_start(edge - 0.001, 0.905)),
+                   r"object_start: .*obstacles\[0\].*0\.001 m towards \+y")
+    scene = load_scene(write_scene(tmp_path / "ok.toml", gripper_start=gripper,
+                                   object_start=with_start(edge, 0.905)))
+    from ghgg.sim.batch import FetchBatch
+
+    batch = FetchBatch(scene, 20, nthread=1)
+    before = batch.reset(seed=0)["achieved_goal"].copy()
+    after = batch.step(np.zeros((20, 4))).observation["achieved_goal"]
+    assert np.all(before[:, 1] >= edge - 1e-9)
+    # The issue's start inside the wall moved 12 cm in one zero-action step; a cube touching the wall stays.
+    np.testing.assert_allclose(after, before, atol=1e-3)
+    batch.close()
+
+
+@pytest.mark.parametrize("name", sorted(SCENES))
+def test_no_built_in_scene_starts_a_cube_or_draws_a_goal_inside_a_box(name):
+    # Brute force, independent of the validation code: sampled starts and goals against every static box.
+    scene = SCENES[name]
+    rng = np.random.default_rng(0)
+    starts = scene.sample_object_starts(rng, 4000)
+    goals = scene.goal.sample(rng, 4000)
+    h = scene.object_half_size
+    for box in scene.tables + scene.obstacles:
+        cube_overlap = np.all((starts - h < box.high - 1e-6) & (starts + h > box.low + 1e-6), axis=1)
+        assert not cube_overlap.any(), (box, starts[cube_overlap][:3])
+        assert not np.any(np.all((goals > box.low + 1e-6) & (goals < box.high - 1e-6), axis=1)), box
+
+
+# ---------------------------------------------------------------------------------------------- goal and walls
+
+@pytest.mark.parametrize("z", [0.425, 0.40])  # the cube's resting centre, and the paper's table-top goals
+def test_a_goal_region_partly_inside_a_wall_is_refused(tmp_path, z):
+    goal = {"box": {"center": [1.3, 0.60, z], "half_size": [0.1, 0.06, 0.0]}}  # y 0.54 .. 0.66; wall 1 from 0.63
+    message = one_line_error(write_scene(tmp_path / "g.toml", goal=goal), r"goal\.box: .*obstacles\[1\]")
+    assert f"goals in [(1.25, 0.63, {z:g}) .. (1.4, 0.66, {z:g})]" in message and "0.03 m towards -y" in message
+
+
+def test_goals_touching_a_wall_or_on_top_of_one_are_accepted_and_points_inside_are_refused(tmp_path):
+    beside = {"box": {"center": [1.3, 0.57, 0.425], "half_size": [0.1, 0.06, 0.0]}}  # y up to 0.63: the face
+    assert load_scene(write_scene(tmp_path / "beside.toml", goal=beside)).goal.box.high[1] == pytest.approx(0.63)
+    on_top = {"box": {"center": [1.4, 0.65, 0.50], "half_size": [0.05, 0.02, 0.0]}}  # wall 1's top face
+    load_scene(write_scene(tmp_path / "top.toml", goal=on_top))
+    points = {"points": [[1.3, 0.5, 0.425], [1.45, 0.65, 0.40]]}  # the second at the foot of wall 1, inside it
+    message = one_line_error(write_scene(tmp_path / "p.toml", goal=points), r"goal\.points\[1\]: .*obstacles\[1\]")
+    assert "(1.45, 0.65, 0.4)" in message
+
+
+def test_a_walled_off_goal_region_is_refused_and_a_narrow_passage_asks_for_a_finer_lattice(tmp_path):
+    def wall(x_low, x_high):  # across the field at y = 0.75, as high as the field
+        return {"center": [(x_low + x_high) / 2, 0.75, 0.5], "half_size": [(x_high - x_low) / 2, 0.02, 0.1]}
+
+    message = one_line_error(write_scene(tmp_path / "closed.toml", obstacles=[wall(1.05, 1.55)]),
+                             r"goal: no path through the obstacle graph .*31x31x11 and 61x61x21")
+    assert "passage wider than 0.063 m" in message  # 2 x 0.02 margin + the 0.0233 m lattice spacing
+    # A 5.2 cm gap centred between two x lines of the default lattice (spacing 1/60 m): after the 2 cm margins
+    # its free strip (1.2 cm) holds no default lattice point but one of the twice finer lattice.
+    centre = 1.05 + 15.5 / 60
+    narrow = write_scene(tmp_path / "narrow.toml", obstacles=[wall(1.05, centre - 0.026), wall(centre + 0.026, 1.55)])
+    check = check_scene(load_scene(narrow))
+    assert check.shape == (61, 61, 21) and "curriculum.graph_shape=61x61x21" in check.notes[0]
+    wide = write_scene(tmp_path / "wide.toml", obstacles=[wall(1.05, 1.25), wall(1.35, 1.55)])
+    assert check_scene(load_scene(wide)).shape == (31, 31, 11)
+
+
+def test_an_obstacle_too_thin_for_the_default_lattice_is_reported_with_the_lattice_it_needs(tmp_path):
+    thin = {"center": [1.20, 0.75, 0.45], "half_size": [0.15, 0.005, 0.05]}  # 1 cm, the lattice steps 2.3 cm
+    check = check_scene(load_scene(write_scene(tmp_path / "thin.toml", obstacles=[thin])))
+    assert check.density and "obstacles[0]" in check.density[0]
+    assert check.shape == (31, 72, 11) and "curriculum.graph_shape=31x72x11" in check.notes[0]
+
+
+@pytest.mark.parametrize("name", sorted(SCENES))
+def test_every_built_in_scene_passes_the_check(name):
+    check = check_scene(SCENES[name])
+    assert check.shape == check.default_shape and not check.density
+
+
+def test_the_labyrinth_detour_and_the_open_table_straight_line():
+    labyrinth = check_scene(SCENES["FetchPushLabyrinth"])
+    assert labyrinth.graph_distance > 2 * labyrinth.euclidean_distance  # out of the pocket, round the walls
+    open_table = check_scene(SCENES["FetchPickNoObstacle"])
+    # No obstacle: the lattice path is at most 12.8 % longer than the straight line (see test_graph.py).
+    assert open_table.euclidean_distance <= open_table.graph_distance * 1.001
+    assert open_table.graph_distance <= 1.13 * open_table.euclidean_distance
+
+
+# ----------------------------------------------------------------------------------------------------- reach
+
+def test_gripper_and_object_starts_out_of_the_arms_reach_are_refused(tmp_path):
+    one_line_error(write_scene(tmp_path / "high.toml", gripper_start=[1.30, 0.75, 1.40]),
+                   r"gripper_start: .*beyond the arm's reach of 0\.000 m at z = 1\.4; .*no higher than 1\.344 m")
+    one_line_error(write_scene(tmp_path / "far.toml", gripper_start=[1.80, 0.75, 0.46]),
+                   r"gripper_start: \(1\.8, 0\.75, 0\.46\) lies 1\.076 m .* reach of 1\.028 m")
+    # A start on a second table 1.1 m out: at z = 0.425 the grip reaches 1.016 m, a cube's centre 0.025 m farther.
+    far_table = {"center": [1.75, 0.75, 0.2], "half_size": [0.2, 0.35, 0.2]}
+    one_line_error(write_scene(tmp_path / "o.toml", tables=TWO_WALLS["tables"] + [far_table],
+                               object_start=with_start(0.70, 0.80, x=(1.76, 1.84))),
+                   r"object_start: its corner \(1\.84, 0\.8, 0\.425\) lies 1\.117 m .* beyond the 1\.041 m")
+
+
+def test_the_reach_table_matches_the_simulated_arm():
+    # Drive the grip site outwards, far beyond its reach, at three heights and two directions: it stops where
+    # the table says (within the tolerance the directions differ by).
+    targets = np.array([(0.7245 + 1.5 * np.cos(a), 0.7441 + 1.5 * np.sin(a), z)
+                        for a in (0.0, 0.8) for z in (0.45, 0.75, 1.1)])
+    scene = SCENES["FetchPickAndPlace"].replace(name="Reach", object_min_gripper_distance=0.0,
+                                                object_start=Box((1.10, 0.45, 0.425), (0.0, 0.0, 0.0)),
+                                                goal=GoalDistribution(points=((1.3, 0.75, 0.5),)))
+    from ghgg.sim.batch import FetchBatch
+
+    batch = FetchBatch(scene, len(targets), nthread=1)
+    grip = batch.reset(seed=0)["observation"][:, :3]
+    for _ in range(150):
+        actions = np.zeros((len(targets), 4))
+        actions[:, :3] = np.clip((targets - grip) / scene.action_scale, -1, 1)
+        grip = batch.step(actions).observation["observation"][:, :3]
+    batch.close()
+    reach = np.array([gripper_reach(z) for z in grip[:, 2]])
+    assert np.all(shoulder_distance(grip) >= reach - 0.005), (shoulder_distance(grip), reach)
+    assert np.all(shoulder_distance(grip) <= reach + REACH_TOLERANCE), (shoulder_distance(grip), reach)
+
+
+# ----------------------------------------------------------------------------------------------- Gymnasium id
+
+def test_register_scene_gives_an_id_with_the_scenes_own_episode_length(tmp_path, gym_ids):
+    path = write_scene(tmp_path / "two_walls.toml")
+    gym_id = ghgg.register_scene(path)
+    gym_ids.append(gym_id)
+    assert gym_id == "ghgg/TwoWalls-v0"
+    env = gym.make(gym_id)
+    assert env.spec.max_episode_steps == 80 and env.unwrapped.scene == load_scene(path)
+    env.reset(seed=0)
+    truncated = [env.step(np.zeros(4, np.float32))[3] for _ in range(80)]
+    assert truncated == [False] * 79 + [True]
+    env.close()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no "overriding environment" warning
+        write_scene(tmp_path / "two_walls.toml", max_episode_steps=60)  # the file edited, then registered again
+        assert ghgg.register_scene(path) == gym_id and gym.spec(gym_id).max_episode_steps == 60
+
+
+def test_register_scene_refuses_a_taken_name(tmp_path, gym_ids):
+    gym_ids.append(ghgg.register_scene(write_scene(tmp_path / "a.toml")))
+    other = write_scene(tmp_path / "b.toml")
+    with pytest.raises(SceneError, match=rf"^{other}: name: ghgg/TwoWalls-v0 is already registered from .*a\.toml"):
+        ghgg.register_scene(other)
+    built_in_name = write_scene(tmp_path / "c.toml", name="FetchPush")
+    with pytest.raises(SceneError, match=r"c\.toml: name: 'FetchPush' is a built-in scene's"):
+        ghgg.register_scene(built_in_name)
+    assert ghgg.register_scene("FetchPush") == "ghgg/FetchPush-v0"
+    scene = SCENES["FetchPush"].replace(name="MyPush", max_episode_steps=30)
+    gym_ids.append(ghgg.register_scene(scene))
+    assert gym.spec("ghgg/MyPush-v0").max_episode_steps == 30
+
+
+def test_import_ghgg_stays_cheap():
+    code = ("import sys, ghgg; assert callable(ghgg.register_scene); "
+            "print(sorted({'mujoco', 'scipy'} & set(sys.modules)))")
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0 and run.stdout.strip() == "[]", run.stderr
+
+
+# ---------------------------------------------------------------------------------------------- ghgg scenes
+
+def test_ghgg_scenes_describes_a_file_and_reports_a_bad_one_in_one_line(tmp_path, capsys):
+    path = write_scene(tmp_path / "two_walls.toml")
+    assert cli.main(["scenes", path]) == 0
+    out = capsys.readouterr().out
+    for expected in ("scene TwoWalls: gripper blocked, 80 steps", "obstacles[1]   centre (1.4, 0.65, 0.45)",
+                     "graph: lattice 31x31x11", "density: fine", "every goal is joined to every object start",
+                     "graph distance", "reach (", "\nok\n"):
+        assert expected in out, (expected, out)
+    bad = write_scene(tmp_path / "bad.toml",
+                      object_start={"center": [1.3, 0.86, 0.425], "half_size": [0.06, 0.06, 0]})
+    assert cli.main(["scenes", bad]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"ghgg scenes: error: {bad}: object_start:") and err.count("\n") == 1
+    assert cli.main(["scenes"]) == 0 and "FetchPushLabyrinth" in capsys.readouterr().out
+
+
+# ------------------------------------------------------------------------------------------- messages
+
+def test_a_goal_outside_the_field_is_reported_in_plain_numbers(tmp_path):
+    goal = {"box": {"center": [1.3, 0.50, 0.425], "half_size": [0.1, 0.91, 0.0]}}
+    message = one_line_error(write_scene(tmp_path / "g.toml", goal=goal), "outside the field")
+    assert "reaches (1.2, -0.41, 0.425)" in message and "[(1.05, 0.4, 0.4) .. (1.55, 1.1, 0.6)]" in message
+
+
+@pytest.mark.parametrize("field, change", [
+    ("goal.box", {"goal": {"box": {"center": [1.3, 0.5, 0.425], "half_size": [0.1, -0.06, 0.0]}}}),
+    ("object_start", {"object_start": {"center": [1.3, 0.95, 0.425], "half_size": [0.06, 0.06, -0.01]}}),
+])
+def test_a_negative_half_size_where_zero_is_allowed_says_one_thing(tmp_path, field, change):
+    message = one_line_error(write_scene(tmp_path / "n.toml", **change),
+                             rf"{field}\.half_size: expected half-sizes >= 0")
+    assert "positive" not in message and "> 0" not in message
+
+
+def test_a_zero_half_size_of_an_obstacle_asks_for_a_positive_one(tmp_path):
+    wall = {"center": [1.20, 0.80, 0.45], "half_size": [0.15, 0.0, 0.05]}
+    message = one_line_error(write_scene(tmp_path / "z.toml", obstacles=[wall]),
+                             r"obstacles\[0\]\.half_size: expected half-sizes > 0")
+    assert ">= 0" not in message
+
+
+def test_a_typo_inside_a_nested_table_names_the_file_and_the_key_meant(tmp_path):
+    raw = copy.deepcopy(TWO_WALLS)
+    raw["obstacles"][0]["halfsize"] = raw["obstacles"][0].pop("half_size")
+    message = one_line_error(write_scene(tmp_path / "t.toml", raw), r"obstacles\[0\]: unknown key\(s\) \['halfsize'\]")
+    assert "did you mean 'half_size'" in message
+
+
+@pytest.mark.parametrize("change, match", [
+    ({"object_start": {"center": 5, "half_size": [0.06, 0.06, 0.0]}},
+     r"object_start\.center: expected 3 numbers \[x, y, z\], found 5"),
+    ({"object_start": {"center": "abc", "half_size": [0.06, 0.06, 0.0]}},
+     r"object_start\.center: expected 3 numbers \[x, y, z\], found 'abc'"),
+    ({"field": {"center": [1.3, 0.75, 0.5], "half_size": [0.25, 0.35]}},
+     r"field\.half_size: expected 3 numbers \[hx, hy, hz\]"),
+    ({"tables": 5},
+     r"tables: expected an array of boxes \[\{ center = \[x, y, z\], half_size = \[hx, hy, hz\] \}, \.\.\.\], found 5"),
+    ({"tables": [5]}, r"tables\[0\]: expected a table \{ center = "),
+    ({"goal": {"points": 5}}, r"goal\.points: expected an array of points \[\[x, y, z\], \.\.\.\], found 5"),
+    ({"goal": {"points": [5]}}, r"goal\.points\[0\]: expected 3 numbers \[x, y, z\], found 5"),
+    ({"goal": 5}, r"goal: expected a table with `box`"),
+    ({"goal": {"box": {"center": [1.3, 0.5, 0.425], "half_size": [0.1, 0.06, 0]}, "air_probability": "x"}},
+     r"goal\.air_probability: expected a number in \[0, 1\], found 'x'"),
+    ({"gripper_start": 5}, r"gripper_start: expected 3 numbers \[x, y, z\], found 5"),
+    ({"gripper": 3}, r"gripper: expected one of \['free', 'blocked'\], found 3"),
+    ({"gripper": [3]}, r"gripper: expected one of \['free', 'blocked'\], found \[3\]"),
+    ({"name": 5}, r"name: expected a non-empty string, found 5"),
+    ({"distance_threshold": "x"}, r"distance_threshold: expected a number > 0, found 'x'"),
+    ({"timestep": True}, r"timestep: expected a number > 0, found True"),
+    ({"max_episode_steps": 2.5}, r"max_episode_steps: expected an integer >= 1, found 2\.5"),
+    ({"object_min_gripper_distance": "x"}, r"object_min_gripper_distance: expected a number >= 0, found 'x'"),
+])
+def test_a_malformed_field_gives_one_line_naming_it_and_the_expected_form(tmp_path, change, match):
+    one_line_error(write_scene(tmp_path / "m.toml", **change), match)
+
+
+def test_the_documented_example_loads(tmp_path):
+    import ghgg.scenes
+
+    doc = ghgg.scenes.__doc__
+    example = doc[doc.index('    name = "MyScene"'):doc.index("\n\n", doc.index('    name = "MyScene"'))]
+    path = tmp_path / "example.toml"
+    path.write_text("\n".join(line[4:] for line in example.splitlines()))  # its comments are TOML comments
+    scene = load_scene(path)
+    assert scene.name == "MyScene" and check_scene(scene).shape == (31, 31, 11)
