@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from ghgg import summary
+from ghgg.cli import main
 from ghgg.scenes import SCENES, scene_to_dict
 from ghgg.train import PROGRESS_COLUMNS, RunDirectoryError
 
@@ -219,3 +220,31 @@ def test_write_summary_and_the_command_line(runs, tmp_path, capsys):
     assert paper["FetchPickNoObstacle"]["hgg"]["first_iteration"] == {"0.5": 77, "0.8": 85, "0.9": 91}
     assert summary.main([str(tmp_path / "missing")]) == 2
     assert "no config.json" in capsys.readouterr().err
+
+
+def test_a_damaged_or_missing_progress_file_is_named(tmp_path, capsys):
+    run = make_run(tmp_path, "run", [0.0, 0.5, 1.0])
+    path = run / "progress.csv"
+    lines = path.read_text().splitlines(keepends=True)
+    path.write_text("".join(lines[:2]) + lines[2].replace("0.5", "abc", 1) + lines[3])
+    with pytest.raises(RunDirectoryError, match=r"progress.csv line 3, column test_success: expected a number, "
+                                                r"found 'abc'"):
+        summary.load_run(run)
+    path.write_text("".join(lines[:2]) + "2,100\n" + lines[3])
+    with pytest.raises(RunDirectoryError, match=r"progress.csv line 3: expected 15 comma-separated numbers"):
+        summary.load_run(run)
+    assert main(["plot", "curves", str(run), "--out", str(tmp_path / "c.png")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and str(path) in err and "line 3" in err and "Traceback" not in err
+    path.unlink()
+    with pytest.raises(RunDirectoryError, match=r"progress.csv is missing"):
+        summary.load_run(run)
+    assert main(["plot", "curves", str(run), "--out", str(tmp_path / "c.png")]) == 2
+    assert f"{path} is missing" in capsys.readouterr().err
+
+
+def test_a_last_line_still_being_written_is_left_out(tmp_path):
+    run = make_run(tmp_path, "run", [0.0, 0.5, 1.0])
+    path = run / "progress.csv"
+    path.write_text(path.read_text() + "4,200,20000,0.")  # no line end yet
+    assert summary.load_run(run).iterations.tolist() == [1, 2, 3]

@@ -196,7 +196,7 @@ def load_run(run_dir: str | Path) -> RunCurve:
 
     run_dir = Path(run_dir)
     config, scene = load_run_config(run_dir)
-    progress = read_progress(run_dir) if (run_dir / "progress.csv").is_file() else {}
+    progress = read_progress(run_dir)  # a missing or damaged file is an error naming it (and the line)
     iterations = np.asarray(progress.get("iteration", []), float).astype(int)
     stopped = progress.get("goals_stopped", np.zeros(0))
     return RunCurve(
