@@ -1,0 +1,113 @@
+"""Every user-facing error of every `ghgg` sub-command: one line on stderr, a non-zero exit, no traceback unless
+--debug or GHGG_DEBUG=1 asks for one; KEY=VALUE overrides anywhere among the options."""
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from ghgg import cli
+from ghgg.cli import build_parser, main
+
+
+def sub_commands():
+    return sorted(build_parser()._subparsers._group_actions[0].choices)
+
+
+# An invocation of each sub-command that gets past argparse and fails inside the command.
+FAILING = {
+    "train": ["train", "--resume", "{missing}"],
+    "eval": ["eval", "{missing}"],
+    "sweep": ["sweep", "--plan", "{missing}.toml"],
+    "plot": ["plot", "curves", "{missing}"],
+    "report": ["report", "{missing}.json"],
+    "graph": ["graph", "--scene", "NoSuchScene"],
+    "scenes": ["scenes", "NoSuchScene"],
+    "video": ["video", "{missing}"],
+}
+
+
+def one_error_line(capsys, command):
+    err = capsys.readouterr().err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"ghgg {command}: error: ") and "Traceback" not in err, err
+    return lines[0]
+
+
+def test_every_sub_command_has_a_failing_example():
+    assert set(sub_commands()) <= set(FAILING)
+
+
+@pytest.mark.parametrize("command", sub_commands())
+def test_an_error_inside_a_command_is_one_line(command, tmp_path, capsys, monkeypatch):
+    monkeypatch.delenv("GHGG_DEBUG", raising=False)
+    argv = [arg.format(missing=tmp_path / "missing") for arg in FAILING[command]]
+    assert main(argv) != 0
+    one_error_line(capsys, command)
+
+
+@pytest.mark.parametrize("command", sub_commands())
+def test_a_usage_error_is_one_line(command, capsys):
+    assert main([command, "--no-such-option"]) == 2
+    line = one_error_line(capsys, command)  # the option, or first a missing argument, named
+    assert ("--no-such-option" in line or "required" in line) and f"ghgg {command} --help" in line
+
+
+def test_an_unexpected_error_is_one_line_unless_debugging(monkeypatch, capsys):
+    monkeypatch.delenv("GHGG_DEBUG", raising=False)
+
+    def broken(args):
+        raise ZeroDivisionError("division by zero")
+
+    monkeypatch.setattr(cli, "_scenes", broken)
+    assert main(["scenes"]) == 1
+    line = one_error_line(capsys, "scenes")
+    assert "ZeroDivisionError: division by zero" in line and "GHGG_DEBUG=1" in line
+    with pytest.raises(ZeroDivisionError):
+        main(["scenes", "--debug"])
+    with pytest.raises(ZeroDivisionError):
+        main(["--debug", "scenes"])
+    monkeypatch.setenv("GHGG_DEBUG", "1")
+    with pytest.raises(ZeroDivisionError):
+        main(["scenes"])
+
+
+def run_ghgg(*argv, **env):
+    environment = {k: v for k, v in os.environ.items() if k != "GHGG_DEBUG"} | env
+    return subprocess.run([sys.executable, "-m", "ghgg.cli", *argv], capture_output=True, text=True,
+                          env=environment, timeout=120)
+
+
+def test_the_process_prints_one_line_and_a_traceback_only_when_asked(tmp_path):
+    missing = str(tmp_path / "missing")
+    quiet = run_ghgg("eval", missing)
+    assert quiet.returncode == 2 and quiet.stderr == f"ghgg eval: error: {missing} is not a ghgg run directory " \
+                                                     f"(no config.json)\n"
+    loud = run_ghgg("eval", missing, GHGG_DEBUG="1")
+    assert loud.returncode != 0 and "Traceback" in loud.stderr and "RunDirectoryError" in loud.stderr
+
+
+def test_a_config_value_of_the_wrong_type_names_the_key(tmp_path, capsys):
+    assert main(["train", "--run-dir", str(tmp_path / "run"), "rollout_batch=abc"]) == 2
+    line = one_error_line(capsys, "train")
+    assert "rollout_batch: expected an integer, found 'abc'" in line
+    assert not (tmp_path / "run").exists()
+
+
+def test_overrides_may_stand_anywhere_among_the_options(tmp_path, capsys):
+    run_dir = tmp_path / "run"
+    assert main(["train", "rollout_batch=2", "--scene", "FetchPush", "--run-dir", str(run_dir),
+                 "episodes_per_iteration=2", "--iterations", "1", "eval_episodes=1", "--no-progress",
+                 "warmup_steps=0", "updates_per_episode=1", "agent.hidden_size=8", "agent.hidden_layers=1"]) == 0
+    config = json.loads((run_dir / "config.json").read_text())["config"]
+    assert (config["rollout_batch"], config["episodes_per_iteration"], config["eval_episodes"]) == (2, 2, 1)
+    assert config["agent"]["hidden_size"] == 8 and config["scene"] == "FetchPush"
+    assert json.loads(capsys.readouterr().out)["iteration"] == 1
+    # A stray word that is not KEY=VALUE is still an error.
+    assert main(["train", "--run-dir", str(tmp_path / "other"), "--iterations", "1", "oops"]) == 2
+    assert "override 'oops': expected KEY=VALUE" in one_error_line(capsys, "train")
+    assert main(["train", "--run-dir", str(tmp_path / "other"), "a=1", "--iterations", "1", "--oops"]) == 2
+    assert "unrecognized arguments: --oops" in one_error_line(capsys, "train")
+    assert not (tmp_path / "other").exists()
