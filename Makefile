@@ -1,5 +1,6 @@
 # Two entry points for a fresh machine: `make train` and `make test`.
-# Both create the local virtual environment .venv on first use.
+# Both create the local virtual environment .venv on first use, with the exact versions of constraints.txt
+# (known to work); `make constraints` rewrites that file from what .venv holds now.
 PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
@@ -8,13 +9,15 @@ METHOD ?= ghgg
 ITERATIONS ?= 300
 SEED ?= 0
 RUN_DIR ?= runs/$(SCENE)-$(METHOD)-s$(SEED)
+# The extras `make` installs, and whose dependencies constraints.txt pins (comma-separated, e.g. test,tensorboard).
+EXTRAS ?= test
 
-.PHONY: venv train test test-slow bench clean
+.PHONY: venv train test test-slow bench constraints clean
 
-$(BIN)/ghgg: pyproject.toml
+$(BIN)/ghgg: pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
-	$(BIN)/pip install --quiet -e '.[test]'
+	$(BIN)/pip install --quiet -c constraints.txt -e '.[$(EXTRAS)]'
 	touch $@
 
 venv: $(BIN)/ghgg
@@ -32,6 +35,41 @@ bench: venv
 	$(BIN)/python benchmarks/sim_throughput.py
 	$(BIN)/python benchmarks/graph.py
 	$(BIN)/python benchmarks/iteration.py
+
+# Pin every distribution that ghgg[$(EXTRAS)] needs (pyproject.toml's dependencies and those extras, and theirs in
+# turn) at the version installed in .venv, e.g. after an upgrade there and a green `make test`. Rerun it after
+# adding a dependency or an extra (then: make constraints EXTRAS=test,NEW, or add NEW to EXTRAS above).
+constraints:
+	$(BIN)/python -c "$$PIN_INSTALLED" $(EXTRAS) > constraints.txt.new
+	mv constraints.txt.new constraints.txt
+
+define PIN_INSTALLED
+import platform, re, sys, tomllib
+from importlib.metadata import distribution
+from packaging.requirements import Requirement
+
+extras = sys.argv[1].split(",")
+project = tomllib.load(open("pyproject.toml", "rb"))["project"]
+todo = [Requirement(r) for r in project["dependencies"]]
+todo += [Requirement(r) for extra in extras for r in project["optional-dependencies"][extra]]
+canonical = lambda name: re.sub(r"[-_.]+", "-", name).lower()
+pins, seen = {}, set()
+while todo:
+    requirement = todo.pop()
+    if (canonical(requirement.name), frozenset(requirement.extras)) in seen:
+        continue
+    seen.add((canonical(requirement.name), frozenset(requirement.extras)))
+    dist = distribution(requirement.name)  # not installed: pip install -c constraints.txt -e '.[EXTRAS]' first
+    pins[canonical(requirement.name)] = f"{dist.metadata['Name']}=={dist.version}"
+    for sub in map(Requirement, dist.requires or []):
+        if not sub.marker or any(sub.marker.evaluate({"extra": e}) for e in set(requirement.extras) | {""}):
+            todo.append(sub)
+print(f"# Versions known to work (Python {platform.python_version()}), installed by `make`:")
+print("#   pip install -c constraints.txt -e '.[" + sys.argv[1] + "]'")
+print("# Written by `make constraints` from .venv; pyproject.toml states only minimum versions.")
+print("\n".join(pins[key] for key in sorted(pins)))
+endef
+export PIN_INSTALLED
 
 clean:
 	rm -rf $(VENV) build *.egg-info src/*.egg-info

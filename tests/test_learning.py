@@ -1,10 +1,13 @@
 """A real, seeded learning run small enough for CI: HER learns to push the block forward."""
 
 import numpy as np
+import pytest
 
 from ghgg.agent import AgentConfig
 from ghgg.scenes import SCENES, Box, GoalDistribution
 from ghgg.train import TrainConfig, Trainer
+
+pytestmark = pytest.mark.slow  # ~30 s: `make test-slow` (and CI) runs it, `make test` leaves it out
 
 # FetchPush with the gripper right behind the block and goals 7-13 cm ahead of it: the policy must learn
 # to push forward by the right amount. A random policy almost never ends an episode on the goal.
