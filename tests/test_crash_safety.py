@@ -302,7 +302,8 @@ def test_resume_names_a_garbage_progress_row(two_iterations):
     path = two_iterations / "progress.csv"
     lines = path.read_text().splitlines(keepends=True)
     path.write_text(lines[0] + "abc,def\r\n" + lines[2])
-    with pytest.raises(RunDirectoryError, match=r"progress.csv line 2: expected the row of iteration 1.*found 'abc,def'"):
+    with pytest.raises(RunDirectoryError,
+                       match=r"progress.csv line 2: expected the row of iteration 1.*found 'abc,def'"):
         Trainer.resume(two_iterations)
     path.unlink()
     with pytest.raises(RunDirectoryError, match=r"progress.csv is missing"):
@@ -401,7 +402,8 @@ def test_huge_learning_rates_stop_the_run_and_keep_the_last_checkpoint(tmp_path,
                  "agent.batch_size=4", "agent.actor_lr=1e6", "agent.critic_lr=1e6"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err[0].startswith("run directory:") and len(err) == 2  # the information line, then the error
-    assert err[1].startswith("ghgg train: error: training diverged in iteration 1") and "agent.critic_lr=1e+06" in err[1]
+    assert err[1].startswith("ghgg train: error: training diverged in iteration 1")
+    assert "agent.critic_lr=1e+06" in err[1]
 
 
 def fake_q(monkeypatch, q_by_iteration, trainer):

@@ -23,7 +23,9 @@ Run directory::
 Crash safety: a new run directory is built under a hidden temporary name and renamed into place, so it
 either exists complete or not at all. Checkpoint directories are replaced by renames (`ghgg.checkpoint`);
 `Trainer.resume` continues from the newest complete checkpoint and refuses a directory whose files show
-iterations that no complete checkpoint covers, instead of silently starting again.
+iterations that no complete checkpoint covers, instead of silently starting again. A divergence guard stops
+a run (before saving the iteration) on non-finite losses or agent state, or when Q stays far outside its clip
+range for several iterations.
 """
 
 from __future__ import annotations
