@@ -1,7 +1,10 @@
+import sys
+
 import pytest
 
+from ghgg.cli import main
 from ghgg.scenes import SceneError
-from ghgg.sweep import completed_iterations, sweep_commands
+from ghgg.sweep import BackendMissing, completed_iterations, run_cell, run_grids_ray, sweep_commands
 
 
 def fake_run(run_dir, iterations_done):
@@ -29,3 +32,40 @@ def test_sweep_skips_finished_runs_resumes_unfinished_and_starts_new_ones(tmp_pa
 def test_sweep_refuses_an_unknown_scene_before_starting_anything(tmp_path):
     with pytest.raises(SceneError, match="unknown scene"):
         sweep_commands(["FetchPush", "Nope"], ["her"], [0], 5, tmp_path, [])
+
+
+def test_a_ray_task_decides_new_resume_or_done_when_it_runs(tmp_path):
+    # The decision is made again inside the task, so a task retried after its node died resumes its run.
+    fake_run(tmp_path / "FetchPush-her-s0", 5)
+    result = run_cell("FetchPush", "her", 0, 5, str(tmp_path), [], 1)
+    assert result["returncode"] == 0 and result["iterations"] == 5 and result["run_dir"] == str(
+        tmp_path / "FetchPush-her-s0")
+    assert not (tmp_path / "FetchPush-her-s0.log").exists()  # nothing was started
+
+
+def test_both_backends_take_a_plan_and_skip_its_finished_runs(tmp_path, capsys):
+    for name in ("FetchPush-her-s0", "FetchPush-her-s1"):
+        fake_run(tmp_path / "runs" / name, 3)
+    plan = tmp_path / "plan.toml"
+    plan.write_text(f'[[grid]]\nscenes = ["FetchPush"]\nmethods = ["her"]\nseeds = [0, 1]\niterations = 3\n'
+                    f'root = "{tmp_path / "runs"}"\n')
+    for backend in ("local", "ray"):
+        assert main(["sweep", "--plan", str(plan), "--backend", backend]) == 0
+        out = capsys.readouterr().out
+        assert out.count("done     ") == 2 and "sweep: 2 runs: 0 finished now, 2 already done, 0 failed" in out
+
+
+def test_ray_backend_missing_says_how_to_install_it(tmp_path, monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "ray", None)  # `import ray` raises ImportError
+    with pytest.raises(BackendMissing, match=r"pip install 'ghgg\[ray\]'"):
+        run_grids_ray([{"scenes": ["FetchPush"], "methods": ["her"], "seeds": [0], "iterations": 1,
+                        "root": tmp_path, "overrides": []}])
+    assert main(["sweep", "--backend", "ray", "--scenes", "FetchPush", "--root", str(tmp_path)]) == 2
+    assert "pip install 'ghgg[ray]'" in capsys.readouterr().err
+
+
+def test_sweep_refuses_options_of_the_other_backend(tmp_path, capsys):
+    assert main(["sweep", "--address", "auto", "--root", str(tmp_path)]) == 2
+    assert "--address and --cpus-per-run are options of --backend ray" in capsys.readouterr().err
+    assert main(["sweep", "--backend", "ray", "--jobs", "2", "--root", str(tmp_path)]) == 2
+    assert "--cpus-per-run" in capsys.readouterr().err

@@ -67,13 +67,58 @@ def _eval(args: argparse.Namespace) -> int:
     return 0
 
 
+def _video(args: argparse.Namespace) -> int:
+    from ghgg import video  # imports no mujoco: MUJOCO_GL must be chosen first
+    from ghgg.scenes import load_scene
+
+    if bool(args.run_dir) == bool(args.scene or args.policy) or bool(args.scene) != bool(args.policy):
+        raise ValueError("expected RUN_DIR, or --scene NAME with --policy scripted|random (and not both); found "
+                         f"RUN_DIR={args.run_dir!r} --scene={args.scene!r} --policy={args.policy!r}")
+    try:
+        backend = video.select_gl()
+        if args.run_dir:
+            scene, policy, iteration = video.load_agent_policy(Path(args.run_dir), args.checkpoint)
+            stem = f"{Path(args.run_dir).name}-{args.checkpoint}-it{iteration}"
+        else:
+            scene = load_scene(args.scene)
+            policy = video.scripted_policy(scene) if args.policy == "scripted" else video.RandomPolicy(args.seed)
+            stem = f"{scene.name}-{args.policy}"
+        out = Path(args.out or f"{stem}-seed{args.seed}{'.mp4' if video.mp4_available() else '.gif'}")
+        video.check_output(out)  # a bad name or a missing encoder fails before the rendering
+        every = args.every or (2 if out.suffix.lower() == ".gif" else 1)
+        recording = video.record(scene, policy, episodes=args.episodes, seed=args.seed, every=every, size=args.size)
+        video.write_video(recording.frames, out, fps=video.FPS / every)
+    except video.RenderError as error:
+        print(f"ghgg video: error: {error}", file=sys.stderr)
+        return 2
+    print(json.dumps({"out": str(out), "bytes": out.stat().st_size, "frames": len(recording.frames),
+                      "episodes": args.episodes, "successes": recording.successes,
+                      "success": sum(recording.successes) / args.episodes, "policy": policy.label, "gl": backend}))
+    return 0
+
+
 def _sweep(args: argparse.Namespace) -> int:
-    from ghgg.sweep import read_plan, run_grids, run_sweep
+    from ghgg.sweep import BackendMissing, read_plan, run_grids, run_grids_ray
 
     if args.plan:
-        return run_grids(read_plan(Path(args.plan)), jobs=args.jobs)
-    return run_sweep(scenes=args.scenes, methods=args.methods, seeds=args.seeds, iterations=args.iterations,
-                     root=Path(args.root), jobs=args.jobs, overrides=args.overrides)
+        grids = read_plan(Path(args.plan))
+    else:
+        grids = [{"scenes": args.scenes, "methods": args.methods, "seeds": args.seeds, "iterations": args.iterations,
+                  "root": Path(args.root), "overrides": args.overrides}]
+    if args.backend == "local":
+        if args.address or args.cpus_per_run:
+            raise ValueError("--address and --cpus-per-run are options of --backend ray; the local backend takes "
+                             "--jobs")
+        return run_grids(grids, jobs=args.jobs)
+    if args.jobs != 1:
+        raise ValueError(f"--jobs {args.jobs}: the ray backend runs as many runs at once as the cluster has CPUs "
+                         "for; size each run with --cpus-per-run instead")
+    try:
+        return run_grids_ray(grids, address=args.address, cpus_per_run=args.cpus_per_run or 2,
+                             max_retries=args.max_retries)
+    except BackendMissing as error:
+        print(f"ghgg sweep: error: {error}", file=sys.stderr)
+        return 2
 
 
 def _report(args: argparse.Namespace) -> int:
@@ -160,7 +205,24 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--seed", type=int, default=12345)
     evaluate.set_defaults(func=_eval)
 
-    sweep = commands.add_parser("sweep", help="a grid of scenes × methods × seeds as local processes")
+    video = commands.add_parser("video", help="render test episodes of a policy offscreen to an MP4 or a GIF",
+                                description="Render episodes of a run's agent, or of a scripted or random policy on "
+                                            "a scene, offscreen (EGL, else OSMesa) to FILE.mp4 or FILE.gif.")
+    video.add_argument("run_dir", nargs="?", help="a run directory (or give --scene and --policy)")
+    video.add_argument("--checkpoint", choices=["latest", "best"], default="latest")
+    video.add_argument("--scene", help="a scene to show --policy on, without a run")
+    video.add_argument("--policy", choices=["scripted", "random"],
+                       help="scripted: push the block (blocked gripper) or pick and place it (free gripper) in a "
+                            "straight line; random: uniform actions")
+    video.add_argument("--episodes", type=int, default=3)
+    video.add_argument("--seed", type=int, default=12345, help="draws the tasks (and random actions)")
+    video.add_argument("--out", help="FILE.mp4 or FILE.gif (default <run>-<checkpoint>-it<N>-seed<K>.mp4, .gif "
+                                     "where imageio-ffmpeg is not installed)")
+    video.add_argument("--every", type=int, help="render every N-th step (default 1 for .mp4, 2 for .gif)")
+    video.add_argument("--size", type=int, default=256, help="frame width in pixels (default 256)")
+    video.set_defaults(func=_video)
+
+    sweep = commands.add_parser("sweep", help="a grid of scenes × methods × seeds as local processes or Ray tasks")
     sweep.add_argument("--scenes", nargs="+", default=["FetchPushLabyrinth"])
     sweep.add_argument("--methods", nargs="+", default=["ghgg", "hgg", "her"], choices=["her", "hgg", "ghgg"])
     sweep.add_argument("--seeds", nargs="+", type=int, default=[0])
@@ -169,6 +231,14 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--jobs", type=int, default=1,
                        help="runs at once, each pinned to its share of the cores (on 2 cores, --jobs 2 finishes "
                             "a pair of runs 1.2x sooner than one after the other)")
+    sweep.add_argument("--backend", choices=["local", "ray"], default="local",
+                       help="local: processes on this machine (--jobs); ray: one Ray task per run, on a local Ray "
+                            "instance or the cluster at --address (pip install 'ghgg[ray]')")
+    sweep.add_argument("--address", help="ray: the cluster to join, e.g. auto after `ray start` (default: start a "
+                                         "local Ray instance)")
+    sweep.add_argument("--cpus-per-run", type=int, help="ray: CPUs each run asks for and uses (default 2)")
+    sweep.add_argument("--max-retries", type=int, default=3,
+                       help="ray: times a run is started again, resuming, after its node died (default 3)")
     sweep.add_argument("--plan", help="a TOML file of [[grid]] tables run as one queue (instead of the grid "
                                       "options; see ghgg/sweep.py)")
     sweep.add_argument("overrides", nargs="*", metavar="KEY=VALUE")

@@ -1,0 +1,61 @@
+"""`ghgg sweep --backend ray` on a local Ray instance: the same runs as the local backend, bit for bit."""
+
+import csv
+import subprocess
+import sys
+
+import pytest
+import ray
+
+from ghgg.sweep import completed_iterations, run_grids, run_grids_ray
+from ghgg.train import TIMING_COLUMNS
+
+TINY = ["episodes_per_iteration=2", "rollout_batch=2", "eval_episodes=2", "warmup_steps=0", "updates_per_episode=2"]
+GRID = {"scenes": ["FetchPush", "FetchPickAndPlace"], "methods": ["her"], "seeds": [0, 1], "iterations": 2,
+        "overrides": TINY}
+RUNS = ["FetchPush-her-s0", "FetchPush-her-s1", "FetchPickAndPlace-her-s0", "FetchPickAndPlace-her-s1"]
+
+# A `ghgg train` killed after the first of its two iterations: the run made as the CLI makes it, stopped there.
+KILLED_RUN = """
+import sys
+from ghgg.config import apply_overrides
+from ghgg.train import TrainConfig, Trainer
+config = apply_overrides(TrainConfig(), ["scene=FetchPush", "method=her", "seed=1", "iterations=2", *sys.argv[2:]])
+Trainer.create(config, sys.argv[1], sim_threads=1).run_iteration()
+"""
+
+
+def metric_rows(run_dir):
+    with open(run_dir / "progress.csv", newline="") as handle:
+        return [{k: v for k, v in row.items() if k not in TIMING_COLUMNS} for row in csv.DictReader(handle)]
+
+
+@pytest.fixture(scope="module")
+def local_ray():
+    ray.init(num_cpus=2, include_dashboard=False)
+    yield
+    ray.shutdown()
+
+
+def test_ray_sweep_resumes_a_killed_run_skips_finished_ones_and_matches_the_local_backend(tmp_path, local_ray,
+                                                                                         capsys):
+    local, distributed = tmp_path / "local", tmp_path / "ray"
+    assert run_grids([{**GRID, "root": local}], jobs=2) == 0
+    killed = distributed / "FetchPush-her-s1"
+    subprocess.run([sys.executable, "-c", KILLED_RUN, str(killed), *TINY], check=True, timeout=300)
+    assert completed_iterations(killed) == 1
+    capsys.readouterr()
+
+    assert run_grids_ray([{**GRID, "root": distributed}], cpus_per_run=1) == 0
+    out = capsys.readouterr().out
+    assert "sweep: 4 runs submitted to Ray (1 CPUs each), 0 already done" in out
+    assert sum(line.startswith(f"[{k}/4] finished ") for k in range(1, 5) for line in out.splitlines()) == 4
+    assert "sweep: 4 runs: 4 finished now, 0 already done, 0 failed" in out
+    for name in RUNS:
+        rows = metric_rows(distributed / name)
+        assert [row["iteration"] for row in rows] == ["1", "2"], name
+        assert rows == metric_rows(local / name), name  # the resumed run too: resumed, not restarted
+
+    assert run_grids_ray([{**GRID, "root": distributed}], cpus_per_run=1) == 0  # all finished: nothing runs
+    out = capsys.readouterr().out
+    assert out.count("done     ") == 4 and "sweep: 4 runs: 0 finished now, 4 already done, 0 failed" in out
