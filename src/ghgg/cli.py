@@ -168,6 +168,12 @@ def _plot(args: argparse.Namespace) -> int:
 
 
 def _scenes(args: argparse.Namespace) -> int:
+    from ghgg.scenes import describe_scene, load_scene
+
+    if args.targets:  # describe and check each; a bad one stops with its SceneError (one line, exit 2)
+        for target in args.targets:
+            print(f"{target}:\n{describe_scene(load_scene(target))}\n", flush=True)
+        return 0
     for name, scene in SCENES.items():
         print(f"{name:22s} gripper={scene.gripper.value:8s} threshold={scene.distance_threshold:.2f} "
               f"steps={scene.max_episode_steps:3d} obstacles={len(scene.obstacles)}")
@@ -264,7 +270,9 @@ def build_parser() -> argparse.ArgumentParser:
     graph.add_argument("--out", help="PNG path (default <scene>-graph.png)")
     graph.set_defaults(func=_graph)
 
-    scenes = commands.add_parser("scenes", help="list the built-in scenes")
+    scenes = commands.add_parser("scenes", help="list the built-in scenes, or describe and check scene files")
+    scenes.add_argument("targets", nargs="*", metavar="SCENE",
+                        help="scene names or .toml files: fields, obstacle graph, reachability, reach")
     scenes.set_defaults(func=_scenes)
     return parser
 
