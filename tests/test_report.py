@@ -52,6 +52,7 @@ def test_page_and_readme_section_are_written_from_summaries(tmp_path):
     table = write_report([folder / "summary.json"], tmp_path / "results" / "README.md", readme=readme)
     assert "[FetchPushLabyrinth](labyrinth/) | G-HGG | 3 | 165 / 164" in table
     assert table.count("✓") == 3
+    assert table.count("not run yet") == 11  # the paper's other settings, listed so the page shows what is missing
     page = (tmp_path / "results" / "README.md").read_text()
     assert page.startswith("# Results against the paper") and table in page
     text = readme.read_text()

@@ -29,7 +29,8 @@ from typing import Any
 
 import numpy as np
 
-from ghgg.summary import METHODS, SCENE_ORDER, SMOOTH_WINDOW, first_reaching, moving_average, paper_curve
+from ghgg.summary import (METHODS, SCENE_ORDER, SMOOTH_WINDOW, first_reaching, moving_average, paper_curve,
+                          paper_curves)
 
 FINAL_TOLERANCE = 0.02
 JUDGED_THRESHOLDS = (0.8, 0.9)
@@ -125,28 +126,34 @@ def load_summaries(paths: Sequence[str | Path]) -> dict[str, dict[str, tuple[Pat
 
 
 def results_table(settings: dict[str, dict[str, tuple[Path, dict[str, Any]]]], *, link_root: Path) -> str:
-    """The markdown table of every judged setting, paper scenes first; links relative to link_root."""
+    """The markdown table: every setting of the paper (measured or not yet), paper scenes first; links to the
+    results folders relative to link_root."""
     lines = ["| scene | method | seeds | first ≥ 0.8: ours / paper (band) | first ≥ 0.9: ours / paper (band) "
              "| final: ours / paper (band) |", "|---|---|---|---|---|---|"]
     order = {name: i for i, name in enumerate(SCENE_ORDER)}
-    for scene in sorted(settings, key=lambda s: (order.get(s, len(order)), s)):
-        for method in sorted(settings[scene], key=lambda m: METHODS.index(m) if m in METHODS else len(METHODS)):
-            path, stats = settings[scene][method]
-            verdict = judge_setting(scene, method, stats)
-            if verdict is None:
-                continue
-            folder = Path(path).parent
-            try:
-                link = folder.resolve().relative_to(link_root.resolve())
-            except ValueError:
-                link = folder
-            progress = "" if verdict["completed"] >= verdict["planned"] else \
-                f", {verdict['completed']}/{verdict['planned']} it."
-            seeds = f"{verdict['runs']}{progress}"
-            final = verdict["final"]
-            lines.append(f"| [{scene}]({link.as_posix()}/) | {METHOD_NAMES.get(method, method)} | {seeds} | "
-                         f"{verdict['first'][0.8].cell()} | {verdict['first'][0.9].cell()} | "
-                         f"at it. {verdict['completed']}: {final.cell()} |")
+    method_order = {name: i for i, name in enumerate(METHODS)}
+    keys = {(scene, method) for scene, method in paper_curves()} | {
+        (scene, method) for scene, methods in settings.items() for method in methods}
+    for scene, method in sorted(keys, key=lambda k: (order.get(k[0], len(order)), k[0],
+                                                      method_order.get(k[1], len(method_order)))):
+        name = METHOD_NAMES.get(method, method)
+        if method not in settings.get(scene, {}):
+            lines.append(f"| {scene} | {name} | – | not run yet | | |")
+            continue
+        path, stats = settings[scene][method]
+        verdict = judge_setting(scene, method, stats)
+        if verdict is None:
+            continue  # not a setting of the paper
+        folder = Path(path).parent
+        try:
+            link = folder.resolve().relative_to(link_root.resolve())
+        except ValueError:
+            link = folder
+        progress = "" if verdict["completed"] >= verdict["planned"] else \
+            f", {verdict['completed']}/{verdict['planned']} it."
+        lines.append(f"| [{scene}]({link.as_posix()}/) | {name} | {verdict['runs']}{progress} | "
+                     f"{verdict['first'][0.8].cell()} | {verdict['first'][0.9].cell()} | "
+                     f"at it. {verdict['completed']}: {verdict['final'].cell()} |")
     return "\n".join(lines)
 
 
