@@ -25,7 +25,8 @@ import jax
 import numpy as np
 
 from ghgg import agent
-from ghgg.train import TrainConfig, Trainer
+from ghgg.config import TrainConfig
+from ghgg.train import Trainer
 
 
 def bare_update_ms(trainer: Trainer, repeats: int = 200) -> float:

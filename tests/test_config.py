@@ -9,7 +9,7 @@ import pytest
 from ghgg.agent import TargetClip
 from ghgg.config import apply_overrides, config_from_dict, config_to_dict
 from ghgg.replay import Prioritization
-from ghgg.train import TrainConfig
+from ghgg.config import TrainConfig
 
 
 def test_enum_fields_parse_from_strings_and_write_back_as_strings():

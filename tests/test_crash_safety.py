@@ -26,7 +26,9 @@ from ghgg.cli import main
 from ghgg.curriculum import CurriculumConfig
 from ghgg.replay import ReplayConfig
 from ghgg.scenes import SCENES
-from ghgg.train import TIMING_COLUMNS, RunDirectoryError, TrainConfig, Trainer, TrainingDiverged
+from ghgg.config import TrainConfig
+from ghgg.rundir import TIMING_COLUMNS, RunDirectoryError
+from ghgg.train import Trainer, TrainingDiverged
 
 # Seconds-long runs: 10-step episodes, 2 per iteration, updates from the first iteration on, a replay buffer of
 # 3 episodes (wraps, and old replay files are deleted, from iteration 3 on), G-HGG with its obstacle graph.

@@ -5,7 +5,8 @@ import pytest
 
 from ghgg.agent import AgentConfig
 from ghgg.scenes import SCENES, Box, GoalDistribution
-from ghgg.train import TrainConfig, Trainer
+from ghgg.config import TrainConfig
+from ghgg.train import Trainer
 
 pytestmark = pytest.mark.slow  # ~30 s: `make test-slow` (and CI) runs it, `make test` leaves it out
 

@@ -5,7 +5,6 @@ import pytest
 from matplotlib.figure import Figure
 
 from ghgg import plots
-from ghgg.graph import describe_graph
 from ghgg.scenes import SCENES
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -39,7 +38,7 @@ def test_plot_scene_writes_a_png(tmp_path):
 
 
 def test_describe_graph_returns_stats_and_draws_the_path(tmp_path):
-    result = describe_graph(SCENES["FetchPushLabyrinth"], tmp_path / "graph.png")
+    result = plots.describe_graph(SCENES["FetchPushLabyrinth"], tmp_path / "graph.png")
     assert result["graph_distance"] == pytest.approx(0.86, abs=0.03)
     scene = SCENES["FetchPushLabyrinth"]
     expected = np.linalg.norm(np.subtract(scene.object_start.center, scene.goal.box.center))

@@ -10,7 +10,7 @@ from matplotlib.colors import to_hex
 
 from ghgg import plots, summary
 from ghgg.scenes import SCENES, scene_to_dict
-from ghgg.train import PROGRESS_COLUMNS
+from ghgg.rundir import PROGRESS_COLUMNS
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 K = 4  # episodes per iteration in the synthetic runs

@@ -2,8 +2,9 @@ import numpy as np
 import pytest
 
 from ghgg.scenes import (
-    PAPER_SCENES, SCENES, Box, GoalDistribution, SceneError, load_scene, scene_from_dict, scene_to_dict,
+    PAPER_SCENES, SCENES, Box, GoalDistribution, SceneError, scene_from_dict, scene_to_dict,
 )
+from ghgg.scene_check import load_scene
 
 LABYRINTH = SCENES["FetchPushLabyrinth"]
 

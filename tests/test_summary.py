@@ -9,7 +9,7 @@ import pytest
 from ghgg import summary
 from ghgg.cli import main
 from ghgg.scenes import SCENES, scene_to_dict
-from ghgg.train import PROGRESS_COLUMNS, RunDirectoryError
+from ghgg.rundir import PROGRESS_COLUMNS, RunDirectoryError
 
 # The published table (ghgg-reference.md section 4): first iteration at 0.5 / 0.8 / 0.9 (None: never), final.
 PUBLISHED = {

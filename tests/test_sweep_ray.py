@@ -8,7 +8,7 @@ import pytest
 import ray
 
 from ghgg.sweep import completed_iterations, run_grids, run_grids_ray
-from ghgg.train import TIMING_COLUMNS
+from ghgg.rundir import TIMING_COLUMNS
 
 TINY = ["episodes_per_iteration=2", "rollout_batch=2", "eval_episodes=2", "warmup_steps=0", "updates_per_episode=2"]
 GRID = {"scenes": ["FetchPush", "FetchPickAndPlace"], "methods": ["her"], "seeds": [0, 1], "iterations": 2,
@@ -19,7 +19,8 @@ RUNS = ["FetchPush-her-s0", "FetchPush-her-s1", "FetchPickAndPlace-her-s0", "Fet
 KILLED_RUN = """
 import sys
 from ghgg.config import apply_overrides
-from ghgg.train import TrainConfig, Trainer
+from ghgg.config import TrainConfig
+from ghgg.train import Trainer
 config = apply_overrides(TrainConfig(), ["scene=FetchPush", "method=her", "seed=1", "iterations=2", *sys.argv[2:]])
 Trainer.create(config, sys.argv[1], sim_threads=1).run_iteration()
 """

@@ -15,9 +15,10 @@ from ghgg.cli import main
 from ghgg.curriculum import CurriculumConfig
 from ghgg.replay import ReplayConfig
 from ghgg.scenes import OBJECT_REST_Z, SCENES, Box, GoalDistribution
-from ghgg.train import (
-    TIMING_COLUMNS, RolloutMode, RunDirectoryError, TrainConfig, Trainer, evaluate_run, read_progress, rollout,
-)
+from ghgg.config import TrainConfig
+from ghgg.rollout import RolloutMode, evaluate_run, rollout
+from ghgg.rundir import TIMING_COLUMNS, RunDirectoryError, read_progress
+from ghgg.train import Trainer
 
 # A small but complete run: every stage of the loop (warm-up, updates, curriculum, evaluation, checkpoint).
 TINY = TrainConfig(

@@ -14,9 +14,9 @@ import pytest
 
 import ghgg
 from ghgg import cli
+from ghgg.scene_check import check_scene, load_scene
 from ghgg.scenes import (
-    REACH_TOLERANCE, SCENES, Box, GoalDistribution, SceneError, check_scene, gripper_reach, load_scene,
-    shoulder_distance,
+    REACH_TOLERANCE, SCENES, Box, GoalDistribution, SceneError, gripper_reach, shoulder_distance,
 )
 from ghgg.sim import registration
 

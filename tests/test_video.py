@@ -14,7 +14,7 @@ import pytest
 from PIL import Image
 
 from ghgg.agent import AgentConfig
-from ghgg.scenes import load_scene
+from ghgg.scene_check import load_scene
 from ghgg.sim import FetchBatch
 from ghgg.train import TrainConfig, Trainer
 from ghgg.video import RenderError, ScriptedPick, ScriptedPush, find_gl, frame_steps

@@ -26,8 +26,8 @@ def limit_threads(threads: int) -> None:
 
 
 def _train(args: argparse.Namespace) -> int:
-    from ghgg.config import apply_overrides
-    from ghgg.train import TrainConfig, Trainer
+    from ghgg.config import TrainConfig, apply_overrides
+    from ghgg.train import Trainer
 
     limit_threads(args.threads)
     if args.resume:
@@ -60,7 +60,7 @@ def _train(args: argparse.Namespace) -> int:
 
 
 def _eval(args: argparse.Namespace) -> int:
-    from ghgg.train import evaluate_run
+    from ghgg.rollout import evaluate_run
 
     result = evaluate_run(Path(args.run_dir), episodes=args.episodes, which=args.checkpoint, seed=args.seed)
     print(json.dumps(result))
@@ -69,7 +69,7 @@ def _eval(args: argparse.Namespace) -> int:
 
 def _video(args: argparse.Namespace) -> int:
     from ghgg import video  # imports no mujoco: MUJOCO_GL must be chosen first
-    from ghgg.scenes import load_scene
+    from ghgg.scene_check import load_scene
 
     if bool(args.run_dir) == bool(args.scene or args.policy) or bool(args.scene) != bool(args.policy):
         raise ValueError("expected RUN_DIR, or --scene NAME with --policy scripted|random (and not both); found "
@@ -129,8 +129,8 @@ def _report(args: argparse.Namespace) -> int:
 
 
 def _graph(args: argparse.Namespace) -> int:
-    from ghgg.graph import describe_graph
-    from ghgg.scenes import load_scene
+    from ghgg.plots import describe_graph
+    from ghgg.scene_check import load_scene
 
     scene = load_scene(args.scene)
     out = Path(args.out or f"{scene.name}-graph.png")
@@ -147,7 +147,7 @@ def _graph(args: argparse.Namespace) -> int:
 
 def _plot(args: argparse.Namespace) -> int:
     from ghgg import plots
-    from ghgg.scenes import load_scene
+    from ghgg.scene_check import load_scene
 
     if args.what == "scene":
         for name in args.targets or sorted(SCENES):
@@ -168,7 +168,7 @@ def _plot(args: argparse.Namespace) -> int:
 
 
 def _scenes(args: argparse.Namespace) -> int:
-    from ghgg.scenes import describe_scene, load_scene
+    from ghgg.scene_check import describe_scene, load_scene
 
     if args.targets:  # describe and check each; a bad one stops with its SceneError (one line, exit 2)
         for target in args.targets:
@@ -181,6 +181,8 @@ def _scenes(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from ghgg.rollout import EVAL_SEED
+
     parser = _Parser(prog="ghgg", description="G-HGG, HGG and HER on MuJoCo Fetch scenes.")
     parser.add_argument("--debug", action="store_true",
                         help="on an error, show its traceback (also anywhere after the command, or GHGG_DEBUG=1)")
@@ -208,7 +210,7 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("run_dir")
     evaluate.add_argument("--episodes", type=int, default=100)
     evaluate.add_argument("--checkpoint", choices=["latest", "best"], default="latest")
-    evaluate.add_argument("--seed", type=int, default=12345)
+    evaluate.add_argument("--seed", type=int, default=EVAL_SEED)
     evaluate.set_defaults(func=_eval)
 
     video = commands.add_parser("video", help="render test episodes of a policy offscreen to an MP4 or a GIF",
@@ -221,7 +223,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="scripted: push the block (blocked gripper) or pick and place it (free gripper) in a "
                             "straight line; random: uniform actions")
     video.add_argument("--episodes", type=int, default=3)
-    video.add_argument("--seed", type=int, default=12345, help="draws the tasks (and random actions)")
+    video.add_argument("--seed", type=int, default=EVAL_SEED, help="draws the tasks (and random actions)")
     video.add_argument("--out", help="FILE.mp4 or FILE.gif (default <run>-<checkpoint>-it<N>-seed<K>.mp4, .gif "
                                      "where imageio-ffmpeg is not installed)")
     video.add_argument("--every", type=int, help="render every N-th step (default 1 for .mp4, 2 for .gif)")
@@ -281,7 +283,8 @@ def main(argv: list[str] | None = None) -> int:
     """The `ghgg` command. Every error is one line on stderr and a non-zero exit status (2; 1 for an unexpected
     one); `--debug` anywhere on the command line, or GHGG_DEBUG=1, shows its traceback instead."""
     from ghgg.checkpoint import CheckpointError, GhggWarning
-    from ghgg.train import RunDirectoryError, TrainingDiverged
+    from ghgg.rundir import RunDirectoryError
+    from ghgg.train import TrainingDiverged
 
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv or os.environ.get("GHGG_DEBUG", "") not in ("", "0")

@@ -1,4 +1,4 @@
-"""Frozen config dataclasses to and from plain data, and `key=value` overrides from the command line."""
+"""`TrainConfig`, every setting of a run; config dataclasses to and from plain data; `key=value` overrides."""
 
 from __future__ import annotations
 
@@ -6,7 +6,12 @@ import dataclasses
 import enum
 import types
 import typing
+from dataclasses import dataclass, field
 from typing import Any
+
+from ghgg.agent import AgentConfig
+from ghgg.curriculum import CurriculumConfig, Method
+from ghgg.replay import ReplayConfig
 
 
 def config_to_dict(config: Any) -> dict[str, Any]:
@@ -114,3 +119,49 @@ def apply_overrides(config: Any, overrides: list[str]) -> Any:
             raise ValueError(f"override {override!r}: unknown key {name!r}; allowed keys are {sorted(target)}")
         target[name] = value.strip()
     return config_from_dict(type(config), raw)
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """A training run; every value has the authors' default."""
+
+    scene: str = "FetchPushLabyrinth"  # built-in scene name or path of a .toml scene
+    method: str = "ghgg"  # "her", "hgg" or "ghgg"
+    iterations: int = 400  # iterations to run (each: episodes_per_iteration episodes)
+    seed: int = 0  # seeds every random stream of the run
+    episodes_per_iteration: int = 50  # K = M: target tasks and episodes per iteration
+    rollout_batch: int = 50  # episodes simulated together; 1 reproduces the authors' schedule
+    updates_per_episode: int = 20  # DDPG updates per episode rolled out
+    target_update_every: int = 20  # updates between polyak target updates
+    warmup_steps: int = 10_000  # env steps of uniform random actions before the first update
+    random_action_prob: float = 0.3  # probability of a uniform random exploration action
+    action_noise_std: float = 0.2  # std of the Gaussian noise added to π(s) when exploring
+    normalizer_samples_per_episode: int = 256  # relabelled transitions per episode for the normaliser
+    eval_episodes: int = 100  # deterministic test episodes after every iteration
+    tensorboard: bool = False  # also write TensorBoard events (needs tensorboardX)
+    agent: AgentConfig = field(default_factory=AgentConfig)
+    replay: ReplayConfig = field(default_factory=ReplayConfig)
+    curriculum: CurriculumConfig = field(default_factory=CurriculumConfig)
+
+    def __post_init__(self) -> None:
+        Method.parse(self.method)
+        positive = ("iterations", "episodes_per_iteration", "rollout_batch", "target_update_every",
+                    "normalizer_samples_per_episode", "eval_episodes")
+        for name in positive:
+            value = getattr(self, name)
+            if not isinstance(value, int) or value < 1:
+                raise ValueError(f"{name}: expected an integer >= 1, found {value!r}")
+        for name in ("updates_per_episode", "warmup_steps"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"{name}: expected an integer >= 0, found {getattr(self, name)!r}")
+        if self.episodes_per_iteration % self.rollout_batch:
+            raise ValueError(f"rollout_batch: must divide episodes_per_iteration={self.episodes_per_iteration}, "
+                             f"found {self.rollout_batch}")
+        if not 0.0 <= self.random_action_prob <= 1.0:
+            raise ValueError(f"random_action_prob: expected a value in [0, 1], found {self.random_action_prob}")
+        if self.action_noise_std < 0:
+            raise ValueError(f"action_noise_std: expected >= 0, found {self.action_noise_std}")
+
+    @property
+    def method_enum(self) -> Method:
+        return Method.parse(self.method)

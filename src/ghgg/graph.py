@@ -3,7 +3,7 @@
 The graph is the authors' one:
 
 1. a lattice of ``n_x × n_y × n_z`` points over ``scene.field``, spacing ``Δ = (max - min) / (n - 1)`` per axis;
-2. lattice points inside an obstacle grown by ``margin`` (0.02 m) on every half-size are removed
+2. lattice points inside an obstacle grown by ``margin`` (:data:`GRAPH_MARGIN`, 0.02 m) on every half-size are removed
    (boundary included, like :meth:`Box.contains`);
 3. the density criterion is checked: every obstacle that reaches the field must have a half-size
    ``> Δ / 2`` on every axis, else it could fall between two lattice points (:class:`GraphError`);
@@ -66,16 +66,19 @@ __all__ = [
     "AUTHORS_FAR",
     "DEFAULT_GRID",
     "DensityFailure",
+    "GRAPH_MARGIN",
     "GraphError",
     "ObstacleGraph",
     "OutOfField",
     "default_grid",
-    "describe_graph",
     "density_failures",
 ]
 
 AUTHORS_FAR = 9999.0
 """The authors' distance for a point outside the field or on a blocked lattice point (``out_of_field="authors"``)."""
+
+GRAPH_MARGIN = 0.02
+"""Metres added to every obstacle half-size when removing lattice points (the authors' margin)."""
 
 DEFAULT_GRID = (31, 31, 11)
 _PAPER_GRIDS = {"FetchPickAndThrow": (51, 51, 7)}
@@ -152,7 +155,8 @@ def _dense_enough(half_size: float, extent: float, n: int) -> bool:
     return half_size > extent / (n - 1) / 2
 
 
-def density_failures(scene: Scene, shape: tuple[int, int, int], margin: float = 0.02) -> list[DensityFailure]:
+def density_failures(scene: Scene, shape: tuple[int, int, int], margin: float = GRAPH_MARGIN
+                     ) -> list[DensityFailure]:
     """Every (obstacle, axis) pair that breaks the density criterion for this lattice shape.
 
     Only obstacles that reach the field (grown by `margin`) are checked: one wholly outside removes no point.
@@ -188,7 +192,7 @@ class ObstacleGraph:
         shape: lattice points per axis ``(n_x, n_y, n_z)``, each >= 2. Default: :func:`default_grid`.
         spacing: instead of ``shape``, metres between points (a scalar or one per axis); the shape is
             ``round(extent / spacing) + 1`` per axis and the actual spacing is ``extent / (n - 1)``.
-        margin: metres added to every obstacle half-size when removing lattice points (authors: 0.02).
+        margin: metres added to every obstacle half-size when removing lattice points (:data:`GRAPH_MARGIN`).
         out_of_field: ``"extend"`` (default) or ``"authors"``; see the module docstring.
         cache_dir: directory for the ``.npz`` row cache (created if missing); ``None`` keeps rows in memory only.
         dtype: dtype of the cached rows and of :meth:`distance`'s result (float32 default; float64 for exact
@@ -202,7 +206,7 @@ class ObstacleGraph:
     """
 
     def __init__(self, scene: Scene, *, shape: tuple[int, int, int] | None = None,
-                 spacing: float | tuple[float, float, float] | None = None, margin: float = 0.02,
+                 spacing: float | tuple[float, float, float] | None = None, margin: float = GRAPH_MARGIN,
                  out_of_field: str | OutOfField = "extend", cache_dir: str | os.PathLike | None = None,
                  dtype: Any = np.float32) -> None:
         if not (isinstance(margin, (int, float)) and math.isfinite(margin) and margin >= 0):
@@ -579,44 +583,3 @@ def _as_points(points: Any, name: str) -> np.ndarray:
     if array.ndim == 0 or array.shape[-1] != 3:
         raise GraphError(f"{name}: expected shape [..., 3] (x, y, z in metres), found {array.shape}")
     return array
-
-
-# --------------------------------------------------------------------------------------------- description
-
-def describe_graph(scene: Scene, out_png: str | os.PathLike, **graph_kwargs: Any) -> dict[str, Any]:
-    """Build the scene's graph, measure the start -> goal distance and draw it (for ``ghgg graph``).
-
-    Writes `out_png`: a top view with the obstacles, the free lattice points of the start's layer (thinned)
-    and the shortest path from the object start centre to the goal region centre, plus front and side views.
-    Prints nothing.
-
-    Returns:
-        :meth:`ObstacleGraph.stats` plus ``start``, ``goal``, ``graph_distance`` and ``euclidean_distance``
-        (metres), ``path_vertices``, ``png`` and, for a discrete goal set, ``goal_point_graph_distances`` (one
-        per goal point; their paths are drawn too, since the set's centre may be no goal at all).
-    """
-    from ghgg import plots  # matplotlib only when a picture is drawn
-
-    graph = ObstacleGraph(scene, **graph_kwargs)
-    start = np.asarray(scene.object_start.center, float)
-    goal = np.asarray(scene.goal.region().center, float)
-    graph_distance = float(graph.distance(start, goal[None])[0])
-    path = graph.shortest_path(start, goal)
-    result: dict[str, Any] = {}
-    goal_point_paths = []
-    if scene.goal.box is None:  # a discrete set: its centre may be no goal at all (FetchPickAndThrow: a wall)
-        points = np.asarray(scene.goal.points, float)
-        goal_point_paths = [graph.shortest_path(start, point) for point in points]
-        result["goal_point_graph_distances"] = [float(d) for d in graph.distance(start, points)]
-    plots.plot_graph(graph, path, out_png, start=start, goal=goal, graph_distance=graph_distance,
-                     goal_point_paths=goal_point_paths)
-    return {
-        **graph.stats(),
-        "start": [float(v) for v in start],
-        "goal": [float(v) for v in goal],
-        "graph_distance": graph_distance,
-        "euclidean_distance": float(np.linalg.norm(goal - start)),
-        "path_vertices": int(len(path)),
-        **result,
-        "png": str(out_png),
-    }

@@ -33,7 +33,7 @@ import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -43,10 +43,11 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch, Rectangle
 
+from ghgg.checkpoint import read_arrays
+from ghgg.graph import ObstacleGraph
+from ghgg.rundir import load_run_config
 from ghgg.scenes import PAPER_SCENES, SCENES, TABLE_TOP_Z, Box, Scene
-
-if TYPE_CHECKING:
-    from ghgg.graph import ObstacleGraph
+from ghgg.summary import SMOOTH_WINDOW, curve_groups, load_run, paper_curve
 
 __all__ = [
     "COLORS",
@@ -54,6 +55,7 @@ __all__ = [
     "METHOD_LABELS",
     "VIEWS",
     "curves_figure",
+    "describe_graph",
     "draw_lattice",
     "draw_path",
     "draw_scene",
@@ -342,6 +344,43 @@ def plot_graph(graph: ObstacleGraph, path: np.ndarray, out_png: str | os.PathLik
     return _save(figure, out_png)
 
 
+def describe_graph(scene: Scene, out_png: str | os.PathLike, **graph_kwargs: Any) -> dict[str, Any]:
+    """Build the scene's graph, measure the start -> goal distance and draw it (for ``ghgg graph``).
+
+    Writes `out_png`: a top view with the obstacles, the free lattice points of the start's layer (thinned)
+    and the shortest path from the object start centre to the goal region centre, plus front and side views.
+    Prints nothing.
+
+    Returns:
+        :meth:`ObstacleGraph.stats` plus ``start``, ``goal``, ``graph_distance`` and ``euclidean_distance``
+        (metres), ``path_vertices``, ``png`` and, for a discrete goal set, ``goal_point_graph_distances`` (one
+        per goal point; their paths are drawn too, since the set's centre may be no goal at all).
+    """
+    graph = ObstacleGraph(scene, **graph_kwargs)
+    start = np.asarray(scene.object_start.center, float)
+    goal = np.asarray(scene.goal.region().center, float)
+    graph_distance = float(graph.distance(start, goal[None])[0])
+    path = graph.shortest_path(start, goal)
+    result: dict[str, Any] = {}
+    goal_point_paths = []
+    if scene.goal.box is None:  # a discrete set: its centre may be no goal at all (FetchPickAndThrow: a wall)
+        points = np.asarray(scene.goal.points, float)
+        goal_point_paths = [graph.shortest_path(start, point) for point in points]
+        result["goal_point_graph_distances"] = [float(d) for d in graph.distance(start, points)]
+    plot_graph(graph, path, out_png, start=start, goal=goal, graph_distance=graph_distance,
+                     goal_point_paths=goal_point_paths)
+    return {
+        **graph.stats(),
+        "start": [float(v) for v in start],
+        "goal": [float(v) for v in goal],
+        "graph_distance": graph_distance,
+        "euclidean_distance": float(np.linalg.norm(goal - start)),
+        "path_vertices": int(len(path)),
+        **result,
+        "png": str(out_png),
+    }
+
+
 # ------------------------------------------------------------------------------------------ run pictures
 
 def _method_label(method: str) -> str:
@@ -374,10 +413,6 @@ def goals_data(run_dir: str | os.PathLike, *, every: int = 1) -> dict[str, Any]:
     Raises:
         FileNotFoundError: the run has no goals files yet.
     """
-    from ghgg.checkpoint import read_arrays
-    from ghgg.summary import load_run
-    from ghgg.train import load_run_config
-
     if not isinstance(every, int) or every < 1:
         raise ValueError(f"every: expected an integer >= 1, found {every!r}")
     run_dir = Path(run_dir)
@@ -466,8 +501,6 @@ def plot_goals(run_dir: str | os.PathLike, out_png: str | os.PathLike, *, every:
 def curves_figure(run_dirs: Sequence[str | os.PathLike], *, paper: bool = True,
                   smooth: int | None = None) -> Figure:
     """The figure of :func:`plot_curves` (see there)."""
-    from ghgg.summary import SMOOTH_WINDOW, curve_groups, paper_curve
-
     smooth = SMOOTH_WINDOW if smooth is None else smooth
     groups = curve_groups(run_dirs, smooth=smooth)
     if not groups:
@@ -554,8 +587,6 @@ def write_scene_pictures(out_dir: str | os.PathLike, graph_dir: str | os.PathLik
                          scenes: Sequence[str] | None = None) -> dict[str, Any]:
     """Write ``<out_dir>/<Name>.png`` for every scene and ``<graph_dir>/<Name>.png`` (default: a ``graph``
     folder beside `out_dir`) for the paper scenes among them; returns {name: path} and the graph results."""
-    from ghgg.graph import describe_graph
-
     out_dir = Path(out_dir)
     graph_dir = out_dir.parent / "graph" if graph_dir is None else Path(graph_dir)
     names = list(SCENES) if scenes is None else list(scenes)

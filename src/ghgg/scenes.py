@@ -17,7 +17,7 @@ Built-in scenes (see `SCENES`):
 
 Version history: v0 (2026-12) the paper's numbers (G-HGG, Bing et al. 2021) and the Gymnasium-Robotics tasks.
 
-A user scene loads from TOML with `load_scene("path.toml")`; the file mirrors the dataclasses::
+A user scene is a TOML file, loaded with `ghgg.scene_check.load_scene("path.toml")`; it mirrors the dataclasses::
 
     name = "MyScene"
     gripper = "free"                       # "free" or "blocked"
@@ -34,10 +34,10 @@ A user scene loads from TOML with `load_scene("path.toml")`; the file mirrors th
 Every Scene is validated (`validate_scene`): besides types and ranges, no object start may put the cube (its
 half-size included) inside a table or an obstacle, no goal may lie inside one, the goals must lie in the field,
 and the gripper start and the object start region must be within the arm's reach (`gripper_reach`). A TOML
-scene is also checked by `check_scene` when it loads: G-HGG's obstacle graph must join the start region to the
-goal region. Each failure raises one SceneError line naming the file, the field, what was found and the fix.
-`describe_scene` (``ghgg scenes my_scene.toml``) reports the fields, the graph and the check;
-`ghgg.register_scene("my_scene.toml")` gives the scene a Gymnasium id ``ghgg/<name>-v0``.
+scene is also checked when it loads (`ghgg.scene_check.load_scene`): G-HGG's obstacle graph must join the start
+region to the goal region. Each failure raises one SceneError line naming the file, the field, what was found
+and the fix. `ghgg.scene_check.describe_scene` (``ghgg scenes my_scene.toml``) reports the fields, the graph and
+the check; `ghgg.register_scene("my_scene.toml")` gives the scene a Gymnasium id ``ghgg/<name>-v0``.
 """
 
 from __future__ import annotations
@@ -46,9 +46,7 @@ import dataclasses
 import difflib
 import enum
 import math
-import tomllib
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -242,13 +240,13 @@ def shoulder_distance(points: np.ndarray) -> np.ndarray:
     return np.linalg.norm(np.asarray(points, float)[..., :2] - np.asarray(SHOULDER_XY), axis=-1)
 
 
-def _fmt(values: Any) -> str:
+def fmt(values: Any) -> str:
     """Plain numbers, e.g. (1.41, 0.56, 0.4): rounded to 0.1 mm, no numpy reprs."""
     return "(" + ", ".join(f"{round(float(v), 4) + 0.0:g}" for v in values) + ")"
 
 
 def _span(low: np.ndarray, high: np.ndarray) -> str:
-    return f"[{_fmt(low)} .. {_fmt(high)}]"
+    return f"[{fmt(low)} .. {fmt(high)}]"
 
 
 def _is_number(value: Any) -> bool:
@@ -266,10 +264,10 @@ def _check_box(box: Box, where: str, *, allow_zero: bool) -> None:
             raise SceneError(f"{where}.{attr}: expected 3 finite numbers, found {values!r}")
     if allow_zero and any(h < 0 for h in box.half_size):
         raise SceneError(f"{where}.half_size: expected half-sizes >= 0 (0 = no spread on that axis), found "
-                         f"{_fmt(box.half_size)}")
+                         f"{fmt(box.half_size)}")
     if not allow_zero and any(h <= 0 for h in box.half_size):
         raise SceneError(f"{where}.half_size: expected half-sizes > 0 (a solid box has extent on every axis), "
-                         f"found {_fmt(box.half_size)}")
+                         f"found {fmt(box.half_size)}")
 
 
 def _static_boxes(scene: Scene) -> list[tuple[str, Box]]:
@@ -322,7 +320,7 @@ def _check_clear_of_static_boxes(scene: Scene) -> None:
                 f"it, or move {what}")
         for i, point in enumerate(np.asarray(goal.points, float).reshape(-1, 3)):
             if _inside(point, point, box, bottom_face=True):
-                raise SceneError(f"goal.points[{i}]: {_fmt(point)} lies inside {what} {_span(box.low, box.high)}, "
+                raise SceneError(f"goal.points[{i}]: {fmt(point)} lies inside {what} {_span(box.low, box.high)}, "
                                  f"where the block cannot be. Move it {_clearing_move(point, point, box)}, or "
                                  f"move {what}")
 
@@ -332,8 +330,8 @@ def _check_reach(scene: Scene) -> None:
     gripper = np.asarray(scene.gripper_start, float)
     distance, reach = float(shoulder_distance(gripper)), gripper_reach(gripper[2])
     if distance > reach + REACH_TOLERANCE:
-        raise SceneError(f"gripper_start: {_fmt(gripper)} lies {distance:.3f} m from the Fetch shoulder axis "
-                         f"{_fmt(SHOULDER_XY)} (horizontally), beyond the arm's reach of {reach:.3f} m at z = "
+        raise SceneError(f"gripper_start: {fmt(gripper)} lies {distance:.3f} m from the Fetch shoulder axis "
+                         f"{fmt(SHOULDER_XY)} (horizontally), beyond the arm's reach of {reach:.3f} m at z = "
                          f"{gripper[2]:g}; move it closer to the robot (the grip site rises no higher than "
                          f"{_REACH_Z[-1]} m)")
     start = scene.object_start
@@ -344,8 +342,8 @@ def _check_reach(scene: Scene) -> None:
     # The fingers still move a cube whose near face they reach, half a cube short of its centre.
     distance, reach = float(shoulder_distance(far)), gripper_reach(far[2]) + scene.object_half_size
     if distance > reach + REACH_TOLERANCE:
-        raise SceneError(f"object_start: its corner {_fmt(far)} lies {distance:.3f} m from the Fetch shoulder axis "
-                         f"{_fmt(SHOULDER_XY)} (horizontally), beyond the {reach:.3f} m at which the gripper still "
+        raise SceneError(f"object_start: its corner {fmt(far)} lies {distance:.3f} m from the Fetch shoulder axis "
+                         f"{fmt(SHOULDER_XY)} (horizontally), beyond the {reach:.3f} m at which the gripper still "
                          "touches a cube; move or shrink object_start towards the robot")
 
 
@@ -355,7 +353,7 @@ def validate_scene(scene: Scene) -> None:
     Besides types and ranges: the goal distribution must lie in the field; no object start may put the cube
     (its half-size included) inside a table or an obstacle, and no goal may lie inside one; the gripper start
     and the object start region must be within the arm's reach (`gripper_reach`). The obstacle graph's
-    reachability is checked by `check_scene` (when a TOML file loads), since it needs the graph.
+    reachability is checked by `ghgg.scene_check.check_scene` (when a TOML file loads), since it needs the graph.
     """
     if not scene.name or not isinstance(scene.name, str):
         raise SceneError(f"name: expected a non-empty string, found {scene.name!r}")
@@ -399,7 +397,7 @@ def validate_scene(scene: Scene) -> None:
     outside = ~field_box.contains(goal.support(), margin=1e-9)
     if np.any(outside):
         corner = goal.support()[np.argmax(outside)]
-        raise SceneError(f"goal: the goal distribution reaches {_fmt(corner)}, outside the field "
+        raise SceneError(f"goal: the goal distribution reaches {fmt(corner)}, outside the field "
                          f"{_span(field_box.low, field_box.high)}; enlarge `field` or shrink the goal distribution")
     _check_clear_of_static_boxes(scene)
     _check_reach(scene)
@@ -616,211 +614,3 @@ def scene_to_dict(scene: Scene) -> dict[str, Any]:
     raw["gripper"] = scene.gripper.value
     raw["gripper_start"] = list(scene.gripper_start)
     return raw
-
-
-def load_scene(name_or_path: str | Path) -> Scene:
-    """A built-in scene by name, or a user scene from a TOML file (validated, then checked by `check_scene`).
-
-    Raises:
-        SceneError: an unknown name, a missing or invalid file; the message starts with the file's path.
-    """
-    if str(name_or_path) in SCENES:
-        return SCENES[str(name_or_path)]
-    path = Path(name_or_path)
-    if path.suffix == ".toml":
-        if not path.is_file():
-            raise SceneError(f"scene file {path} does not exist")
-        try:
-            raw = tomllib.loads(path.read_text())
-        except tomllib.TOMLDecodeError as error:
-            raise SceneError(f"scene file {path} is not valid TOML: {error}") from error
-        scene = scene_from_dict(raw, where=str(path))
-        try:
-            check_scene(scene)
-        except SceneError as error:
-            raise SceneError(f"{path}: {error}") from None
-        return scene
-    raise SceneError(f"unknown scene {str(name_or_path)!r}; built-in scenes are {sorted(SCENES)}, "
-                     "or give the path of a .toml scene file")
-
-
-# ------------------------------------------------------------------------------------------- graph check
-
-CHECK_MARGIN = 0.02  # m: the G-HGG graph's obstacle margin the check uses (curriculum.graph_margin's default)
-CHECK_MAX_LATTICE = 200_000  # lattice points beyond which the check builds no graph (it would take seconds)
-
-
-@dataclass(frozen=True)
-class SceneCheck:
-    """What `check_scene` found about a scene's G-HGG obstacle graph and the arm's reach.
-
-    Attributes:
-        default_shape: the lattice G-HGG uses by default (`ghgg.graph.default_grid`).
-        density: the default lattice's density failures, described (empty when it is fine enough).
-        shape: the lattice the reachability check used (None when none was built); the default, made fine
-            enough for the obstacles, or twice as fine where only that joins the start and goal regions.
-        spacing, n_lattice, n_free, n_edges: that lattice's spacing (m), points, free points and edges.
-        graph_distance: graph distance (m) from the object start centre to the goal region centre.
-        euclidean_distance: the straight distance between the same points (m).
-        goal_point_distances: for a discrete goal set, the graph distance to each goal point (m).
-        limit_goal: the goal (a corner of the goal region, or a point) nearest to or farthest beyond the arm's
-            reach; goal_reach: its horizontal distance from the shoulder axis and the reach at its height (m).
-        notes: what G-HGG training needs beyond the defaults, or could not be checked.
-    """
-
-    default_shape: tuple[int, int, int]
-    density: tuple[str, ...]
-    shape: tuple[int, int, int] | None
-    spacing: tuple[float, float, float] | None = None
-    n_lattice: int = 0
-    n_free: int = 0
-    n_edges: int = 0
-    graph_distance: float | None = None
-    euclidean_distance: float | None = None
-    goal_point_distances: tuple[float, ...] = ()
-    limit_goal: Vec3 = (0.0, 0.0, 0.0)
-    goal_reach: tuple[float, float] = (0.0, 0.0)
-    notes: tuple[str, ...] = ()
-
-
-def _region_vertices(graph: Any, box: Box) -> np.ndarray:
-    """The graph vertices the points of `box` map to (per-axis rounding, then snapping, as G-HGG maps goals)."""
-    # Samples no farther apart than the lattice spacing land in every lattice cell the box touches.
-    counts = [1 if e <= 0 else int(math.ceil(e / s)) + 1
-              for e, s in zip(box.high - box.low, graph.spacing)]
-    axes = [np.linspace(lo, hi, n) for lo, hi, n in zip(box.low, box.high, counts)]
-    points = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-    return np.unique(graph.nearest_vertex(points))
-
-
-def check_scene(scene: Scene) -> SceneCheck:
-    """Check what validation alone cannot: that G-HGG's obstacle graph joins the start and goal regions.
-
-    Builds `ghgg.graph.ObstacleGraph` on the default lattice (made fine enough for the obstacles if the
-    density criterion fails; twice as fine if only that joins the regions), and requires every vertex that an
-    object start or a goal maps to to lie in one connected part of the graph. Also measures the graph
-    distance from the start centre to the goal centre and how far the goals lie beyond the arm's reach.
-
-    Raises:
-        SceneError: ``goal: no path through the obstacle graph ...`` naming a start and a goal it cannot join.
-    """
-    import scipy.sparse.csgraph  # noqa: PLC0415
-
-    from ghgg.graph import GraphError, ObstacleGraph, default_grid, density_failures  # noqa: PLC0415  (imports us)
-
-    goal = scene.goal
-    support = goal.support()
-    beyond = shoulder_distance(support) - np.array([gripper_reach(z) for z in support[:, 2]])
-    far_goal = support[np.argmax(beyond)]
-    limit_goal = tuple(float(v) for v in far_goal)
-    goal_reach = (float(shoulder_distance(far_goal)), gripper_reach(far_goal[2]))
-    default = default_grid(scene.name)
-    failures = density_failures(scene, default, CHECK_MARGIN)
-    fine_enough = list(default)
-    for failure in failures:
-        fine_enough[failure.axis] = max(fine_enough[failure.axis], failure.n_needed)
-    density = tuple(f.describe() for f in failures)
-    notes = []
-    if failures:
-        notes.append(f"the default lattice {_shape(default)} is too coarse for the obstacles; G-HGG needs "
-                     f"curriculum.graph_shape={_shape(fine_enough)} or finer")
-    # A block held at the grip site succeeds within distance_threshold of the goal.
-    if goal_reach[0] > goal_reach[1] + scene.distance_threshold:
-        notes.append(f"the goal {_fmt(far_goal)} lies {goal_reach[0]:.3f} m from the shoulder axis, beyond the "
-                     f"arm's reach of {goal_reach[1]:.3f} m at its height (plus the {scene.distance_threshold:g} m "
-                     "success threshold): the block gets there only pushed or thrown")
-
-    shapes = [tuple(fine_enough), tuple(2 * n - 1 for n in fine_enough)]
-    for attempt, shape in enumerate(shapes):
-        if math.prod(shape) > CHECK_MAX_LATTICE:
-            unjoined = (f"the start and goal regions are not joined on the lattice {_shape(shapes[0])}; "
-                        if attempt else "")
-            notes.append(f"reachability not checked: {unjoined}the lattice {_shape(shape)} has {math.prod(shape)} "
-                         f"points, more than the check builds ({CHECK_MAX_LATTICE})")
-            return SceneCheck(default, density, None, limit_goal=limit_goal, goal_reach=goal_reach,
-                              notes=tuple(notes))
-        try:
-            graph = ObstacleGraph(scene, shape=shape, margin=CHECK_MARGIN, dtype=np.float64)
-        except GraphError as error:
-            raise SceneError(f"graph: {error}") from None
-        _, labels = scipy.sparse.csgraph.connected_components(graph.csgraph, directed=False)
-        starts = _region_vertices(graph, scene.object_start)
-        goals = (_region_vertices(graph, goal.box) if goal.box is not None
-                 else np.unique(graph.nearest_vertex(np.asarray(goal.points, float))))
-        if np.unique(labels[np.concatenate([starts, goals])]).size == 1:
-            break
-    else:
-        start = starts[0]
-        other_goals = goals[labels[goals] != labels[start]]
-        if other_goals.size:
-            start_point, goal_point = graph.vertex_positions[[start, other_goals[0]]]
-        else:  # every goal is joined to `start`, so some other start is joined to none
-            start_point, goal_point = graph.vertex_positions[[starts[labels[starts] != labels[start]][0], goals[0]]]
-        # A passage this wide keeps a line of free points of the default lattice between its walls.
-        default_spacing = (scene.field.high - scene.field.low) / (np.asarray(shapes[0]) - 1)
-        passage = 2 * CHECK_MARGIN + float(np.max(default_spacing))
-        raise SceneError(f"goal: no path through the obstacle graph joins the object start region (its lattice "
-                         f"point {_fmt(start_point)}) to the goal region (its lattice point {_fmt(goal_point)}) on "
-                         f"the lattices {_shape(shapes[0])} and {_shape(shapes[1])} with obstacles grown by "
-                         f"{CHECK_MARGIN} m: the obstacles wall the goals off from the starts. Open a passage wider "
-                         f"than {passage:.3f} m between them, or move goal / object_start")
-    if attempt == 1:
-        notes.append(f"the start and goal regions are joined only on the finer lattice {_shape(shape)} (a narrow "
-                     f"passage); G-HGG needs curriculum.graph_shape={_shape(shape)}")
-    start_centre = np.asarray(scene.object_start.center, float)
-    goal_centre = np.asarray(goal.region().center, float)
-    point_distances = () if goal.box is not None else tuple(
-        float(d) for d in graph.distance(start_centre, np.asarray(goal.points, float)))
-    return SceneCheck(
-        default_shape=default, density=density, shape=shape, spacing=tuple(float(s) for s in graph.spacing),
-        n_lattice=graph.n_lattice, n_free=graph.n_free, n_edges=int(graph.n_edges),
-        graph_distance=float(graph.distance(start_centre, goal_centre[None])[0]),
-        euclidean_distance=float(np.linalg.norm(goal_centre - start_centre)),
-        goal_point_distances=point_distances, limit_goal=limit_goal, goal_reach=goal_reach, notes=tuple(notes))
-
-
-def _shape(shape: Any) -> str:
-    return "x".join(str(int(n)) for n in shape)
-
-
-def describe_scene(scene: Scene) -> str:
-    """A plain-text description of a scene and of its `check_scene` results (for ``ghgg scenes FILE``).
-
-    Raises:
-        SceneError: as `check_scene`.
-    """
-    check = check_scene(scene)
-    box = lambda b: f"centre {_fmt(b.center)} half-size {_fmt(b.half_size)}"  # noqa: E731
-    goal = scene.goal
-    lines = [f"scene {scene.name}: gripper {scene.gripper.value}, {scene.max_episode_steps} steps per episode, "
-             f"success within {scene.distance_threshold:g} m, cube half-size {scene.object_half_size:g} m",
-             f"  gripper start  {_fmt(scene.gripper_start)}"]
-    lines += [f"  tables[{i}]      {box(b)}" for i, b in enumerate(scene.tables)]
-    lines += [f"  obstacles[{i}]   {box(b)}" for i, b in enumerate(scene.obstacles)]
-    lines += [f"  field          {box(scene.field)}",
-              f"  object start   {box(scene.object_start)}"]
-    if goal.box is not None:
-        lines.append(f"  goal           {box(goal.box)}, in the air with probability {goal.air_probability:g}")
-    else:
-        lines.append(f"  goal           one of {len(goal.points)} points: "
-                     + ", ".join(_fmt(p) for p in goal.points))
-    if check.shape is None:
-        lines.append(f"graph: not built (default lattice {_shape(check.default_shape)})")
-    else:
-        lines.append(f"graph: lattice {_shape(check.shape)} (spacing {_fmt(check.spacing)} m), {check.n_lattice} "
-                     f"points, {check.n_free} free, {check.n_edges} edges, obstacles grown by {CHECK_MARGIN} m")
-        lines.append(f"  density: {'fine' if not check.density else 'too coarse at ' + _shape(check.default_shape)}")
-        lines += [f"    {d}" for d in check.density]
-        lines.append("  reachability: every goal is joined to every object start through the graph")
-        lines.append(f"  object start centre -> goal region centre: graph distance {check.graph_distance:.3f} m "
-                     f"(straight {check.euclidean_distance:.3f} m)")
-        if check.goal_point_distances:
-            lines.append("  object start centre -> each goal point: "
-                         + ", ".join(f"{d:.3f}" for d in check.goal_point_distances) + " m")
-    lines.append(f"reach (horizontal distance from the shoulder axis {_fmt(SHOULDER_XY)} / the arm's reach at that "
-                 f"height): gripper start {float(shoulder_distance(scene.gripper_start)):.3f} / "
-                 f"{gripper_reach(scene.gripper_start[2]):.3f} m; goal nearest the limit {_fmt(check.limit_goal)} "
-                 f"{check.goal_reach[0]:.3f} / {check.goal_reach[1]:.3f} m")
-    lines += [f"note: {note}" for note in check.notes]
-    lines.append("ok" if not check.notes else "ok, with the notes above")
-    return "\n".join(lines)

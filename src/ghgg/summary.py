@@ -43,6 +43,9 @@ from typing import Any
 
 import numpy as np
 
+from ghgg import __version__
+from ghgg.rundir import RunDirectoryError, load_run_config, read_progress
+
 __all__ = [
     "METHODS",
     "SMOOTH_WINDOW",
@@ -191,9 +194,7 @@ class CurveGroup:
 
 
 def load_run(run_dir: str | Path) -> RunCurve:
-    """Read a run directory's config.json and progress.csv (see `ghgg.train`)."""
-    from ghgg.train import load_run_config, read_progress
-
+    """Read a run directory's config.json and progress.csv (see `ghgg.rundir`)."""
     run_dir = Path(run_dir)
     config, scene = load_run_config(run_dir)
     progress = read_progress(run_dir)  # a missing or damaged file is an error naming it (and the line)
@@ -210,8 +211,6 @@ def load_run(run_dir: str | Path) -> RunCurve:
 def find_runs(paths: Iterable[str | Path]) -> list[Path]:
     """Run directories: each path that holds a config.json, or else the folders below it that do (a sweep root,
     searched two levels deep). Duplicates are dropped; a path with no run in it is an error."""
-    from ghgg.train import RunDirectoryError
-
     found: list[Path] = []
     for path in map(Path, paths):
         if (path / "config.json").is_file():
@@ -326,8 +325,6 @@ def summarize(run_dirs: Iterable[str | Path], *, smooth: int = SMOOTH_WINDOW) ->
     The median over seeds is smoothed as described in the module docstring (`smooth` iterations, centred);
     "final" and "max" are given both raw and smoothed; success values are rounded to 4 decimals.
     """
-    from ghgg import __version__
-
     groups = curve_groups(run_dirs, smooth=smooth)
     scenes: dict[str, dict[str, Any]] = {}
     for (scene, method), group in groups.items():
@@ -370,8 +367,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not args.run_dirs and not args.paper:
         parser.error("give RUN_DIR... or --paper")
     from ghgg.checkpoint import CheckpointError
-    from ghgg.train import RunDirectoryError
-
     try:
         if args.paper:
             result: dict[str, Any] = {"smoothing": _smoothing(args.smooth), "thresholds": list(THRESHOLDS),

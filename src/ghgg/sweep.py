@@ -33,7 +33,7 @@ import tomllib
 from collections.abc import Iterator
 from pathlib import Path
 
-from ghgg.scenes import load_scene
+from ghgg.scene_check import load_scene
 
 
 def completed_iterations(run_dir: Path) -> int:

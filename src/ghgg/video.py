@@ -7,7 +7,7 @@ subprocess and sets ``MUJOCO_GL`` before this process imports mujoco.
 
 Each frame is the scene from Gymnasium's Fetch camera (`ghgg.sim.gym_env.CAMERA`), with the goal (red sphere) and
 the obstacles, above a banner giving the policy, the episode, the step and whether the block is at the goal.
-Episodes are drawn as the trainer's test episodes (`ghgg.train.evaluate_run`): object starts, then goals, from
+Episodes are drawn as the trainer's test episodes (`ghgg.rollout.evaluate_run`): object starts, then goals, from
 ``np.random.default_rng(seed)``.
 
 Files: ``.mp4`` through imageio with imageio-ffmpeg, whose wheel ships an ffmpeg binary
@@ -29,6 +29,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from ghgg.rollout import EVAL_SEED
 from ghgg.scenes import GripperMode, Scene
 
 GL_BACKENDS = ("egl", "osmesa")  # offscreen backends, in the order tried
@@ -242,33 +243,11 @@ def scripted_policy(scene: Scene) -> Policy:
 
 
 def load_agent_policy(run_dir: Path, which: str = "latest") -> tuple[Scene, AgentPolicy, int | None]:
-    """A run's scene and its latest or best agent as a policy, loaded as `ghgg.train.evaluate_run` does.
+    """A run's scene and its latest or best agent as a policy, loaded as `ghgg.rollout.evaluate_run` does
+    (`ghgg.rundir.load_agent`: the newest complete checkpoint, its files checked against the manifest)."""
+    from ghgg.rundir import load_agent
 
-    The newest complete checkpoint (`newest_complete`: its files' sizes and hashes checked against the manifest)
-    is read into an `init_agent` template; nothing is unpickled.
-    """
-    import jax
-
-    from ghgg import agent
-    from ghgg.checkpoint import CheckpointError, arrays_to_pytree, newest_complete, read_arrays
-    from ghgg.sim.batch import ACTION_DIM, GOAL_DIM, OBS_DIM
-    from ghgg.train import CHECKPOINT_FORMAT, load_run_config
-
-    if which not in ("latest", "best"):
-        raise ValueError(f"checkpoint: expected 'latest' or 'best', found {which!r}")
-    run_dir = Path(run_dir)
-    config, scene = load_run_config(run_dir)
-    name = "checkpoint" if which == "latest" else "best"
-    found = newest_complete(run_dir / name)  # a run killed during a save may hold it as checkpoint.tmp
-    if found is None:
-        raise CheckpointError(f"{run_dir} has no complete {name}/ yet: expected one after its first iteration")
-    directory, manifest = found
-    if manifest.get("format") != CHECKPOINT_FORMAT:
-        raise CheckpointError(f"{directory}: checkpoint format {manifest.get('format')!r}, this ghgg reads "
-                              f"{CHECKPOINT_FORMAT}")
-    template = agent.init_agent(jax.random.key(0), OBS_DIM, GOAL_DIM, ACTION_DIM, config.agent)
-    state = arrays_to_pytree(template, read_arrays(directory / "agent.npz"), "agent")
-    iteration = manifest.get("iteration")
+    config, scene, state, iteration = load_agent(Path(run_dir), which)
     label = f"{config.method} s{config.seed} {which} it {iteration}"
     return scene, AgentPolicy(state, label), iteration
 
@@ -339,7 +318,7 @@ def banner(width: int, title: str, line: str, success: bool) -> np.ndarray:
     return np.asarray(image)
 
 
-def record(scene: Scene, policy: Policy, *, episodes: int = 3, seed: int = 12345, every: int = 1,
+def record(scene: Scene, policy: Policy, *, episodes: int = 3, seed: int = EVAL_SEED, every: int = 1,
            size: int = 256) -> Recording:
     """Run `episodes` test episodes of `policy` and render every `every`-th step (see `frame_steps`)."""
     import mujoco

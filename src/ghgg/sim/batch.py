@@ -39,7 +39,8 @@ from typing import NamedTuple, Union
 import mujoco
 import numpy as np
 
-from ghgg.scenes import GripperMode, Scene, SceneError, load_scene
+from ghgg.scene_check import load_scene
+from ghgg.scenes import GripperMode, Scene, SceneError
 from ghgg.sim.model import (GRIP_SITE, GRIPPER_BODY, build_model, finger_actuator_joint_qpos_adr,
                             id_of, sensor_slices)
 
@@ -153,7 +154,7 @@ class FetchBatch:
         """Build the model, settle the gripper and allocate N simulations.
 
         Args:
-          scene: a Scene, or the name of a built-in scene / path of a .toml scene (`ghgg.scenes.load_scene`).
+          scene: a Scene, or the name of a built-in scene / path of a .toml scene (`ghgg.scene_check.load_scene`).
           num_envs: N >= 1.
           nthread: threads including the caller's (at most N are used); 1 runs on the calling thread.
 

@@ -27,7 +27,8 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from ghgg.scenes import Scene, load_scene
+from ghgg.scene_check import load_scene
+from ghgg.scenes import Scene
 from ghgg.sim.batch import ACTION_DIM, GOAL_DIM, OBS_DIM, FetchBatch
 from ghgg.sim.model import GOAL_SITE, id_of
 
@@ -50,7 +51,7 @@ class FetchGoalEnv(gym.Env):
 
     def __init__(self, scene_or_name: Scene | str, render_mode: str | None = None):
         """Args:
-          scene_or_name: a Scene, a built-in scene name or a .toml path (`ghgg.scenes.load_scene`).
+          scene_or_name: a Scene, a built-in scene name or a .toml path (`ghgg.scene_check.load_scene`).
           render_mode: None or "rgb_array".
 
         Raises:

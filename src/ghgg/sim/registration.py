@@ -46,7 +46,7 @@ def register_scene(scene: Any) -> str:
 
     ``gymnasium.make(register_scene("my_scene.toml"))`` then gives a `ghgg.sim.FetchGoalEnv` of that scene in
     TimeLimit(scene.max_episode_steps) (``gymnasium.make("ghgg/FetchPush-v0", scene_or_name=...)`` would keep
-    FetchPush's 50 steps). The scene is loaded and checked once, here (`ghgg.scenes.load_scene`), and the id
+    FetchPush's 50 steps). The scene is loaded and checked once, here (`ghgg.scene_check.load_scene`), and the id
     makes envs of exactly that scene: after editing the file, register it again to pick up the change.
 
     Args:
@@ -58,7 +58,8 @@ def register_scene(scene: Any) -> str:
     """
     import gymnasium  # noqa: PLC0415
 
-    from ghgg.scenes import SCENES, Scene, SceneError, load_scene  # noqa: PLC0415
+    from ghgg.scene_check import load_scene  # noqa: PLC0415
+    from ghgg.scenes import SCENES, Scene, SceneError  # noqa: PLC0415
 
     if isinstance(scene, Scene):
         source: Any = scene

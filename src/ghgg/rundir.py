@@ -1,0 +1,401 @@
+"""A run directory, read and written: its layout, its creation and lock, progress.csv, config.json, checkpoints.
+
+Layout::
+
+    config.json        resolved configuration, including the full scene definition
+    progress.csv       one row per iteration (`PROGRESS_COLUMNS`)
+    goals/NNNNNN.npz   target and exploration goals of each iteration
+    replay/NNNNNN.npz  the episodes of each iteration still in the replay buffer (for resuming)
+    checkpoint/        agent, curriculum, loop state, manifest (sizes, hashes, library versions)
+    best/              the agent of the best test success so far (same manifest)
+    tensorboard/       TensorBoard events, with tensorboard=true
+    lock               held by the process training the run
+
+Crash safety: a new run directory is built under a hidden temporary name and renamed into place
+(`create_run_dir`), so it either exists complete or not at all. Checkpoint directories are replaced by renames
+(`ghgg.checkpoint`); `ghgg.train.Trainer.resume` continues from the newest complete one, after
+`refuse_lost_iterations` has made sure that no file shows iterations beyond it.
+
+Everything that reads runs (summaries, pictures, videos, `ghgg eval`) reads them through this module; it knows
+nothing of training.
+"""
+
+from __future__ import annotations
+
+import csv
+import fcntl
+import hashlib
+import io
+import json
+import os
+import shutil
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ghgg import __version__
+from ghgg.checkpoint import CheckpointError, newest_complete, read_json, verify_manifest, write_json
+from ghgg.config import TrainConfig, config_from_dict, config_to_dict
+from ghgg.scenes import Scene, scene_from_dict, scene_to_dict
+
+CHECKPOINT_FORMAT = 2  # 2: AgentHParams.clip_sum
+
+PROGRESS_COLUMNS = (
+    "iteration", "episodes", "env_steps", "test_success", "explore_success", "critic_loss", "actor_loss",
+    "q_mean", "close_fraction", "goals_stopped", "wall_s", "sim_s", "update_s", "eval_s", "curriculum_s",
+)
+TIMING_COLUMNS = ("wall_s", "sim_s", "update_s", "eval_s", "curriculum_s")
+CHECKPOINTS = ("checkpoint", "best")  # what `which` names: "latest" is checkpoint/
+
+
+class RunDirectoryError(RuntimeError):
+    """The run directory cannot be used as asked (it exists, or it is not a run)."""
+
+
+def config_hash(config: TrainConfig) -> str:
+    """Identity of a run's configuration; `iterations` may grow on resume, so it is left out."""
+    raw = {k: v for k, v in config_to_dict(config).items() if k != "iterations"}
+    return hashlib.sha256(json.dumps(raw, sort_keys=True).encode()).hexdigest()
+
+
+# --------------------------------------------------------------------------------------------- config.json
+
+def load_run_config(run_dir: Path) -> tuple[TrainConfig, Scene]:
+    """The config and scene a run directory was created with."""
+    run_dir = Path(run_dir)
+    if not (run_dir / "config.json").is_file():
+        raise RunDirectoryError(f"{run_dir} is not a ghgg run directory (no config.json)")
+    raw = read_json(run_dir / "config.json")
+    try:
+        config = config_from_dict(TrainConfig, raw["config"])
+        scene = scene_from_dict(raw["scene_definition"])
+    except (KeyError, ValueError) as error:
+        raise CheckpointError(f"{run_dir / 'config.json'} does not describe a run of this ghgg version "
+                              f"({__version__}): {error}") from error
+    return config, scene
+
+
+def set_run_iterations(run_dir: Path, iterations: int) -> None:
+    """Record a new iteration count in config.json (`ghgg train --resume RUN --iterations N`)."""
+    raw = read_json(Path(run_dir) / "config.json")
+    raw["config"]["iterations"] = iterations
+    write_json(Path(run_dir) / "config.json", raw)
+
+
+# ------------------------------------------------------------------------------------------- creation, lock
+
+class RunLock:
+    """RUN_DIR/lock, held (flock) while a process trains the run, so that two processes never write one run."""
+
+    def __init__(self, run_dir: Path) -> None:
+        self._handle = open(Path(run_dir) / "lock", "w")
+        try:
+            fcntl.flock(self._handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            self._handle.close()
+            raise RunDirectoryError(f"{run_dir} is being trained by another process") from None
+
+    def release(self) -> None:
+        self._handle.close()
+
+
+def refuse_existing(run_dir: Path) -> None:
+    """Raise RunDirectoryError when run_dir exists, saying how to continue it or what else to do."""
+    if run_dir.exists() or run_dir.is_symlink():
+        hint = (f"continue it with `ghgg train --resume {run_dir}` or choose another --run-dir"
+                if (run_dir / "config.json").is_file() else
+                "it is not a ghgg run (no config.json): choose another --run-dir, or delete it if it is yours")
+        raise RunDirectoryError(f"run directory {run_dir} already exists; {hint}")
+
+
+def create_run_dir(run_dir: Path, config: TrainConfig, scene: Scene) -> RunLock:
+    """Make a new run directory holding config.json, the progress.csv header and empty goals/ and replay/, and
+    return its lock, held.
+
+    The directory is built under a hidden temporary name beside it and renamed into place: it appears complete
+    or not at all, and of two processes creating it at once one gets the "already exists" error.
+    """
+    run_dir = Path(run_dir)
+    run_dir.parent.mkdir(parents=True, exist_ok=True)
+    _remove_abandoned_stagings(run_dir)
+    staging = run_dir.with_name(f".{run_dir.name}.creating-{os.getpid()}-{os.urandom(4).hex()}")
+    lock = None
+    try:
+        staging.mkdir()
+        lock = RunLock(staging)  # first, so that a creation in progress is never taken for an abandoned one
+        for sub in ("goals", "replay"):
+            (staging / sub).mkdir()
+        write_json(staging / "config.json", {"ghgg_version": __version__, "config": config_to_dict(config),
+                                             "scene_definition": scene_to_dict(scene)})
+        write_text(staging / "progress.csv", csv_line(PROGRESS_COLUMNS))
+        try:
+            os.rename(staging, run_dir)
+        except OSError:  # another process created run_dir after the check above
+            raise RunDirectoryError(f"run directory {run_dir} already exists (created by another process "
+                                    f"just now); choose another --run-dir") from None
+    except BaseException as error:
+        if lock is not None:
+            lock.release()  # as the end of a killed process would
+        if isinstance(error, Exception):  # an error, not a kill: nothing to leave behind
+            shutil.rmtree(staging, ignore_errors=True)
+        raise
+    return lock
+
+
+def _remove_abandoned_stagings(run_dir: Path) -> None:
+    """Remove half-built copies of run_dir left by killed creations (their lock is free, or was never taken)."""
+    for staging in run_dir.parent.glob(f".{run_dir.name}.creating-*"):
+        lock_path = staging / "lock"
+        if not lock_path.exists():
+            pid = staging.name.rsplit("-", 2)[-2]
+            if pid.isdigit() and not _process_alive(int(pid)):
+                shutil.rmtree(staging, ignore_errors=True)
+            continue
+        with open(lock_path, "a") as lock:
+            try:
+                fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                continue  # being built right now
+        shutil.rmtree(staging, ignore_errors=True)
+
+
+def _process_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        pass
+    return True
+
+
+# -------------------------------------------------------------------------------------------- progress.csv
+
+def csv_line(values) -> str:
+    buffer = io.StringIO()
+    csv.writer(buffer).writerow(values)  # "\r\n"-terminated, as progress.csv always was
+    return buffer.getvalue()
+
+
+def progress_line(row: dict[str, Any]) -> str:
+    """The progress.csv line of an iteration's row (floats to 6 significant digits)."""
+    return csv_line([f"{row[c]:.6g}" if isinstance(row[c], float) else str(row[c]) for c in PROGRESS_COLUMNS])
+
+
+def write_text(path: Path, text: str) -> None:
+    """Write a small text file atomically (a temporary file renamed into place)."""
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "w", newline="") as handle:
+        handle.write(text)
+        handle.flush()
+        os.fsync(handle.fileno())
+    os.replace(tmp, path)
+
+
+def progress_lines(path: Path) -> list[tuple[int, str]]:
+    """(iteration, CSV line) of each row of a run's progress.csv, checked; a last line cut short by a kill
+    (no line end) is left out. Raises RunDirectoryError naming the file and the line."""
+    try:
+        text = Path(path).read_text()
+    except FileNotFoundError:
+        raise RunDirectoryError(f"{path} is missing (every run directory has it from its creation on). Fix: "
+                                f"restore it from a backup, or start the run again") from None
+    lines = text.splitlines(keepends=True)
+    header = next(csv.reader([lines[0]])) if lines else []
+    if tuple(header) != PROGRESS_COLUMNS:
+        raise RunDirectoryError(f"{path} line 1: expected the header {','.join(PROGRESS_COLUMNS)}, found "
+                                f"{lines[0].strip() if lines else 'an empty file'!r}. Fix: restore the header")
+    if len(lines) > 1 and not lines[-1].endswith("\n"):
+        lines = lines[:-1]
+    rows = []
+    for number, line in enumerate(lines[1:], start=2):
+        if not line.strip():
+            continue
+        fields = next(csv.reader([line]))
+        expected = len(rows) + 1
+        if len(fields) != len(PROGRESS_COLUMNS) or not fields[0].isdigit() or int(fields[0]) != expected:
+            raise RunDirectoryError(
+                f"{path} line {number}: expected the row of iteration {expected} ({len(PROGRESS_COLUMNS)} "
+                f"comma-separated values, the first {expected}), found {line.strip()!r}. Fix: repair or delete "
+                f"that line")
+        rows.append((expected, line if line.endswith("\n") else line + "\r\n"))
+    return rows
+
+
+def read_progress(run_dir: Path) -> dict[str, np.ndarray]:
+    """progress.csv as columns of floats; a last line still being written by a live run (no line end yet) is
+    left out. Raises RunDirectoryError naming the file, and the line of a row that is not numbers."""
+    path = Path(run_dir) / "progress.csv"
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise RunDirectoryError(f"{path} is missing (every run directory has it from its creation on); "
+                                f"is {Path(run_dir)} a complete ghgg run?") from None
+    lines = text.splitlines()
+    if not lines:
+        raise RunDirectoryError(f"{path} is empty: expected the header {','.join(PROGRESS_COLUMNS)} and a row "
+                                f"per iteration")
+    columns = next(csv.reader([lines[0]]))
+    body = lines[1:-1] if len(lines) > 1 and not text.endswith("\n") else lines[1:]
+    values: dict[str, list[float]] = {key: [] for key in columns}
+    for number, line in enumerate(body, start=2):
+        if not line.strip():
+            continue
+        fields = next(csv.reader([line]))
+        if len(fields) != len(columns):
+            raise RunDirectoryError(f"{path} line {number}: expected {len(columns)} comma-separated numbers "
+                                    f"({', '.join(columns[:3])}, ...), found {line!r}. Fix: repair or delete "
+                                    f"that line")
+        for key, field_ in zip(columns, fields):
+            try:
+                values[key].append(float(field_))
+            except ValueError:
+                raise RunDirectoryError(f"{path} line {number}, column {key}: expected a number, found "
+                                        f"{field_!r}. Fix: repair or delete that line") from None
+    return {key: np.array(column) for key, column in values.items()}
+
+
+# -------------------------------------------------------------------------------- checkpoints and iterations
+
+def saved_iterations(run_dir: Path, sub: str) -> list[int]:
+    """The iterations whose SUB/NNNNNN.npz (goals or replay) exist, sorted."""
+    return sorted(int(p.stem) for p in (Path(run_dir) / sub).glob("*.npz") if p.stem.isdigit())
+
+
+def is_complete(directory: Path) -> bool:
+    try:
+        verify_manifest(directory)
+        return True
+    except CheckpointError:
+        return False
+
+
+def newest_checkpoint(run_dir: Path, which: str = "latest") -> tuple[Path, dict[str, Any]]:
+    """The newest complete checkpoint/ ("latest") or best/ ("best") of a run, with its manifest (a run killed
+    during a save may hold it as NAME.tmp or NAME.old); its format checked."""
+    if which not in ("latest", "best"):
+        raise ValueError(f"checkpoint: expected 'latest' or 'best', found {which!r}")
+    name = "checkpoint" if which == "latest" else "best"
+    found = newest_complete(Path(run_dir) / name)
+    if found is None:
+        raise CheckpointError(f"{run_dir} has no complete {name}/ yet: expected one after its first iteration")
+    directory, manifest = found
+    if manifest.get("format") != CHECKPOINT_FORMAT:
+        raise CheckpointError(f"{directory}: checkpoint format {manifest.get('format')!r}, this ghgg reads "
+                              f"{CHECKPOINT_FORMAT}")
+    return directory, manifest
+
+
+def load_agent(run_dir: Path, which: str = "latest") -> tuple[TrainConfig, Scene, Any, int | None]:
+    """A run's config, scene, and the agent state of its newest complete checkpoint/ or best/ with its iteration.
+
+    The files' sizes and hashes are checked against the manifest and the arrays read into an `init_agent`
+    template; nothing is unpickled.
+    """
+    import jax
+
+    from ghgg import agent
+    from ghgg.checkpoint import arrays_to_pytree, read_arrays
+    from ghgg.sim.batch import ACTION_DIM, GOAL_DIM, OBS_DIM
+
+    if which not in ("latest", "best"):
+        raise ValueError(f"checkpoint: expected 'latest' or 'best', found {which!r}")
+    config, scene = load_run_config(run_dir)
+    directory, manifest = newest_checkpoint(run_dir, which)
+    template = agent.init_agent(jax.random.key(0), OBS_DIM, GOAL_DIM, ACTION_DIM, config.agent)
+    state = arrays_to_pytree(template, read_arrays(directory / "agent.npz"), "agent")
+    return config, scene, state, manifest.get("iteration")
+
+
+def inventory(run_dir: Path) -> str:
+    """What a run directory holds, for error messages."""
+    run_dir = Path(run_dir)
+    parts = []
+    try:
+        lines = (run_dir / "progress.csv").read_text().splitlines()[1:]
+    except FileNotFoundError:
+        lines = []
+    parts.append(f"progress.csv has {len([line for line in lines if line.strip()])} rows")
+    for sub in ("goals", "replay"):
+        saved = saved_iterations(run_dir, sub)
+        parts.append(f"{sub}/ holds iterations {saved[0]}-{saved[-1]}" if saved else f"{sub}/ is empty")
+    for name in ("checkpoint", "checkpoint.tmp", "checkpoint.old"):
+        path = run_dir / name
+        if path.is_dir():
+            state = ("without manifest.json" if not (path / "manifest.json").is_file() else
+                     f"of iteration {read_json(path / 'manifest.json').get('iteration')}"
+                     if is_complete(path) else "incomplete or corrupt")
+            parts.append(f"{name}/ {state}")
+        else:
+            parts.append(f"no {name}/")
+    return ", ".join(parts)
+
+
+def recovery_hint(run_dir: Path) -> str:
+    return (f"To recover: put a complete checkpoint back into {Path(run_dir) / 'checkpoint'} (e.g. from a "
+            f"backup) and resume, or start the run again by deleting {run_dir} (or training into another "
+            f"--run-dir)")
+
+
+def refuse_lost_iterations(run_dir: Path, done: int, rows: list[tuple[int, str]], directory: Path | None) -> None:
+    """Refuse when the files show iterations beyond the checkpoint's next one: they would be silently redone.
+
+    A save writes the goals and replay files of iteration k + 1 before its checkpoint, and the progress row
+    after it (earlier versions of ghgg wrote the row before it: hence one row past a checkpoint of
+    iteration >= 1 is tolerated too).
+    """
+    latest_file = max(saved_iterations(run_dir, "goals") + saved_iterations(run_dir, "replay"), default=0)
+    latest_row = max((iteration for iteration, _ in rows), default=0)
+    if latest_file <= done + 1 and latest_row <= (done + 1 if done else 0):
+        return
+    newest = (f"its newest complete checkpoint ({directory.name}/) is of iteration {done}" if directory
+              else "it has no complete checkpoint")
+    raise RunDirectoryError(f"{run_dir} cannot be resumed: {inventory(run_dir)}, but {newest}; resuming "
+                            f"would silently redo iterations {done + 1}-{max(latest_file, latest_row)}. "
+                            f"{recovery_hint(run_dir)}")
+
+
+def remove_files_outside(run_dir: Path, done: int, first_buffered: int) -> None:
+    """Remove what an uninterrupted run would not have: files of iterations after `done`, replay files of
+    iterations before `first_buffered` (out of the buffer), and temporary files of interrupted writes."""
+    run_dir = Path(run_dir)
+    for sub in ("goals", "replay"):
+        for iteration in saved_iterations(run_dir, sub):
+            if iteration > done or (sub == "replay" and iteration < first_buffered):
+                (run_dir / sub / f"{iteration:06d}.npz").unlink()
+        for leftover in (run_dir / sub).glob("*.tmp"):
+            leftover.unlink()
+    for leftover in run_dir.glob("*.tmp"):
+        if leftover.is_file():
+            leftover.unlink()
+
+
+# ------------------------------------------------------------------------------------------------ TensorBoard
+
+def tensorboardx_installed() -> bool:
+    import importlib.util
+
+    return importlib.util.find_spec("tensorboardX") is not None
+
+
+class TensorBoardLog:
+    """The progress rows as TensorBoard scalars in RUN_DIR/tensorboard, against env steps (tensorboardX)."""
+
+    def __init__(self, run_dir: Path) -> None:
+        self.run_dir = Path(run_dir)
+        self._writer = None
+
+    def write(self, row: dict[str, Any]) -> None:
+        if self._writer is None:
+            from tensorboardX import SummaryWriter  # checked when the run was created or resumed
+
+            self._writer = SummaryWriter(str(self.run_dir / "tensorboard"))
+        for key, value in row.items():
+            if key not in ("iteration", "env_steps") and np.isfinite(value):
+                self._writer.add_scalar(key, value, row["env_steps"])
+
+    def close(self) -> None:
+        if self._writer is not None:
+            self._writer.close()
+            self._writer = None
