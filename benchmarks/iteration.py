@@ -79,7 +79,7 @@ def main() -> None:
     mean = {k: float(np.mean([r[k] for r in rows])) for k in ("wall_s", "sim_s", "update_s", "eval_s", "curriculum_s")}
     loop_update_ms = mean["update_s"] / updates * 1e3
     print(json.dumps({
-        "scene": config.scene, "method": config.method, "timed_iterations": args.iterations,
+        "scene": config.scene, "method": config.method.value, "timed_iterations": args.iterations,
         "episodes": config.episodes_per_iteration, "steps_per_episode": 100, "updates": updates,
         "eval_episodes": config.eval_episodes,
         "iteration_s": round(mean["wall_s"], 3), "sim_s": round(mean["sim_s"], 3),

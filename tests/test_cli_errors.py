@@ -100,7 +100,8 @@ def test_overrides_may_stand_anywhere_among_the_options(tmp_path, capsys):
     run_dir = tmp_path / "run"
     assert main(["train", "rollout_batch=2", "--scene", "FetchPush", "--run-dir", str(run_dir),
                  "episodes_per_iteration=2", "--iterations", "1", "eval_episodes=1", "--no-progress",
-                 "warmup_steps=0", "updates_per_episode=1", "agent.hidden_size=8", "agent.hidden_layers=1"]) == 0
+                 "warmup_steps=0", "updates_per_episode=1", "target_update_every=1",
+                 "agent.hidden_size=8", "agent.hidden_layers=1"]) == 0
     config = json.loads((run_dir / "config.json").read_text())["config"]
     assert (config["rollout_batch"], config["episodes_per_iteration"], config["eval_episodes"]) == (2, 2, 1)
     assert config["agent"]["hidden_size"] == 8 and config["scene"] == "FetchPush"

@@ -7,9 +7,11 @@ import json
 import pytest
 
 from ghgg.agent import TargetClip
-from ghgg.config import apply_overrides, config_from_dict, config_to_dict
+from ghgg.config import TrainConfig, apply_overrides, config_from_dict, config_to_dict
+from ghgg.curriculum import CurriculumConfig, Method
+from ghgg.graph import OutOfField
 from ghgg.replay import Prioritization
-from ghgg.config import TrainConfig
+from ghgg.rundir import config_hash
 
 
 def test_enum_fields_parse_from_strings_and_write_back_as_strings():
@@ -29,3 +31,53 @@ def test_defaults_are_the_authors():
 def test_a_value_outside_the_set_names_the_key_and_the_choices():
     with pytest.raises(ValueError, match=r"agent\.target_clip: expected one of \['next_value', 'sum'\], found 'clip'"):
         apply_overrides(TrainConfig(), ["agent.target_clip=clip"])
+
+
+# config_to_dict(TrainConfig()) and its hash as ghgg wrote them before TrainConfig.method and
+# CurriculumConfig.out_of_field held enums: run directories of that code must keep resuming (their checkpoint
+# manifests hold this hash), so what the configs turn into must not change.
+EARLIER_DEFAULT = json.loads(
+    '{"scene": "FetchPushLabyrinth", "method": "ghgg", "iterations": 400, "seed": 0, "episodes_per_iteration": 50, '
+    '"rollout_batch": 50, "updates_per_episode": 20, "target_update_every": 20, "warmup_steps": 10000, '
+    '"random_action_prob": 0.3, "action_noise_std": 0.2, "normalizer_samples_per_episode": 256, "eval_episodes": 100, '
+    '"tensorboard": false, "agent": {"hidden_size": 256, "hidden_layers": 3, "actor_lr": 0.001, "critic_lr": 0.001, '
+    '"gamma": 0.98, "target_clip": "next_value", "polyak": 0.95, "action_l2": 1.0, "batch_size": 256, '
+    '"norm_clip": 5.0, "norm_std_floor": 0.01}, "replay": {"capacity_episodes": 10000, "relabel_ratio": 0.8, '
+    '"energy_clip": 0.5, "step_time": 0.04, "gravity": 9.81, "prioritization": "energy"}, "curriculum": '
+    '{"start_distance_weight": 3.0, "lipschitz": 5.0, "pool_size": 1000, "min_object_motion": 0.01, '
+    '"goal_noise": true, "max_dis_samples": 1000, "stop_fraction": null, "stop_check_targets": 50, '
+    '"graph_shape": null, "graph_margin": 0.02, "out_of_field": "extend"}}')
+EARLIER_DEFAULT_HASH = "d09361bb150067cc4bedb9e5d305796f0d700261f279f2aed78d45e632ae77ae"
+EARLIER_OTHER_HASH = "b8b92383d04f333d7928bcc0c22d0534efa46bc86f5f1be2d1cb0f74221b2302"
+
+
+def test_configs_turn_into_the_same_plain_data_and_hash_as_before_the_enums():
+    assert config_to_dict(TrainConfig()) == EARLIER_DEFAULT
+    assert config_hash(TrainConfig()) == EARLIER_DEFAULT_HASH
+    other = apply_overrides(TrainConfig(), ["method=hgg", "rollout_batch=1", "curriculum.out_of_field=authors",
+                                            "curriculum.graph_shape=11x11x5", "curriculum.stop_fraction=0.6"])
+    assert config_hash(other) == EARLIER_OTHER_HASH
+    assert config_from_dict(TrainConfig, EARLIER_DEFAULT) == TrainConfig()
+
+
+def test_method_and_out_of_field_are_parsed_once_into_their_enums():
+    config = apply_overrides(TrainConfig(), ["method=her", "curriculum.out_of_field=authors"])
+    assert config.method is Method.HER and config.curriculum.out_of_field is OutOfField.AUTHORS
+    assert TrainConfig(method="hgg").method is Method.HGG  # a string given in Python too
+    assert CurriculumConfig(out_of_field="authors").out_of_field is OutOfField.AUTHORS
+    with pytest.raises(ValueError, match=r"method: expected one of \['her', 'hgg', 'ghgg'\], found 'hger'"):
+        apply_overrides(TrainConfig(), ["method=hger"])
+    with pytest.raises(ValueError, match=r"out_of_field: expected one of \['extend', 'authors'\], found 'clip'"):
+        apply_overrides(TrainConfig(), ["curriculum.out_of_field=clip"])
+
+
+def test_target_updates_that_would_never_happen_are_refused():
+    assert TrainConfig().target_update_every == 20  # 50 x 20 updates per call, every 20: fine
+    TrainConfig(rollout_batch=1)  # the authors' schedule, 1 x 20, every 20: fine
+    TrainConfig(updates_per_episode=0, target_update_every=7)  # no updates at all: nothing to refuse
+    with pytest.raises(ValueError, match=r"target_update_every=40: .*rollout_batch × updates_per_episode = 1 × 20 "
+                                         r"= 20 updates, so no target update ever happens. Fix: make "
+                                         r"target_update_every divide 20 \(e.g. target_update_every=20"):
+        TrainConfig(rollout_batch=1, target_update_every=40)
+    with pytest.raises(ValueError, match="target_update_every=3: .* the last 2 updates of every call are never"):
+        apply_overrides(TrainConfig(), ["rollout_batch=5", "updates_per_episode=4", "target_update_every=3"])

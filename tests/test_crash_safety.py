@@ -23,11 +23,11 @@ from ghgg import train
 from ghgg.agent import AgentConfig
 from ghgg.checkpoint import CheckpointError, GhggWarning, VersionWarning, library_versions, read_arrays
 from ghgg.cli import main
+from ghgg.config import TrainConfig
 from ghgg.curriculum import CurriculumConfig
 from ghgg.replay import ReplayConfig
+from ghgg.rundir import TIMING_COLUMNS, RunDirectoryError, load_run_config
 from ghgg.scenes import SCENES
-from ghgg.config import TrainConfig
-from ghgg.rundir import TIMING_COLUMNS, RunDirectoryError
 from ghgg.train import Trainer, TrainingDiverged
 
 # Seconds-long runs: 10-step episodes, 2 per iteration, updates from the first iteration on, a replay buffer of
@@ -238,6 +238,35 @@ def test_a_kill_at_any_file_operation_of_creating_a_run_leaves_it_whole_or_absen
         assert_same_state(final_state(root / "run"), expected, f"creation killed at operation {kill_at}")
 
 
+def test_a_run_directory_of_the_code_before_scenes_carried_their_g_hgg_settings_resumes_exactly(tmp_path):
+    """Its config.json's scene_definition has no stop_fraction and no graph_shape (ghgg took them from the scene's
+    name then: FetchPickAndThrow's δ_stop 0.9 and 51 x 51 x 7 lattice); its `config` and the checkpoint's hash
+    are as this code writes them (tests/test_config.py). Resumed, it ends as the uninterrupted run."""
+    throw = SCENES["FetchPickAndThrow"].replace(max_episode_steps=10)
+    settings = config(iterations=3, curriculum=CurriculumConfig(pool_size=4, max_dis_samples=10))  # scene's lattice
+    trainer = Trainer.create(settings, tmp_path / "uninterrupted", scene=throw)
+    trainer.run(progress=False)
+    trainer.close()
+    old = tmp_path / "old"
+    trainer = Trainer.create(settings, old, scene=throw)
+    trainer.run_iteration()
+    trainer.close()
+    raw = json.loads((old / "config.json").read_text())
+    for key in ("stop_fraction", "graph_shape"):
+        del raw["scene_definition"][key]
+    (old / "config.json").write_text(json.dumps(raw, indent=2, sort_keys=True))
+    scene = load_run_config(old)[1]
+    assert (scene.stop_fraction, scene.graph_shape) == (0.9, (51, 51, 7)) and scene == throw
+    resumed = Trainer.resume(old)
+    assert resumed.curriculum.metric.shape == (51, 51, 7) and resumed.curriculum.stop_fraction == 0.9
+    resumed.run(progress=False)
+    resumed.close()
+    expected, found = final_state(tmp_path / "uninterrupted"), final_state(old)
+    assert found["config"]["config"] == expected["config"]["config"]
+    found["config"] = expected["config"]  # the scene definitions differ only by the two keys
+    assert_same_state(found, expected, "resumed old-style run directory")
+
+
 def test_two_runs_created_at_once_on_one_directory(monkeypatch, tmp_path, capsys):
     # The second process's checks pass before the first renames its directory into place: exactly that
     # moment is forced here by creating the run (the "other process") inside the second one's final rename.
@@ -400,7 +429,8 @@ def test_huge_learning_rates_stop_the_run_and_keep_the_last_checkpoint(tmp_path,
     # From the command line: one line, non-zero.
     assert main(["train", "--scene", "FetchPush", "--run-dir", str(tmp_path / "cli"), "--iterations", "3",
                  "--no-progress", "episodes_per_iteration=2", "rollout_batch=2", "warmup_steps=0",
-                 "eval_episodes=1", "updates_per_episode=2", "agent.hidden_size=8", "agent.hidden_layers=1",
+                 "eval_episodes=1", "updates_per_episode=2", "target_update_every=2",
+                 "agent.hidden_size=8", "agent.hidden_layers=1",
                  "agent.batch_size=4", "agent.actor_lr=1e6", "agent.critic_lr=1e6"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err[0].startswith("run directory:") and len(err) == 2  # the information line, then the error

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import scipy.sparse.csgraph
 
-from ghgg.graph import AUTHORS_FAR, GraphError, ObstacleGraph, default_grid, density_failures
+from ghgg.graph import AUTHORS_FAR, GraphError, ObstacleGraph, density_failures
 from ghgg.scenes import SCENES, Box, GoalDistribution
 
 LABYRINTH = SCENES["FetchPushLabyrinth"]
@@ -136,7 +136,7 @@ def test_obstacle_free_distance_lies_between_euclidean_and_the_26_neighbourhood_
 
 def test_labyrinth_keeps_the_authors_point_count_and_goes_around_the_walls():
     graph = ObstacleGraph(LABYRINTH)
-    assert graph.shape == default_grid("FetchPushLabyrinth") == (31, 31, 11)
+    assert graph.shape == LABYRINTH.graph_shape == (31, 31, 11)
     assert graph.n_lattice == 10_571
     assert abs(graph.n_free - 7_800) <= 100  # reference: ≈ 7,800 kept
     start, goal = np.array([1.20, 0.94, 0.425]), np.array([[1.20, 0.56, 0.425]])

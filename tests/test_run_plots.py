@@ -10,6 +10,7 @@ from matplotlib.colors import to_hex
 
 from ghgg import plots, summary
 from ghgg.scenes import SCENES, scene_to_dict
+from ghgg.curriculum import Method
 from ghgg.rundir import PROGRESS_COLUMNS
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -78,7 +79,7 @@ def test_goals_data_colours_the_iterations_up_to_the_stop(tmp_path):
     run = make_run(tmp_path, "run", [0.0] * 10, stop=6, goals=True, seed=5)
     data = plots.goals_data(run)
     assert data["stop_iteration"] == 6 and data["last_iteration"] == 10
-    assert data["method"] == "ghgg" and data["seed"] == 5 and data["scene"].name == "FetchPushLabyrinth"
+    assert data["method"] is Method.GHGG and data["seed"] == 5 and data["scene"].name == "FetchPushLabyrinth"
     assert data["iterations"].tolist() == list(range(1, 11))
     assert data["exploration_iteration"].tolist() == [i for i in range(1, 7) for _ in range(K)]
     assert data["exploration_goals"][:, 0] == pytest.approx(1.1 + 0.01 * data["exploration_iteration"])

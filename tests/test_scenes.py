@@ -1,10 +1,13 @@
+import json
+
 import numpy as np
 import pytest
 
+from ghgg.rundir import load_run_config
+from ghgg.scene_check import load_scene
 from ghgg.scenes import (
     PAPER_SCENES, SCENES, Box, GoalDistribution, SceneError, scene_from_dict, scene_to_dict,
 )
-from ghgg.scene_check import load_scene
 
 LABYRINTH = SCENES["FetchPushLabyrinth"]
 
@@ -76,9 +79,7 @@ def test_unknown_keys_are_refused_with_the_allowed_ones(tmp_path):
         scene_from_dict(raw)
 
 
-def test_toml_scene_loads(tmp_path):
-    path = tmp_path / "wall.toml"
-    path.write_text("""
+WALL_TOML = """
 name = "Wall"
 gripper = "free"
 gripper_start = [1.30, 0.95, 0.50]
@@ -88,7 +89,12 @@ field = { center = [1.3, 0.75, 0.6], half_size = [0.25, 0.35, 0.2] }
 object_start = { center = [1.3, 0.95, 0.425], half_size = [0.06, 0.06, 0.0] }
 [goal]
 box = { center = [1.3, 0.55, 0.425], half_size = [0.2, 0.1, 0.0] }
-""")
+"""
+
+
+def test_toml_scene_loads(tmp_path):
+    path = tmp_path / "wall.toml"
+    path.write_text(WALL_TOML)
     scene = load_scene(path)
     assert scene.name == "Wall" and scene.obstacles[0].half_size == (0.25, 0.04, 0.075)
 
@@ -100,3 +106,47 @@ def test_unknown_scene_name_lists_the_built_in_ones(tmp_path):
     bad.write_text("name = [")
     with pytest.raises(SceneError, match="not valid TOML"):
         load_scene(bad)
+
+
+def test_the_scene_carries_its_g_hgg_settings_the_paper_values_for_the_built_in_scenes():
+    for name, scene in SCENES.items():
+        throw = name == "FetchPickAndThrow"
+        assert scene.stop_fraction == (0.9 if throw else 0.3), name
+        assert scene.graph_shape == ((51, 51, 7) if throw else (31, 31, 11)), name
+        assert scene_from_dict(scene_to_dict(scene)) == scene
+    # A renamed scene keeps them: they are the scene's, not its name's.
+    renamed = SCENES["FetchPickAndThrow"].replace(name="MyBins")
+    assert (renamed.stop_fraction, renamed.graph_shape) == (0.9, (51, 51, 7))
+
+
+def test_stop_fraction_and_graph_shape_are_toml_keys_with_defaults_and_checks(tmp_path):
+    path = tmp_path / "wall.toml"
+    path.write_text(WALL_TOML)
+    assert (load_scene(path).stop_fraction, load_scene(path).graph_shape) == (0.3, (31, 31, 11))
+    path.write_text("stop_fraction = 0.6\ngraph_shape = [41, 41, 11]\n" + WALL_TOML)
+    scene = load_scene(path)
+    assert (scene.stop_fraction, scene.graph_shape) == (0.6, (41, 41, 11))
+    for line, message in (("stop_fraction = 1.5", r"stop_fraction: expected a number in \[0, 1\]"),
+                          ("graph_shape = [31, 31]", r"graph_shape: expected 3 integers \[n_x, n_y, n_z\]"),
+                          ("graph_shape = [31, 1, 11]", r"graph_shape: expected 3 integers >= 2"),
+                          ("graph_shape = [31, 31.5, 11]", r"graph_shape: expected 3 integers >= 2")):
+        path.write_text(line + "\n" + WALL_TOML)
+        with pytest.raises(SceneError, match=f"wall.toml: {message}"):
+            load_scene(path)
+
+
+def test_a_scene_definition_from_an_older_run_directory_gets_the_settings_of_the_built_in_scene_of_its_name(
+        tmp_path):
+    """Before the Scene carried them, config.json's scene_definition had neither key (they came from the name)."""
+    def old_run(name, scene):
+        definition = {k: v for k, v in scene_to_dict(scene).items() if k not in ("stop_fraction", "graph_shape")}
+        run_dir = tmp_path / name
+        run_dir.mkdir()
+        (run_dir / "config.json").write_text(json.dumps(
+            {"ghgg_version": "0.1.0", "config": {"scene": scene.name}, "scene_definition": definition}))
+        return load_run_config(run_dir)[1]
+
+    throw = old_run("throw", SCENES["FetchPickAndThrow"].replace(max_episode_steps=10))
+    assert (throw.stop_fraction, throw.graph_shape, throw.max_episode_steps) == (0.9, (51, 51, 7), 10)
+    other = old_run("other", SCENES["FetchPickAndThrow"].replace(name="MyBins"))
+    assert (other.stop_fraction, other.graph_shape) == (0.3, (31, 31, 11))  # no built-in of that name: defaults

@@ -10,7 +10,8 @@ import ray
 from ghgg.sweep import completed_iterations, run_grids, run_grids_ray
 from ghgg.rundir import TIMING_COLUMNS
 
-TINY = ["episodes_per_iteration=2", "rollout_batch=2", "eval_episodes=2", "warmup_steps=0", "updates_per_episode=2"]
+TINY = ["episodes_per_iteration=2", "rollout_batch=2", "eval_episodes=2", "warmup_steps=0", "updates_per_episode=2",
+        "target_update_every=2"]
 GRID = {"scenes": ["FetchPush", "FetchPickAndPlace"], "methods": ["her"], "seeds": [0, 1], "iterations": 2,
         "overrides": TINY}
 RUNS = ["FetchPush-her-s0", "FetchPush-her-s1", "FetchPickAndPlace-her-s0", "FetchPickAndPlace-her-s1"]

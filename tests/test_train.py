@@ -23,7 +23,7 @@ from ghgg.train import Trainer
 # A small but complete run: every stage of the loop (warm-up, updates, curriculum, evaluation, checkpoint).
 TINY = TrainConfig(
     scene="FetchPushLabyrinth", method="ghgg", iterations=4, seed=3, episodes_per_iteration=4, rollout_batch=2,
-    updates_per_episode=5, target_update_every=4, warmup_steps=500, eval_episodes=3,
+    updates_per_episode=5, target_update_every=5, warmup_steps=500, eval_episodes=3,
     normalizer_samples_per_episode=32,
     agent=AgentConfig(hidden_size=32, batch_size=16),
     replay=ReplayConfig(capacity_episodes=6),  # wraps around within the run
@@ -134,8 +134,8 @@ STILL = SCENES["FetchPush"].replace(name="StillBlock", object_start=Box(STILL_ST
                                     goal=GoalDistribution(points=(STILL_START, (1.25, 0.85, OBJECT_REST_Z))),
                                     max_episode_steps=20)
 STILL_CONFIG = TrainConfig(method="her", iterations=1, episodes_per_iteration=2, rollout_batch=2, warmup_steps=0,
-                           updates_per_episode=1, eval_episodes=20, agent=AgentConfig(hidden_size=8, hidden_layers=1,
-                                                                                     batch_size=4))
+                           updates_per_episode=1, target_update_every=1, eval_episodes=20,
+                           agent=AgentConfig(hidden_size=8, hidden_layers=1, batch_size=4))
 PUSH_AWAY = (-0.45, -0.65, -0.6, 0.0)  # down onto the block and on through it, away from both goals
 
 

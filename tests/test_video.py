@@ -24,7 +24,7 @@ SIZE = 128  # frame width; frames are SIZE + 32 (banner) high
 # A trained agent of one tiny FetchPush iteration: its actions are whatever the network gives, which is all a
 # video needs.
 TINY_RUN = TrainConfig(scene="FetchPush", method="her", iterations=1, seed=2, episodes_per_iteration=2,
-                       rollout_batch=2, warmup_steps=0, updates_per_episode=2, eval_episodes=2,
+                       rollout_batch=2, warmup_steps=0, updates_per_episode=2, target_update_every=2, eval_episodes=2,
                        agent=AgentConfig(hidden_size=32, batch_size=16))
 
 # Re-records the CLI's episodes (they are deterministic) for their simulator states, renders state K directly with

@@ -42,7 +42,7 @@ def _train(args: argparse.Namespace) -> int:
                   "rollout_batch": args.rollout_batch}
         overrides = [f"{k}={v}" for k, v in fields.items() if v is not None] + list(args.overrides)
         config = apply_overrides(config, overrides)
-        run_dir = Path(args.run_dir or f"runs/{Path(config.scene).stem}-{config.method}-s{config.seed}")
+        run_dir = Path(args.run_dir or f"runs/{Path(config.scene).stem}-{config.method.value}-s{config.seed}")
         trainer = Trainer.create(config, run_dir, sim_threads=args.threads)
         print(f"run directory: {run_dir}", file=sys.stderr)
     try:
@@ -176,12 +176,16 @@ def _scenes(args: argparse.Namespace) -> int:
         return 0
     for name, scene in SCENES.items():
         print(f"{name:22s} gripper={scene.gripper.value:8s} threshold={scene.distance_threshold:.2f} "
-              f"steps={scene.max_episode_steps:3d} obstacles={len(scene.obstacles)}")
+              f"steps={scene.max_episode_steps:3d} obstacles={len(scene.obstacles)} stop={scene.stop_fraction:g} "
+              f"lattice={'x'.join(map(str, scene.graph_shape))}")
     return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from ghgg.curriculum import Method
     from ghgg.rollout import EVAL_SEED
+
+    methods = [m.value for m in Method]
 
     parser = _Parser(prog="ghgg", description="G-HGG, HGG and HER on MuJoCo Fetch scenes.")
     parser.add_argument("--debug", action="store_true",
@@ -192,7 +196,7 @@ def build_parser() -> argparse.ArgumentParser:
                                 description="Train; every config field can be overridden as KEY=VALUE, "
                                             "e.g. agent.actor_lr=3e-4 curriculum.stop_fraction=0.6.")
     train.add_argument("--scene", help="built-in scene name or .toml file (default FetchPushLabyrinth)")
-    train.add_argument("--method", choices=["her", "hgg", "ghgg"], help="default ghgg")
+    train.add_argument("--method", choices=methods, help=f"default {Method.GHGG.value}")
     train.add_argument("--iterations", type=int, help="default 400")
     train.add_argument("--seed", type=int)
     train.add_argument("--rollout-batch", type=int, help="episodes simulated together (default 50)")
@@ -232,7 +236,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     sweep = commands.add_parser("sweep", help="a grid of scenes × methods × seeds as local processes or Ray tasks")
     sweep.add_argument("--scenes", nargs="+", default=["FetchPushLabyrinth"])
-    sweep.add_argument("--methods", nargs="+", default=["ghgg", "hgg", "her"], choices=["her", "hgg", "ghgg"])
+    sweep.add_argument("--methods", nargs="+", default=methods[::-1], choices=methods)
     sweep.add_argument("--seeds", nargs="+", type=int, default=[0])
     sweep.add_argument("--iterations", type=int, default=400)
     sweep.add_argument("--root", default="runs", help="runs go to ROOT/<scene>-<method>-s<seed>")

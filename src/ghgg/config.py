@@ -126,7 +126,7 @@ class TrainConfig:
     """A training run; every value has the authors' default."""
 
     scene: str = "FetchPushLabyrinth"  # built-in scene name or path of a .toml scene
-    method: str = "ghgg"  # "her", "hgg" or "ghgg"
+    method: Method = Method.GHGG  # HER, HGG or GHGG (config.json, the command line: "her", "hgg", "ghgg")
     iterations: int = 400  # iterations to run (each: episodes_per_iteration episodes)
     seed: int = 0  # seeds every random stream of the run
     episodes_per_iteration: int = 50  # K = M: target tasks and episodes per iteration
@@ -144,7 +144,8 @@ class TrainConfig:
     curriculum: CurriculumConfig = field(default_factory=CurriculumConfig)
 
     def __post_init__(self) -> None:
-        Method.parse(self.method)
+        if not isinstance(self.method, Method):  # a string given in Python: parsed here, once
+            object.__setattr__(self, "method", Method.parse(self.method))
         positive = ("iterations", "episodes_per_iteration", "rollout_batch", "target_update_every",
                     "normalizer_samples_per_episode", "eval_episodes")
         for name in positive:
@@ -161,7 +162,14 @@ class TrainConfig:
             raise ValueError(f"random_action_prob: expected a value in [0, 1], found {self.random_action_prob}")
         if self.action_noise_std < 0:
             raise ValueError(f"action_noise_std: expected >= 0, found {self.action_noise_std}")
-
-    @property
-    def method_enum(self) -> Method:
-        return Method.parse(self.method)
+        # update_many counts target updates within each call, and a call runs the updates of one rollout batch.
+        per_call = self.rollout_batch * self.updates_per_episode
+        if per_call and per_call % self.target_update_every:
+            lost = ("no target update ever happens" if self.target_update_every > per_call else
+                    f"the last {per_call % self.target_update_every} updates of every call are never followed by one")
+            raise ValueError(
+                f"target_update_every={self.target_update_every}: target updates are counted within each fused call "
+                f"of rollout_batch × updates_per_episode = {self.rollout_batch} × {self.updates_per_episode} = "
+                f"{per_call} updates, so {lost}. Fix: make target_update_every divide {per_call} (e.g. "
+                f"target_update_every={self.updates_per_episode}, once per episode), or change rollout_batch or "
+                f"updates_per_episode")

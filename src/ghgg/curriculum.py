@@ -23,6 +23,7 @@ from typing import Protocol
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from ghgg.graph import GRAPH_MARGIN, ObstacleGraph, OutOfField
 from ghgg.scenes import Scene
 
 
@@ -35,21 +36,15 @@ class Method(enum.Enum):
 
     @classmethod
     def parse(cls, value: str | Method) -> Method:
-        if isinstance(value, Method):
-            return value
         try:
-            return cls(value.lower())
+            return cls(value)
         except ValueError:
             raise ValueError(f"method: expected one of {[m.value for m in cls]}, found {value!r}") from None
 
-
-# The paper's per-scene settings (reference table): G-HGG lattice and stop fraction δ_stop.
-PAPER_STOP_FRACTION = {"FetchPickAndThrow": 0.9}
-DEFAULT_STOP_FRACTION = 0.3
-
-
-def default_stop_fraction(scene_name: str) -> float:
-    return PAPER_STOP_FRACTION.get(scene_name, DEFAULT_STOP_FRACTION)
+    @classmethod
+    def _missing_(cls, value: object) -> Method | None:
+        """Any case: "GHGG" is Method.GHGG (as TrainConfig took it before it held the enum)."""
+        return next((m for m in cls if isinstance(value, str) and m.value == value.lower()), None)
 
 
 @dataclass(frozen=True)
@@ -62,11 +57,11 @@ class CurriculumConfig:
     min_object_motion: float = 0.01  # a trajectory enters the pool only if the object moved more than this (m)
     goal_noise: bool = True  # add N(0, threshold²) on x and y to each matched goal (as the authors)
     max_dis_samples: int = 1000  # resets used to estimate max_dis (tasks)
-    stop_fraction: float | None = None  # δ_stop; None: the scene's paper value for G-HGG, never for HGG (1)
+    stop_fraction: float | None = None  # δ_stop; None: the scene's (Scene.stop_fraction) for G-HGG, none for HGG (1)
     stop_check_targets: int = 50  # fresh target goals for the stop check (goals)
-    graph_shape: tuple[int, int, int] | None = None  # G-HGG lattice n_x×n_y×n_z; None: the scene's paper grid
-    graph_margin: float = 0.02  # safety margin added to obstacle half-sizes when removing lattice points (m)
-    out_of_field: str = "extend"  # graph value outside the field: "extend" (finite) or "authors" (9999)
+    graph_shape: tuple[int, int, int] | None = None  # G-HGG lattice n_x×n_y×n_z; None: the scene's (Scene.graph_shape)
+    graph_margin: float = GRAPH_MARGIN  # safety margin added to obstacle half-sizes when removing lattice points (m)
+    out_of_field: OutOfField = OutOfField.EXTEND  # graph value outside the field: EXTEND (finite) or AUTHORS (9999)
 
     def __post_init__(self) -> None:
         for name in ("start_distance_weight", "min_object_motion"):
@@ -79,8 +74,12 @@ class CurriculumConfig:
                 raise ValueError(f"curriculum.{name}: expected an integer >= 1, found {getattr(self, name)}")
         if self.stop_fraction is not None and not 0.0 <= self.stop_fraction <= 1.0:
             raise ValueError(f"curriculum.stop_fraction: expected a value in [0, 1] or None, found {self.stop_fraction}")
-        if self.out_of_field not in ("extend", "authors"):
-            raise ValueError(f"curriculum.out_of_field: expected 'extend' or 'authors', found {self.out_of_field!r}")
+        if not isinstance(self.out_of_field, OutOfField):  # a string given in Python: parsed here, once
+            try:
+                object.__setattr__(self, "out_of_field", OutOfField(self.out_of_field))
+            except ValueError:
+                raise ValueError(f"curriculum.out_of_field: expected one of {[m.value for m in OutOfField]}, found "
+                                 f"{self.out_of_field!r}") from None
 
 
 class Metric(Protocol):
@@ -191,7 +190,7 @@ class GoalCurriculum:
         self.metric = metric
         self.stop_fraction = config.stop_fraction
         if self.stop_fraction is None and method is Method.GHGG:
-            self.stop_fraction = default_stop_fraction(scene.name)
+            self.stop_fraction = scene.stop_fraction
         self.stopped_at: int | None = None  # iteration at which the stop condition fired
         self.max_dis: float | None = None
         self.last_close_fraction = float("nan")
@@ -255,9 +254,7 @@ class GoalCurriculum:
 def make_metric(scene: Scene, method: Method, config: CurriculumConfig) -> Metric:
     if method is Method.HGG:
         return EuclideanMetric()
-    from ghgg.graph import ObstacleGraph, default_grid
-
-    graph = ObstacleGraph(scene, shape=config.graph_shape or default_grid(scene.name), margin=config.graph_margin,
+    graph = ObstacleGraph(scene, shape=config.graph_shape or scene.graph_shape, margin=config.graph_margin,
                           out_of_field=config.out_of_field)
     graph.prepare_targets()
     return graph

@@ -38,8 +38,7 @@ inside the field). Vertices in a component the target cannot reach get ``inf``.
 
 Threading: an :class:`ObstacleGraph` is read-only after construction except for its row cache, which
 :meth:`~ObstacleGraph.distance` may extend when a target has no row yet. Share one graph between threads
-only after :meth:`~ObstacleGraph.prepare_targets` (or :meth:`~ObstacleGraph.ensure_targets`) has computed
-every row they will need.
+only after :meth:`~ObstacleGraph.prepare_targets` has computed every row they will need.
 """
 
 from __future__ import annotations
@@ -64,13 +63,11 @@ from ghgg.scenes import Box, Scene
 
 __all__ = [
     "AUTHORS_FAR",
-    "DEFAULT_GRID",
     "DensityFailure",
     "GRAPH_MARGIN",
     "GraphError",
     "ObstacleGraph",
     "OutOfField",
-    "default_grid",
     "density_failures",
 ]
 
@@ -80,8 +77,6 @@ AUTHORS_FAR = 9999.0
 GRAPH_MARGIN = 0.02
 """Metres added to every obstacle half-size when removing lattice points (the authors' margin)."""
 
-DEFAULT_GRID = (31, 31, 11)
-_PAPER_GRIDS = {"FetchPickAndThrow": (51, 51, 7)}
 _CACHE_FORMAT = 1
 _AXES = "xyz"
 _EPS = 1e-9  # metres: tolerance for "on the boundary" of an obstacle or of the field
@@ -96,11 +91,6 @@ class OutOfField(enum.Enum):
 
     EXTEND = "extend"
     AUTHORS = "authors"
-
-
-def default_grid(scene_name: str) -> tuple[int, int, int]:
-    """The paper's lattice shape for a scene: (51, 51, 7) for FetchPickAndThrow, else (31, 31, 11)."""
-    return _PAPER_GRIDS.get(scene_name, DEFAULT_GRID)
 
 
 # ------------------------------------------------------------------------------------------- lattice geometry
@@ -121,7 +111,7 @@ def _resolve_shape(scene: Scene, shape: Any, spacing: Any) -> tuple[int, int, in
         # The spacing is rounded so that the lattice ends exactly on the field's faces.
         shape = tuple(int(max(2, round(e / s) + 1)) for e, s in zip(extent, values))
     if shape is None:
-        shape = default_grid(scene.name)
+        shape = scene.graph_shape
     try:
         resolved = tuple(int(n) for n in shape)
     except TypeError:
@@ -189,7 +179,7 @@ class ObstacleGraph:
 
     Args:
         scene: the scene; its ``field`` and ``obstacles`` define the graph (nothing else is read).
-        shape: lattice points per axis ``(n_x, n_y, n_z)``, each >= 2. Default: :func:`default_grid`.
+        shape: lattice points per axis ``(n_x, n_y, n_z)``, each >= 2. Default: the scene's ``graph_shape``.
         spacing: instead of ``shape``, metres between points (a scalar or one per axis); the shape is
             ``round(extent / spacing) + 1`` per axis and the actual spacing is ``extent / (n - 1)``.
         margin: metres added to every obstacle half-size when removing lattice points (:data:`GRAPH_MARGIN`).
@@ -421,10 +411,6 @@ class ObstacleGraph:
         without Dijkstra.
         """
         return self._ensure_rows(self.goal_region_vertices())
-
-    def ensure_targets(self, targets: np.ndarray) -> int:
-        """Compute the rows for these targets [K, 3] now (instead of on demand); returns the number of new rows."""
-        return self._ensure_rows(self.nearest_vertex(_as_points(targets, "targets")).ravel())
 
     # ---------------------------------------------------------------------------------------------- distance
 

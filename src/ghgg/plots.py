@@ -44,6 +44,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch, Rectangle
 
 from ghgg.checkpoint import read_arrays
+from ghgg.curriculum import Method
 from ghgg.graph import ObstacleGraph
 from ghgg.rundir import load_run_config
 from ghgg.scenes import PAPER_SCENES, SCENES, TABLE_TOP_Z, Box, Scene
@@ -403,7 +404,7 @@ def goals_data(run_dir: str | os.PathLike, *, every: int = 1) -> dict[str, Any]:
     Iterations 1, 1 + every, 1 + 2 every, ... are read, and always the last one and the stop iteration.
 
     Returns:
-        {"scene": Scene, "method", "seed", "iterations": [n] read, "last_iteration",
+        {"scene": Scene, "method": Method, "seed", "iterations": [n] read, "last_iteration",
         "stop_iteration": iteration at which the stop condition fired (0: never; from progress.csv's
         goals_stopped, else the first goals file with ``stopped`` set; HER has none),
         "exploration_goals" [N, 3] and "exploration_iteration" [N] of the iterations up to the stop (all when it
@@ -423,7 +424,7 @@ def goals_data(run_dir: str | os.PathLike, *, every: int = 1) -> dict[str, Any]:
     data = {it: read_arrays(files[it]) for it in sorted(files)}
     last = max(files)
     stop = 0
-    if config.method != "her":
+    if config.method is not Method.HER:
         if (run_dir / "progress.csv").is_file():
             stop = load_run(run_dir).stop_iteration
         if not stop:
@@ -478,14 +479,14 @@ def goals_figure(run_dir: str | os.PathLike, *, every: int = 1, view: str = "top
     ]
     figure.legend(handles=handles, loc="outside lower center", ncols=2, fontsize=7, frameon=False)
 
-    if method == "her":
+    if method is Method.HER:
         note = f"HER: the exploration goals are the target goals; iterations 1–{last}"
     elif stop:
         note = (f"stop condition fired at iteration {stop}"
                 + (f"; {stop + 1}–{last}: plain HER on the target goals" if last > stop else ""))
     else:
         note = f"iterations 1–{last}; the stop condition has not fired"
-    figure.suptitle(f"{scene.name} · {_method_label(method)} · seed {goals['seed']} — exploration goals\n{note}",
+    figure.suptitle(f"{scene.name} · {_method_label(method.value)} · seed {goals['seed']} — exploration goals\n{note}",
                     fontsize=9)
     return figure
 

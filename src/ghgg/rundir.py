@@ -37,7 +37,7 @@ import numpy as np
 from ghgg import __version__
 from ghgg.checkpoint import CheckpointError, newest_complete, read_json, verify_manifest, write_json
 from ghgg.config import TrainConfig, config_from_dict, config_to_dict
-from ghgg.scenes import Scene, scene_from_dict, scene_to_dict
+from ghgg.scenes import SCENES, Scene, scene_from_dict, scene_to_dict
 
 CHECKPOINT_FORMAT = 2  # 2: AgentHParams.clip_sum
 
@@ -69,11 +69,24 @@ def load_run_config(run_dir: Path) -> tuple[TrainConfig, Scene]:
     raw = read_json(run_dir / "config.json")
     try:
         config = config_from_dict(TrainConfig, raw["config"])
-        scene = scene_from_dict(raw["scene_definition"])
+        scene = scene_from_dict(_with_paper_settings(raw["scene_definition"]))
     except (KeyError, ValueError) as error:
         raise CheckpointError(f"{run_dir / 'config.json'} does not describe a run of this ghgg version "
                               f"({__version__}): {error}") from error
     return config, scene
+
+
+def _with_paper_settings(definition: Any) -> Any:
+    """A scene definition with stop_fraction and graph_shape, for older run directories.
+
+    Run directories written before the Scene carried its G-HGG settings have neither key: ghgg then looked the
+    settings up by the scene's name (the paper's for the built-in scenes, 0.3 and 31 x 31 x 11 for any other), so
+    they are taken from the built-in scene of that name, if there is one; else the Scene's defaults apply.
+    """
+    if not isinstance(definition, dict) or definition.get("name") not in SCENES:
+        return definition
+    builtin = SCENES[definition["name"]]
+    return {"stop_fraction": builtin.stop_fraction, "graph_shape": list(builtin.graph_shape), **definition}
 
 
 def set_run_iterations(run_dir: Path, iterations: int) -> None:

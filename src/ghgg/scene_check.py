@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 import scipy.sparse.csgraph
 
-from ghgg.graph import GRAPH_MARGIN, GraphError, ObstacleGraph, default_grid, density_failures
+from ghgg.graph import GRAPH_MARGIN, GraphError, ObstacleGraph, density_failures
 from ghgg.scenes import (
     SCENES, SHOULDER_XY, Box, Scene, SceneError, Vec3, fmt, gripper_reach, scene_from_dict, shoulder_distance,
 )
@@ -58,7 +58,7 @@ class SceneCheck:
     """What `check_scene` found about a scene's G-HGG obstacle graph and the arm's reach.
 
     Attributes:
-        default_shape: the lattice G-HGG uses by default (`ghgg.graph.default_grid`).
+        default_shape: the lattice G-HGG uses by default (the scene's `graph_shape`).
         density: the default lattice's density failures, described (empty when it is fine enough).
         shape: the lattice the reachability check used (None when none was built); the default, made fine
             enough for the obstacles, or twice as fine where only that joins the start and goal regions.
@@ -99,7 +99,7 @@ def _region_vertices(graph: Any, box: Box) -> np.ndarray:
 def check_scene(scene: Scene) -> SceneCheck:
     """Check what validation alone cannot: that G-HGG's obstacle graph joins the start and goal regions.
 
-    Builds `ghgg.graph.ObstacleGraph` on the default lattice (made fine enough for the obstacles if the
+    Builds `ghgg.graph.ObstacleGraph` on the scene's lattice (`Scene.graph_shape`, made fine enough for the obstacles if the
     density criterion fails; twice as fine if only that joins the regions), and requires every vertex that an
     object start or a goal maps to to lie in one connected part of the graph. Also measures the graph
     distance from the start centre to the goal centre and how far the goals lie beyond the arm's reach.
@@ -113,7 +113,7 @@ def check_scene(scene: Scene) -> SceneCheck:
     far_goal = support[np.argmax(beyond)]
     limit_goal = tuple(float(v) for v in far_goal)
     goal_reach = (float(shoulder_distance(far_goal)), gripper_reach(far_goal[2]))
-    default = default_grid(scene.name)
+    default = scene.graph_shape
     failures = density_failures(scene, default, GRAPH_MARGIN)
     fine_enough = list(default)
     for failure in failures:
@@ -121,8 +121,9 @@ def check_scene(scene: Scene) -> SceneCheck:
     density = tuple(f.describe() for f in failures)
     notes = []
     if failures:
-        notes.append(f"the default lattice {_shape(default)} is too coarse for the obstacles; G-HGG needs "
-                     f"curriculum.graph_shape={_shape(fine_enough)} or finer")
+        notes.append(f"the scene's lattice {_shape(default)} is too coarse for the obstacles; G-HGG needs "
+                     f"curriculum.graph_shape={_shape(fine_enough)} or finer (or graph_shape = "
+                     f"{list(fine_enough)} in the scene)")
     # A block held at the grip site succeeds within distance_threshold of the goal.
     if goal_reach[0] > goal_reach[1] + scene.distance_threshold:
         notes.append(f"the goal {fmt(far_goal)} lies {goal_reach[0]:.3f} m from the shoulder axis, beyond the "
@@ -165,7 +166,8 @@ def check_scene(scene: Scene) -> SceneCheck:
                          f"than {passage:.3f} m between them, or move goal / object_start")
     if attempt == 1:
         notes.append(f"the start and goal regions are joined only on the finer lattice {_shape(shape)} (a narrow "
-                     f"passage); G-HGG needs curriculum.graph_shape={_shape(shape)}")
+                     f"passage); G-HGG needs curriculum.graph_shape={_shape(shape)} (or graph_shape = "
+                     f"{list(shape)} in the scene)")
     start_centre = np.asarray(scene.object_start.center, float)
     goal_centre = np.asarray(goal.region().center, float)
     point_distances = () if goal.box is not None else tuple(
@@ -193,6 +195,7 @@ def describe_scene(scene: Scene) -> str:
     goal = scene.goal
     lines = [f"scene {scene.name}: gripper {scene.gripper.value}, {scene.max_episode_steps} steps per episode, "
              f"success within {scene.distance_threshold:g} m, cube half-size {scene.object_half_size:g} m",
+             f"  G-HGG          stop fraction {scene.stop_fraction:g}, lattice {_shape(scene.graph_shape)}",
              f"  gripper start  {fmt(scene.gripper_start)}"]
     lines += [f"  tables[{i}]      {box(b)}" for i, b in enumerate(scene.tables)]
     lines += [f"  obstacles[{i}]   {box(b)}" for i, b in enumerate(scene.obstacles)]
@@ -204,7 +207,7 @@ def describe_scene(scene: Scene) -> str:
         lines.append(f"  goal           one of {len(goal.points)} points: "
                      + ", ".join(fmt(p) for p in goal.points))
     if check.shape is None:
-        lines.append(f"graph: not built (default lattice {_shape(check.default_shape)})")
+        lines.append(f"graph: not built (the scene's lattice {_shape(check.default_shape)})")
     else:
         lines.append(f"graph: lattice {_shape(check.shape)} (spacing {fmt(check.spacing)} m), {check.n_lattice} "
                      f"points, {check.n_free} free, {check.n_edges} edges, obstacles grown by {GRAPH_MARGIN} m")

@@ -6,14 +6,18 @@ MuJoCo convention: centre and half-sizes.
 
 Built-in scenes (see `SCENES`):
 
-| name                 | gripper | threshold | steps | obstacles                                   |
-|----------------------|---------|-----------|-------|---------------------------------------------|
-| FetchPushLabyrinth   | blocked | 0.05      | 100   | three walls forming two pockets             |
-| FetchPickObstacle    | free    | 0.05      | 100   | one wall across the table                   |
-| FetchPickNoObstacle  | free    | 0.05      | 100   | none, goals 30 cm in the air                |
-| FetchPickAndThrow    | free    | 0.06      | 100   | 2 x 4 bins on a second table                |
-| FetchPush            | blocked | 0.05      | 50    | none (Gymnasium-Robotics FetchPush)         |
-| FetchPickAndPlace    | free    | 0.05      | 50    | none (Gymnasium-Robotics FetchPickAndPlace) |
+| name                 | gripper | threshold | steps | obstacles                                   | δ_stop | lattice  |
+|----------------------|---------|-----------|-------|---------------------------------------------|--------|----------|
+| FetchPushLabyrinth   | blocked | 0.05      | 100   | three walls forming two pockets             | 0.3    | 31x31x11 |
+| FetchPickObstacle    | free    | 0.05      | 100   | one wall across the table                   | 0.3    | 31x31x11 |
+| FetchPickNoObstacle  | free    | 0.05      | 100   | none, goals 30 cm in the air                | 0.3    | 31x31x11 |
+| FetchPickAndThrow    | free    | 0.06      | 100   | 2 x 4 bins on a second table                | 0.9    | 51x51x7  |
+| FetchPush            | blocked | 0.05      | 50    | none (Gymnasium-Robotics FetchPush)         | 0.3    | 31x31x11 |
+| FetchPickAndPlace    | free    | 0.05      | 50    | none (Gymnasium-Robotics FetchPickAndPlace) | 0.3    | 31x31x11 |
+
+δ_stop (`Scene.stop_fraction`) and the lattice (`Scene.graph_shape`) are the paper's G-HGG settings: the scene
+carries them, so that one Scene drives the simulator, the obstacle graph, the curriculum and the pictures
+(`curriculum.stop_fraction` and `curriculum.graph_shape` override them for a run).
 
 Version history: v0 (2026-12) the paper's numbers (G-HGG, Bing et al. 2021) and the Gymnasium-Robotics tasks.
 
@@ -23,6 +27,8 @@ A user scene is a TOML file, loaded with `ghgg.scene_check.load_scene("path.toml
     gripper = "free"                       # "free" or "blocked"
     distance_threshold = 0.05
     max_episode_steps = 100
+    stop_fraction = 0.3                    # G-HGG's δ_stop (optional; default 0.3)
+    graph_shape = [31, 31, 11]             # G-HGG's lattice n_x, n_y, n_z (optional; default 31 x 31 x 11)
     gripper_start = [1.30, 0.95, 0.50]
     tables = [{ center = [1.3, 0.75, 0.2], half_size = [0.25, 0.35, 0.2] }]
     obstacles = [{ center = [1.3, 0.75, 0.475], half_size = [0.25, 0.04, 0.075] }]
@@ -89,10 +95,6 @@ class Box:
         points = np.asarray(points, float)
         return np.all((points >= self.low - margin) & (points <= self.high + margin), axis=-1)
 
-    def covers(self, other: Box) -> bool:
-        """Whether this box contains the whole of `other`."""
-        return bool(np.all(self.low <= other.low) and np.all(self.high >= other.high))
-
     def sample(self, rng: np.random.Generator, n: int) -> np.ndarray:
         """n points uniform in the box, shape [n, 3]; a zero half-size gives the centre on that axis."""
         return rng.uniform(self.low, self.high, size=(n, 3))
@@ -156,6 +158,9 @@ class Scene:
         timestep: physics timestep (s); env step time = n_substeps * timestep.
         object_half_size: half edge of the cube object (m).
         object_mass: mass of the cube (kg).
+        stop_fraction: G-HGG's δ_stop: goal generation stops for good once more than this fraction of the
+            exploration goals lies within the threshold of fresh target goals.
+        graph_shape: G-HGG's lattice, points per axis (n_x, n_y, n_z) over `field`.
     """
 
     name: str
@@ -174,6 +179,8 @@ class Scene:
     timestep: float = 0.002
     object_half_size: float = OBJECT_HALF_SIZE
     object_mass: float = 2.0
+    stop_fraction: float = 0.3
+    graph_shape: tuple[int, int, int] = (31, 31, 11)
 
     def __post_init__(self) -> None:
         validate_scene(self)
@@ -392,6 +399,12 @@ def validate_scene(scene: Scene) -> None:
                          f"{scene.object_min_gripper_distance!r}")
     if not _is_vec3(scene.gripper_start):
         raise SceneError(f"gripper_start: expected 3 finite numbers, found {scene.gripper_start!r}")
+    if not (_is_number(scene.stop_fraction) and 0.0 <= scene.stop_fraction <= 1.0):
+        raise SceneError(f"stop_fraction: expected a number in [0, 1] (G-HGG's δ_stop), found {scene.stop_fraction!r}")
+    shape = scene.graph_shape
+    if not (isinstance(shape, tuple) and len(shape) == 3
+            and all(isinstance(n, int) and not isinstance(n, bool) and n >= 2 for n in shape)):
+        raise SceneError(f"graph_shape: expected 3 integers >= 2 (lattice points n_x, n_y, n_z), found {shape!r}")
 
     field_box = scene.field
     outside = ~field_box.contains(goal.support(), margin=1e-9)
@@ -477,6 +490,8 @@ FETCH_PICK_AND_THROW = _paper_scene(
     goal=GoalDistribution(points=tuple((x, y, 0.40) for x in (1.6375, 1.8125)
                                        for y in (0.4875, 0.6625, 0.8375, 1.0125))),
     distance_threshold=0.06,
+    stop_fraction=0.9,
+    graph_shape=(51, 51, 7),
 )
 
 # Gymnasium-Robotics FetchPush-v4 / FetchPickAndPlace-v4: the gripper starts at about (1.34, 0.75, 0.53),
@@ -588,6 +603,11 @@ def scene_from_dict(raw: dict[str, Any], where: str | None = None) -> Scene:
             raise SceneError(f"gripper: expected one of {modes}, found {raw['gripper']!r}")
         values["gripper"] = GripperMode(raw["gripper"])
         values["gripper_start"] = _vec3(raw["gripper_start"], "gripper_start")
+        if "graph_shape" in raw:
+            shape = raw["graph_shape"]
+            if not (isinstance(shape, list) and len(shape) == 3):
+                raise SceneError(f"graph_shape: expected 3 integers [n_x, n_y, n_z], found {shape!r}")
+            values["graph_shape"] = tuple(shape)  # validate_scene checks the integers
         return Scene(**values)
     except SceneError as error:
         if where is None:
@@ -613,4 +633,5 @@ def scene_to_dict(scene: Scene) -> dict[str, Any]:
     raw["goal"] = goal
     raw["gripper"] = scene.gripper.value
     raw["gripper_start"] = list(scene.gripper_start)
+    raw["graph_shape"] = list(scene.graph_shape)
     return raw

@@ -201,7 +201,7 @@ def load_run(run_dir: str | Path) -> RunCurve:
     iterations = np.asarray(progress.get("iteration", []), float).astype(int)
     stopped = progress.get("goals_stopped", np.zeros(0))
     return RunCurve(
-        run_dir=run_dir, scene=scene.name, method=config.method, seed=int(config.seed),
+        run_dir=run_dir, scene=scene.name, method=config.method.value, seed=int(config.seed),
         planned_iterations=int(config.iterations), iterations=iterations,
         test_success=np.asarray(progress.get("test_success", []), float),
         env_steps=np.asarray(progress.get("env_steps", []), float),

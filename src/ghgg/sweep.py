@@ -104,13 +104,6 @@ def read_plan(path: Path) -> list[dict]:
     return out
 
 
-def run_sweep(*, scenes: list[str], methods: list[str], seeds: list[int], iterations: int, root: Path, jobs: int,
-              overrides: list[str]) -> int:
-    """One grid; see `run_grids`."""
-    return run_grids([{"scenes": scenes, "methods": methods, "seeds": seeds, "iterations": iterations,
-                       "root": root, "overrides": overrides}], jobs=jobs)
-
-
 def run_grids(grids: list[dict], *, jobs: int) -> int:
     """Run the grid with at most `jobs` processes at once; logs go to RUN_DIR.log. Returns 1 if a run failed.
 

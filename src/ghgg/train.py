@@ -86,7 +86,7 @@ class Trainer:
         self.config = config
         self.scene = scene
         self.run_dir = Path(run_dir)
-        self.method = config.method_enum
+        self.method = config.method
         self.env = FetchBatch(scene, config.rollout_batch, nthread=sim_threads)
         self.eval_env = FetchBatch(scene, config.eval_episodes, nthread=sim_threads)
         train_seed, eval_seed, agent_seed = np.random.SeedSequence(config.seed).spawn(3)

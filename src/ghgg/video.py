@@ -248,7 +248,7 @@ def load_agent_policy(run_dir: Path, which: str = "latest") -> tuple[Scene, Agen
     from ghgg.rundir import load_agent
 
     config, scene, state, iteration = load_agent(Path(run_dir), which)
-    label = f"{config.method} s{config.seed} {which} it {iteration}"
+    label = f"{config.method.value} s{config.seed} {which} it {iteration}"
     return scene, AgentPolicy(state, label), iteration
 
 
