@@ -22,6 +22,7 @@ FAILING = {
     "eval": ["eval", "{missing}"],
     "sweep": ["sweep", "--plan", "{missing}.toml"],
     "plot": ["plot", "curves", "{missing}"],
+    "summary": ["summary", "{missing}"],
     "report": ["report", "{missing}.json"],
     "graph": ["graph", "--scene", "NoSuchScene"],
     "scenes": ["scenes", "NoSuchScene"],

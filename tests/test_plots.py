@@ -5,6 +5,7 @@ import pytest
 from matplotlib.figure import Figure
 
 from ghgg import plots
+from ghgg.cli import main
 from ghgg.scenes import SCENES
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -48,7 +49,10 @@ def test_describe_graph_returns_stats_and_draws_the_path(tmp_path):
 
 
 def test_cli_writes_scene_and_graph_pictures(tmp_path, capsys):
-    assert plots.main(["scenes", str(tmp_path / "scenes"), "--scene", "FetchPickAndThrow"]) == 0
-    assert (tmp_path / "scenes" / "FetchPickAndThrow.png").is_file()
-    assert (tmp_path / "graph" / "FetchPickAndThrow.png").is_file()
+    assert main(["plot", "scene", "FetchPickAndThrow", "FetchPush", "--out", str(tmp_path / "scenes"),
+                 "--graph-dir", str(tmp_path / "graph")]) == 0
+    assert sorted(p.name for p in (tmp_path / "scenes").iterdir()) == ["FetchPickAndThrow.png", "FetchPush.png"]
+    assert sorted(p.name for p in (tmp_path / "graph").iterdir()) == ["FetchPickAndThrow.png"]  # paper scenes only
     assert "graph" in capsys.readouterr().out
+    assert main(["plot", "goals", str(tmp_path), "--graph-dir", str(tmp_path)]) == 2
+    assert "--graph-dir: an option of `ghgg plot scene`" in capsys.readouterr().err

@@ -9,9 +9,10 @@ from matplotlib.collections import PathCollection
 from matplotlib.colors import to_hex
 
 from ghgg import plots, summary
-from ghgg.scenes import SCENES, scene_to_dict
+from ghgg.cli import main
 from ghgg.curriculum import Method
 from ghgg.rundir import PROGRESS_COLUMNS
+from ghgg.scenes import SCENES, scene_to_dict
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 K = 4  # episodes per iteration in the synthetic runs
@@ -180,11 +181,11 @@ def test_plot_curves_writes_a_png(curve_runs, tmp_path):
 
 def test_cli_goals_and_curves(curve_runs, tmp_path, capsys):
     run = make_run(tmp_path, "with-goals", [0.0] * 5, stop=2, goals=True)
-    assert plots.main(["goals", str(run)]) == 0
+    assert main(["plot", "goals", str(run)]) == 0
     assert (run / "goals.png").read_bytes()[:8] == PNG_SIGNATURE
-    assert plots.main(["goals", str(run), "--out", str(tmp_path / "g.png"), "--every", "2"]) == 0
+    assert main(["plot", "goals", str(run), "--out", str(tmp_path / "g.png"), "--every", "2"]) == 0
     assert (tmp_path / "g.png").is_file()
     out = tmp_path / "c.png"
-    assert plots.main(["curves", *map(str, curve_runs[:3]), "--out", str(out), "--no-paper"]) == 0
+    assert main(["plot", "curves", *map(str, curve_runs[:3]), "--out", str(out), "--no-paper", "--smooth", "3"]) == 0
     assert out.read_bytes()[:8] == PNG_SIGNATURE
     assert str(out) in capsys.readouterr().out

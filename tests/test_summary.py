@@ -8,8 +8,8 @@ import pytest
 
 from ghgg import summary
 from ghgg.cli import main
-from ghgg.scenes import SCENES, scene_to_dict
 from ghgg.rundir import PROGRESS_COLUMNS, RunDirectoryError
+from ghgg.scenes import SCENES, scene_to_dict
 
 # The published table (ghgg-reference.md section 4): first iteration at 0.5 / 0.8 / 0.9 (None: never), final.
 PUBLISHED = {
@@ -212,13 +212,13 @@ def test_write_summary_and_the_command_line(runs, tmp_path, capsys):
     root, dirs = runs
     written = summary.write_summary(dirs, tmp_path / "out" / "summary.json")
     assert json.loads((tmp_path / "out" / "summary.json").read_text()) == written
-    assert summary.main([str(root), "--out", str(tmp_path / "cli.json")]) == 0
+    assert main(["summary", str(root), "--out", str(tmp_path / "cli.json")]) == 0
     printed = json.loads(capsys.readouterr().out)
     assert printed == json.loads((tmp_path / "cli.json").read_text()) == written
-    assert summary.main(["--paper"]) == 0
+    assert main(["summary", "--paper"]) == 0
     paper = json.loads(capsys.readouterr().out)["paper"]
     assert paper["FetchPickNoObstacle"]["hgg"]["first_iteration"] == {"0.5": 77, "0.8": 85, "0.9": 91}
-    assert summary.main([str(tmp_path / "missing")]) == 2
+    assert main(["summary", str(tmp_path / "missing")]) == 2
     assert "no config.json" in capsys.readouterr().err
 
 

@@ -1,4 +1,7 @@
-"""The `ghgg` command line: train, eval, sweep, plot, graph, scenes."""
+"""The `ghgg` command line: train, eval, video, sweep, plot, summary, report, graph, scenes.
+
+Everything a user runs is one of these sub-commands; the modules behind them keep only functions.
+"""
 
 from __future__ import annotations
 
@@ -149,21 +152,44 @@ def _plot(args: argparse.Namespace) -> int:
     from ghgg import plots
     from ghgg.scene_check import load_scene
 
+    if args.what != "scene" and args.graph_dir:
+        raise ValueError("--graph-dir: an option of `ghgg plot scene`")
+    if args.what != "goals" and args.every != 1:
+        raise ValueError("--every: an option of `ghgg plot goals`")
+    if args.what != "curves" and (args.smooth is not None or args.no_paper):
+        raise ValueError("--smooth and --no-paper: options of `ghgg plot curves`")
     if args.what == "scene":
-        for name in args.targets or sorted(SCENES):
-            scene = load_scene(name)
-            out = Path(args.out or ".") / f"{scene.name}.png"
-            plots.plot_scene(scene, out)
-            print(out)
+        scenes = [load_scene(name) for name in args.targets or sorted(SCENES)]
+        written = plots.write_scene_pictures(scenes, Path(args.out or "."), args.graph_dir)
+        for path in written["scenes"].values():
+            print(path)
+        for result in written["graphs"].values():
+            print(f"{result['png']}: graph {result['graph_distance']:.3f} m, Euclidean "
+                  f"{result['euclidean_distance']:.3f} m, {result['n_free']} / {result['n_lattice']} free")
     elif args.what == "goals":
         for run_dir in args.targets:
             out = Path(args.out) if args.out and len(args.targets) == 1 else Path(run_dir) / "goals.png"
-            plots.plot_goals(Path(run_dir), out)
+            plots.plot_goals(Path(run_dir), out, every=args.every)
             print(out)
     else:
         out = Path(args.out or "curves.png")
-        plots.plot_curves([Path(r) for r in args.targets], out, paper=not args.no_paper)
+        plots.plot_curves([Path(r) for r in args.targets], out, paper=not args.no_paper, smooth=args.smooth)
         print(out)
+    return 0
+
+
+def _summary(args: argparse.Namespace) -> int:
+    from ghgg import summary
+
+    if bool(args.run_dirs) == args.paper:
+        raise ValueError("expected RUN_DIR... or --paper (not both)")
+    result = (summary.paper_numbers(smooth=args.smooth) if args.paper
+              else summary.summarize(args.run_dirs, smooth=args.smooth))
+    text = json.dumps(result, indent=2)
+    if args.out:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.out).write_text(text + "\n")
+    print(text)
     return 0
 
 
@@ -184,6 +210,7 @@ def _scenes(args: argparse.Namespace) -> int:
 def build_parser() -> argparse.ArgumentParser:
     from ghgg.curriculum import Method
     from ghgg.rollout import EVAL_SEED
+    from ghgg.summary import SMOOTH_WINDOW
 
     methods = [m.value for m in Method]
 
@@ -256,12 +283,29 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
     sweep.set_defaults(func=_sweep)
 
-    plot = commands.add_parser("plot", help="pictures: scene top views, exploration goals, learning curves")
+    plot = commands.add_parser("plot", help="pictures: scene views, exploration goals, learning curves")
     plot.add_argument("what", choices=["scene", "goals", "curves"])
-    plot.add_argument("targets", nargs="*", help="scene names (scene) or run directories (goals, curves)")
-    plot.add_argument("--out", help="output file (goals, curves) or directory (scene)")
+    plot.add_argument("targets", nargs="*", help="scene names or .toml files (scene; default every built-in "
+                                                 "scene) or run directories, or folders of runs (goals, curves)")
+    plot.add_argument("--out", help="output directory (scene; default .) or file (goals: default RUN_DIR/goals.png; "
+                                    "curves: default curves.png)")
+    plot.add_argument("--graph-dir", help="scene: also the obstacle-graph picture of each paper scene, into this "
+                                          "directory (e.g. docs/graph)")
+    plot.add_argument("--every", type=int, default=1, help="goals: draw every N-th iteration (default 1: all)")
+    plot.add_argument("--smooth", type=int, help=f"curves: centred moving-average window in iterations, odd "
+                                                 f"(default {SMOOTH_WINDOW}; 1: none)")
     plot.add_argument("--no-paper", action="store_true", help="curves: leave out the paper's curve")
     plot.set_defaults(func=_plot)
+
+    summary = commands.add_parser("summary", help="runs grouped by scene and method against the paper (JSON)",
+                                  description="Thresholds reached, final and best test success of runs grouped "
+                                              "by scene and method, beside the paper's numbers, as JSON.")
+    summary.add_argument("run_dirs", nargs="*", metavar="RUN_DIR", help="run directories (or folders of runs)")
+    summary.add_argument("--out", help="also write the JSON to this file")
+    summary.add_argument("--smooth", type=int, default=SMOOTH_WINDOW,
+                         help=f"centred moving-average window in iterations, odd (default {SMOOTH_WINDOW}; 1: none)")
+    summary.add_argument("--paper", action="store_true", help="only the paper's numbers, for all twelve settings")
+    summary.set_defaults(func=_summary)
 
     report = commands.add_parser("report", help="the results page: every summary against the paper, judged")
     report.add_argument("summaries", nargs="+", metavar="SUMMARY_JSON", help="summary.json files of results folders")

@@ -17,20 +17,17 @@ Run pictures: :func:`plot_goals` (a run's exploration goals over the top view, c
 the paper's hindsight-goal figures) and :func:`plot_curves` (test success against iteration, median over seeds
 with the 25-75 % band, the paper's curves dashed); the numbers behind them are in :mod:`ghgg.summary`.
 
-Regenerate the pictures in ``docs/``::
+The command line is ``ghgg plot``::
 
-    python -m ghgg.plots scenes docs/scenes       # docs/scenes/<Name>.png for every scene, and
-                                                  # docs/graph/<Name>.png for the four paper scenes
-    python -m ghgg.plots goals RUN_DIR [--out PNG] [--every N]        # default RUN_DIR/goals.png
-    python -m ghgg.plots curves RUN_DIR... [--out PNG] [--no-paper]   # default curves.png
+    ghgg plot scene --out docs/scenes --graph-dir docs/graph   # docs/: every scene, the paper scenes' graphs
+    ghgg plot goals RUN_DIR [--out PNG] [--every N]             # default RUN_DIR/goals.png
+    ghgg plot curves RUN_DIR... [--out PNG] [--no-paper] [--smooth N]
 """
 
 from __future__ import annotations
 
-import argparse
 import math
 import os
-import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -47,7 +44,7 @@ from ghgg.checkpoint import read_arrays
 from ghgg.curriculum import Method
 from ghgg.graph import ObstacleGraph
 from ghgg.rundir import load_run_config
-from ghgg.scenes import PAPER_SCENES, SCENES, TABLE_TOP_Z, Box, Scene
+from ghgg.scenes import PAPER_SCENES, TABLE_TOP_Z, Box, Scene
 from ghgg.summary import SMOOTH_WINDOW, curve_groups, load_run, paper_curve
 
 __all__ = [
@@ -62,13 +59,13 @@ __all__ = [
     "draw_scene",
     "goals_data",
     "goals_figure",
-    "main",
     "plot_curves",
     "plot_goals",
     "plot_graph",
     "plot_scene",
     "scene_figure",
     "view_limits",
+    "write_scene_pictures",
 ]
 
 VIEWS: dict[str, tuple[int, int]] = {"top": (0, 1), "front": (0, 2), "side": (1, 2)}
@@ -582,56 +579,19 @@ def plot_curves(run_dirs: Sequence[str | os.PathLike], out_png: str | os.PathLik
     return _save(curves_figure(run_dirs, paper=paper, smooth=smooth), out_png)
 
 
-# ----------------------------------------------------------------------------------------------------- CLI
+# --------------------------------------------------------------------------------------------- many scenes
 
-def write_scene_pictures(out_dir: str | os.PathLike, graph_dir: str | os.PathLike | None = None,
-                         scenes: Sequence[str] | None = None) -> dict[str, Any]:
-    """Write ``<out_dir>/<Name>.png`` for every scene and ``<graph_dir>/<Name>.png`` (default: a ``graph``
-    folder beside `out_dir`) for the paper scenes among them; returns {name: path} and the graph results."""
-    out_dir = Path(out_dir)
-    graph_dir = out_dir.parent / "graph" if graph_dir is None else Path(graph_dir)
-    names = list(SCENES) if scenes is None else list(scenes)
+def write_scene_pictures(scenes: Sequence[Scene], out_dir: str | os.PathLike,
+                         graph_dir: str | os.PathLike | None = None) -> dict[str, Any]:
+    """Write ``<out_dir>/<Name>.png`` for every scene and, with `graph_dir`, ``<graph_dir>/<Name>.png`` (as
+    :func:`describe_graph`) for the paper scenes among them (``ghgg plot scene``).
+
+    Returns:
+        {"scenes": {name: path}, "graphs": {name: describe_graph's result}}.
+    """
     written: dict[str, Any] = {"scenes": {}, "graphs": {}}
-    for name in names:
-        written["scenes"][name] = str(plot_scene(SCENES[name], out_dir / f"{name}.png"))
-        if name in PAPER_SCENES:
-            written["graphs"][name] = describe_graph(SCENES[name], graph_dir / f"{name}.png")
+    for scene in scenes:
+        written["scenes"][scene.name] = str(plot_scene(scene, Path(out_dir) / f"{scene.name}.png"))
+        if graph_dir is not None and scene.name in PAPER_SCENES:
+            written["graphs"][scene.name] = describe_graph(scene, Path(graph_dir) / f"{scene.name}.png")
     return written
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m ghgg.plots scenes OUT_DIR [--graph-dir DIR] [--scene NAME ...]``,
-    ``goals RUN_DIR [--out PNG] [--every N]``, ``curves RUN_DIR... [--out PNG] [--no-paper] [--smooth N]``."""
-    parser = argparse.ArgumentParser(prog="python -m ghgg.plots", description=__doc__.splitlines()[0])
-    commands = parser.add_subparsers(dest="command", required=True)
-    scenes = commands.add_parser("scenes", help="scene pictures for every scene, graph pictures for the paper's")
-    scenes.add_argument("out_dir", help="folder for <Name>.png scene pictures (e.g. docs/scenes)")
-    scenes.add_argument("--graph-dir", default=None, help="folder for graph pictures (default: OUT_DIR/../graph)")
-    scenes.add_argument("--scene", action="append", choices=sorted(SCENES), help="only these scenes (repeatable)")
-    goals = commands.add_parser("goals", help="a run's exploration goals on the scene's top view")
-    goals.add_argument("run_dir")
-    goals.add_argument("--out", default=None, help="PNG path (default RUN_DIR/goals.png)")
-    goals.add_argument("--every", type=int, default=1, help="draw every N-th iteration (default 1: all)")
-    curves = commands.add_parser("curves", help="test success vs iteration, runs grouped by scene and method")
-    curves.add_argument("run_dirs", nargs="+", metavar="RUN_DIR", help="run directories (or folders of runs)")
-    curves.add_argument("--out", default="curves.png", help="PNG path (default curves.png)")
-    curves.add_argument("--no-paper", action="store_true", help="leave out the paper's curves")
-    curves.add_argument("--smooth", type=int, default=None,
-                        help="centred moving-average window in iterations, odd (default 5; 1: none)")
-    args = parser.parse_args(argv)
-    if args.command == "goals":
-        print(plot_goals(args.run_dir, args.out or Path(args.run_dir) / "goals.png", every=args.every))
-    elif args.command == "curves":
-        print(plot_curves(args.run_dirs, args.out, paper=not args.no_paper, smooth=args.smooth))
-    if args.command == "scenes":
-        written = write_scene_pictures(args.out_dir, args.graph_dir, args.scene)
-        for path in written["scenes"].values():
-            print(path)
-        for result in written["graphs"].values():
-            print(f"{result['png']}: graph {result['graph_distance']:.3f} m, "
-                  f"Euclidean {result['euclidean_distance']:.3f} m, {result['n_free']} / {result['n_lattice']} free")
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

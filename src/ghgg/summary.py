@@ -20,22 +20,20 @@ and "reaches" here means >=); smoothed once more, every first iteration stays wi
 
 Command line::
 
-    python -m ghgg.summary RUN_DIR... [--out summary.json] [--smooth 5]
-    python -m ghgg.summary --paper            # the paper's numbers for all twelve settings
+    ghgg summary RUN_DIR... [--out summary.json] [--smooth 5]
+    ghgg summary --paper            # the paper's numbers for all twelve settings
 
 A RUN_DIR that holds no config.json but folders with one (e.g. a sweep root) stands for those runs.
 """
 
 from __future__ import annotations
 
-import argparse
 import csv
 import functools
 import io
 import json
 import math
-import sys
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -57,10 +55,10 @@ __all__ = [
     "find_runs",
     "first_reaching",
     "load_run",
-    "main",
     "moving_average",
     "paper_curve",
     "paper_curves",
+    "paper_numbers",
     "paper_summary",
     "summarize",
     "write_summary",
@@ -345,6 +343,11 @@ def summarize(run_dirs: Iterable[str | Path], *, smooth: int = SMOOTH_WINDOW) ->
             "scenes": scenes}
 
 
+def paper_numbers(*, smooth: int = SMOOTH_WINDOW) -> dict[str, Any]:
+    """The paper's numbers for all its settings, with the smoothing and thresholds used (``ghgg summary --paper``)."""
+    return {"smoothing": _smoothing(smooth), "thresholds": list(THRESHOLDS), "paper": paper_summary(smooth=smooth)}
+
+
 def write_summary(run_dirs: Iterable[str | Path], out_json: str | Path, *, smooth: int = SMOOTH_WINDOW
                   ) -> dict[str, Any]:
     """`summarize` the runs and write the result as JSON to `out_json`; returns it."""
@@ -353,36 +356,3 @@ def write_summary(run_dirs: Iterable[str | Path], out_json: str | Path, *, smoot
     out_json.parent.mkdir(parents=True, exist_ok=True)
     out_json.write_text(json.dumps(result, indent=2) + "\n")
     return result
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m ghgg.summary RUN_DIR... [--out summary.json] [--smooth N]`` or ``--paper``."""
-    parser = argparse.ArgumentParser(prog="python -m ghgg.summary", description=__doc__.splitlines()[0])
-    parser.add_argument("run_dirs", nargs="*", metavar="RUN_DIR", help="run directories (or folders of runs)")
-    parser.add_argument("--out", help="also write the JSON to this file")
-    parser.add_argument("--smooth", type=int, default=SMOOTH_WINDOW,
-                        help=f"centred moving-average window in iterations, odd (default {SMOOTH_WINDOW}; 1: none)")
-    parser.add_argument("--paper", action="store_true", help="only the paper's numbers, for all twelve settings")
-    args = parser.parse_args(argv)
-    if not args.run_dirs and not args.paper:
-        parser.error("give RUN_DIR... or --paper")
-    from ghgg.checkpoint import CheckpointError
-    try:
-        if args.paper:
-            result: dict[str, Any] = {"smoothing": _smoothing(args.smooth), "thresholds": list(THRESHOLDS),
-                                      "paper": paper_summary(smooth=args.smooth)}
-        else:
-            result = summarize(args.run_dirs, smooth=args.smooth)
-    except (CheckpointError, RunDirectoryError, ValueError, FileNotFoundError) as error:
-        print(f"python -m ghgg.summary: error: {error}", file=sys.stderr)
-        return 2
-    text = json.dumps(result, indent=2)
-    if args.out:
-        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
-        Path(args.out).write_text(text + "\n")
-    print(text)
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())
