@@ -17,7 +17,7 @@ from ghgg.agent import AgentConfig
 from ghgg.scene_check import load_scene
 from ghgg.sim import FetchBatch
 from ghgg.train import TrainConfig, Trainer
-from ghgg.video import RenderError, ScriptedPick, ScriptedPush, find_gl, frame_steps
+from ghgg.video import RenderError, ScriptedPolicy, find_gl, frame_steps
 
 SIZE = 128  # frame width; frames are SIZE + 32 (banner) high
 
@@ -128,16 +128,18 @@ def test_no_offscreen_backend_names_the_packages():
         find_gl(("nonesuch",))
 
 
-@pytest.mark.parametrize("scene_name, policy, at_least", [
-    ("FetchPush", ScriptedPush, 4), ("FetchPickAndPlace", ScriptedPick, 4), ("FetchPickObstacle", ScriptedPick, 4)])
-def test_scripted_policies_do_their_task(scene_name, policy, at_least):
+@pytest.mark.parametrize("scene_name, label, at_least", [
+    ("FetchPush", "scripted push", 4), ("FetchPickAndPlace", "scripted pick and place", 4),
+    ("FetchPickObstacle", "scripted pick and place", 4)])
+def test_scripted_policies_do_their_task(scene_name, label, at_least):
     scene = load_scene(scene_name)
     env = FetchBatch(scene, 1, nthread=1)
     rng = np.random.default_rng(0)
     starts, goals = scene.sample_object_starts(rng, 5), scene.goal.sample(rng, 5)
     successes = 0
     for start, goal in zip(starts, goals):
-        act = policy(scene)
+        act = ScriptedPolicy(scene)
+        assert act.label == label
         obs = {key: value[0] for key, value in env.reset(object_positions=start[None], goals=goal[None]).items()}
         for _ in range(scene.max_episode_steps):
             result = env.step(act(obs)[None])

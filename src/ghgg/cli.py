@@ -84,7 +84,7 @@ def _video(args: argparse.Namespace) -> int:
             stem = f"{Path(args.run_dir).name}-{args.checkpoint}-it{iteration}"
         else:
             scene = load_scene(args.scene)
-            policy = video.scripted_policy(scene) if args.policy == "scripted" else video.RandomPolicy(args.seed)
+            policy = video.ScriptedPolicy(scene) if args.policy == "scripted" else video.RandomPolicy(args.seed)
             stem = f"{scene.name}-{args.policy}"
         out = Path(args.out or f"{stem}-seed{args.seed}{'.mp4' if video.mp4_available() else '.gif'}")
         video.check_output(out)  # a bad name or a missing encoder fails before the rendering

@@ -1,5 +1,13 @@
 """Scripted controllers for the Fetch scenes: physics checks and demonstrations, not learners.
 
+Both take the observations [N, 25] and goals [N, 3] of N envs and return actions [N, 4], each env following its
+own phase; `ghgg video --policy scripted` shows `Push` on the blocked-gripper scenes, `PickAndPlace` on the others.
+
+`Push` lifts the closed gripper, moves behind the block as seen from the goal, lowers it and pushes in a
+straight line. It knows nothing of obstacles: where a wall stands between the block and the goal
+(FetchPushLabyrinth) it pushes the block into the wall. When the block slips off the pushing line it lifts and
+starts again.
+
 `PickAndPlace` moves the open gripper over the block, descends, closes, lifts to a carrying height, carries the
 block over the obstacles to the goal (or as far towards it as the arm reaches), lowers it and, for a goal on a
 surface, lets go: on FetchPickAndThrow the far row of bins lies beyond the arm's reach, and the block is dropped
@@ -31,6 +39,56 @@ class Phase(enum.IntEnum):
 
 
 CLOSE_STEPS = 6
+
+
+class Push:
+    """Push the block to the goal in a straight line with the closed gripper (blocked-gripper scenes).
+
+    Args:
+      scene: the scene (its action scale and cube size).
+      num_envs: N.
+    """
+
+    def __init__(self, scene: Scene, num_envs: int):
+        self.scene = scene
+        self.phase = ["lift"] * num_envs
+
+    def __call__(self, obs: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        """obs [N, 25], goal [N, 3] -> actions [N, 4]; advances each env's phase."""
+        return np.stack([self._act(k, obs[k, 0:3], obs[k, 3:6], goal[k]) for k in range(len(obs))])
+
+    def _act(self, k: int, grip: np.ndarray, block: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        scene, half = self.scene, self.scene.object_half_size
+        offset = goal[:2] - block[:2]
+        distance = float(np.linalg.norm(offset))
+        if distance < scene.distance_threshold / 2:
+            return np.zeros(4)  # there: hold still
+        direction = offset / distance
+        behind = block[:2] - direction * (half + 0.02)  # gripper centre 2 cm behind the block's back face
+        low, high = block[2], block[2] + 0.08
+        relative = grip[:2] - block[:2]
+        along = float(relative @ direction)
+        lateral = float(np.linalg.norm(relative - along * direction))
+        phase = self.phase[k]
+        if phase == "push" and not (along < -half and lateral < half and grip[2] < low + 0.02):
+            phase = "lift"  # the block slipped sideways: go round again
+        if phase == "lift":
+            target = np.array([*grip[:2], high])
+            if grip[2] > high - 0.01:
+                phase = "over"
+        if phase == "over":
+            target = np.array([*behind, high])
+            if np.linalg.norm(grip[:2] - behind) < 0.01:
+                phase = "lower"
+        if phase == "lower":
+            target = np.array([*behind, low])
+            if grip[2] < low + 0.01:
+                phase = "push"
+        if phase == "push":
+            # Track the line through the block to the goal, at most 3 cm ahead, slower near the goal.
+            target = np.array([*(behind + direction * min(distance, 0.03)), low])
+        self.phase[k] = phase
+        return np.append(np.clip((target - grip) / scene.action_scale, -1.0, 1.0), CLOSED)
 
 
 class PickAndPlace:

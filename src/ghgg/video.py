@@ -29,6 +29,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from ghgg import scripted
 from ghgg.rollout import EVAL_SEED
 from ghgg.scenes import GripperMode, Scene
 
@@ -130,116 +131,21 @@ class RandomPolicy:
         return self.rng.uniform(-1.0, 1.0, size=4)
 
 
-def _toward(grip: np.ndarray, target: np.ndarray, scene: Scene, fingers: float) -> np.ndarray:
-    """The action that moves the gripper to `target` (at most action_scale per axis and step)."""
-    return np.append(np.clip((target - grip) / scene.action_scale, -1.0, 1.0), fingers)
-
-
-class ScriptedPush:
-    """Blocked-gripper scenes: lift, move behind the block as seen from the goal, lower, push in a straight line.
-
-    It knows nothing of obstacles: where a wall stands between the block and the goal (FetchPushLabyrinth) it
-    pushes the block into the wall. When the block slips off the pushing line it lifts and starts again.
-    """
-
-    label = "scripted push"
+class ScriptedPolicy:
+    """A scripted controller of `ghgg.scripted` driving one env: `Push` with a blocked gripper, `PickAndPlace`
+    with a free one (a fresh controller each episode)."""
 
     def __init__(self, scene: Scene) -> None:
         self.scene = scene
-        self.phase = "lift"
-
-    def reset(self) -> None:
-        self.phase = "lift"
-
-    def __call__(self, obs: dict[str, np.ndarray]) -> np.ndarray:
-        scene, half = self.scene, self.scene.object_half_size
-        grip, block, goal = obs["observation"][:3], obs["achieved_goal"], obs["desired_goal"]
-        offset = goal[:2] - block[:2]
-        distance = float(np.linalg.norm(offset))
-        if distance < scene.distance_threshold / 2:
-            return np.zeros(4)  # there: hold still
-        direction = offset / distance
-        behind = block[:2] - direction * (half + 0.02)  # gripper centre 2 cm behind the block's back face
-        low, high = block[2], block[2] + 0.08
-        relative = grip[:2] - block[:2]
-        along = float(relative @ direction)
-        lateral = float(np.linalg.norm(relative - along * direction))
-        if self.phase == "push" and not (along < -half and lateral < half and grip[2] < low + 0.02):
-            self.phase = "lift"  # the block slipped sideways: go round again
-        if self.phase == "lift":
-            target = np.array([*grip[:2], high])
-            if grip[2] > high - 0.01:
-                self.phase = "over"
-        if self.phase == "over":
-            target = np.array([*behind, high])
-            if np.linalg.norm(grip[:2] - behind) < 0.01:
-                self.phase = "lower"
-        if self.phase == "lower":
-            target = np.array([*behind, low])
-            if grip[2] < low + 0.01:
-                self.phase = "push"
-        if self.phase == "push":
-            # Track the line through the block to the goal, at most 3 cm ahead, slower near the goal.
-            target = np.array([*(behind + direction * min(distance, 0.03)), low])
-        return _toward(grip, target, scene, -1.0)
-
-
-class ScriptedPick:
-    """Free-gripper scenes: open, go above the block, lower, close, rise above every obstacle, carry to the goal.
-
-    It flies level above the highest obstacle and descends onto the goal; it does not throw, so it misses the
-    FetchPickAndThrow bins beyond the arm's reach, and it takes no care of the fingers meeting a wall on the way
-    down. A dropped block is picked again.
-    """
-
-    label = "scripted pick"
-    GRASP_STEPS = 5  # steps with the fingers closing before lifting
-
-    def __init__(self, scene: Scene) -> None:
-        self.scene = scene
-        tops = [obstacle.high[2] for obstacle in scene.obstacles]
-        self.clear_z = max(tops, default=0.0) + 2 * scene.object_half_size + 0.02  # block's centre over the walls
+        self.push = scene.gripper is GripperMode.BLOCKED
+        self.label = "scripted push" if self.push else "scripted pick and place"
         self.reset()
 
     def reset(self) -> None:
-        self.phase, self.closing, self.cruise = "over", 0, 0.0
+        self.controller = (scripted.Push if self.push else scripted.PickAndPlace)(self.scene, 1)
 
     def __call__(self, obs: dict[str, np.ndarray]) -> np.ndarray:
-        scene = self.scene
-        grip, block, goal = obs["observation"][:3], obs["achieved_goal"], obs["desired_goal"]
-        if self.phase == "carry" and np.linalg.norm(grip - block) > 0.03:
-            self.phase = "over"  # dropped it
-        if self.phase == "over":
-            if grip[2] < block[2] + 0.06:
-                # Straight up with the fingers held as they are: the paper scenes start the fingertips around the
-                # block, and opening them there, or moving sideways, can fling it off the table.
-                return _toward(grip, np.array([*grip[:2], block[2] + 0.08]), scene, 0.0)
-            target = block + np.array([0.0, 0.0, 0.08])
-            if np.linalg.norm(grip - target) < 0.015:
-                self.phase = "lower"
-            return _toward(grip, target, scene, 1.0)
-        if self.phase == "lower":
-            if np.linalg.norm(grip - block) < 0.01:
-                self.phase, self.closing = "grasp", 0
-            return _toward(grip, block, scene, 1.0)
-        if self.phase == "grasp":
-            self.closing += 1
-            if self.closing >= self.GRASP_STEPS:
-                # The flight height, fixed now: the block rises with the gripper from here on.
-                self.phase, self.cruise = "carry", max(self.clear_z, goal[2], block[2] + 0.1)
-            return _toward(grip, block, scene, -1.0)
-        cruise = self.cruise
-        if np.linalg.norm(grip[:2] - goal[:2]) > 0.02:
-            # Rise first, then fly level: the straight line from the table to the goal could cross a wall.
-            target = np.array([*grip[:2], cruise]) if grip[2] < cruise - 0.02 else np.array([*goal[:2], cruise])
-        else:
-            target = goal
-        return _toward(grip, target, scene, -1.0)
-
-
-def scripted_policy(scene: Scene) -> Policy:
-    """`ScriptedPush` for a blocked gripper, `ScriptedPick` for a free one."""
-    return ScriptedPush(scene) if scene.gripper is GripperMode.BLOCKED else ScriptedPick(scene)
+        return self.controller(obs["observation"][None], obs["desired_goal"][None])[0]
 
 
 def load_agent_policy(run_dir: Path, which: str = "latest") -> tuple[Scene, AgentPolicy, int | None]:
