@@ -60,10 +60,15 @@ def main() -> None:
     ax.set(xlabel="iteration (50 episodes)", ylabel="test success (smoothed median, 25–75 % band)",
            ylim=(-0.02, 1.02), xlim=(0, max(r["iterations"] for r in rows)),
            title=f"{scene} · {METHOD_LABELS.get(method, method)}")
+    finish(figure, ax, args.out, rows)
+
+
+def finish(figure, ax, out: Path, rows: list[dict]) -> None:
+    """Grid, legend, save the figure to `out`, print the rows as JSON (shared with compare_schedules.py)."""
     ax.grid(alpha=0.3)
     ax.legend(loc="upper left", fontsize=9)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(args.out, dpi=110)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(out, dpi=110)
     print(json.dumps(rows, indent=1))
 
 

@@ -12,13 +12,14 @@ the smoothed curve reaches 0.5 / 0.8 / 0.9, and the smoothed value at iterations
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+
+from compare_groups import finish  # noqa: E402
 
 from ghgg.plots import METHOD_LABELS  # noqa: E402
 from ghgg.summary import THRESHOLDS, first_reaching, load_run, moving_average, paper_curve  # noqa: E402
@@ -58,11 +59,7 @@ def main() -> None:
     ax.set(xlabel="iteration", ylabel="test success rate (5-iteration moving average)", ylim=(-0.02, 1.02),
            xlim=(0, max(r["iterations"] for r in rows)),
            title=f"{scene} · {METHOD_LABELS.get(method, method)} · rollout schedules")
-    ax.grid(alpha=0.3)
-    ax.legend(loc="upper left", fontsize=9)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(args.out, dpi=110)
-    print(json.dumps(rows, indent=1))
+    finish(figure, ax, args.out, rows)
 
 
 if __name__ == "__main__":
