@@ -11,9 +11,11 @@ iteration the last 3). Being centred, it does not delay a rise, but it looks 2 i
 crossing of a run still in progress can move by an iteration or two when it continues. ``smooth=1`` switches
 smoothing off.
 
-The paper's numbers are computed in the same way from ``ghgg/data/paper_curves.csv`` (a copy of the
-per-iteration median and quartiles of the authors' logs, 5 runs per setting). That file is itself already
-lightly smoothed: read without further smoothing (``first_iteration_unsmoothed``) it reproduces the published
+The paper's numbers are computed in the same way from ``ghgg/data/paper_curves.csv`` (the per-iteration
+median and quartiles of the authors' logs, 5 runs per setting). That file is already smoothed, and more than
+"lightly": it is the median over the 5 runs of each run's 15-iteration centred moving average (21 for
+FetchPickAndThrow), as matching the authors' per-run logs shows (results/paper_runs/). Read without further
+smoothing (``first_iteration_unsmoothed``) it reproduces the published
 table (FetchPushLabyrinth G-HGG 120 / 164 / 240 against 120 / 165 / 240: the file holds exactly 0.800 at 164,
 and "reaches" here means >=); smoothed once more, every first iteration stays within 3 of the table
 (120 / 164 / 242), and the final values (0.96, 0.57, ...) are the file's last row, as in the table.
