@@ -17,7 +17,7 @@ from ghgg.agent import AgentConfig
 from ghgg.scene_check import load_scene
 from ghgg.sim import FetchBatch
 from ghgg.train import TrainConfig, Trainer
-from ghgg.video import RenderError, ScriptedPolicy, find_gl, frame_steps
+from ghgg.video import RenderError, ScriptedPolicy, find_gl, frame_steps, make_camera
 
 SIZE = 128  # frame width; frames are SIZE + 32 (banner) high
 
@@ -117,10 +117,19 @@ def test_mp4_of_a_scripted_policy_without_a_run(tmp_path):
     import imageio.v3 as iio
 
     result = ghgg_video("--scene", "FetchPush", "--policy", "scripted", "--episodes", "1", "--every", "5",
-                        "--size", str(SIZE), "--out", "push.mp4", cwd=tmp_path)
+                        "--size", str(SIZE), "--view", "top", "--out", "push.mp4", cwd=tmp_path)
     frames = iio.imread(tmp_path / "push.mp4", plugin="FFMPEG")
     assert frames.shape == (len(frame_steps(50, 5)), SIZE + 32, SIZE, 3) == (11, 160, 128, 3)
     assert result["frames"] == 11 and result["policy"] == "scripted push" and result["successes"] == [True]
+
+
+def test_the_top_view_frames_the_scene_field_from_above():
+    scene = load_scene("FetchPickAndThrow")
+    camera = make_camera(scene, "top")
+    np.testing.assert_allclose(camera.lookat, (*scene.field.center[:2], 0.40))
+    assert camera.elevation == -75.0 and camera.distance == pytest.approx(3.2 * 0.425)
+    with pytest.raises(ValueError, match=r"--view: expected one of \['fetch', 'top'\]"):
+        make_camera(scene, "side")
 
 
 def test_no_offscreen_backend_names_the_packages():

@@ -89,7 +89,8 @@ def _video(args: argparse.Namespace) -> int:
         out = Path(args.out or f"{stem}-seed{args.seed}{'.mp4' if video.mp4_available() else '.gif'}")
         video.check_output(out)  # a bad name or a missing encoder fails before the rendering
         every = args.every or (2 if out.suffix.lower() == ".gif" else 1)
-        recording = video.record(scene, policy, episodes=args.episodes, seed=args.seed, every=every, size=args.size)
+        recording = video.record(scene, policy, episodes=args.episodes, seed=args.seed, every=every, size=args.size,
+                                 view=args.view)
         video.write_video(recording.frames, out, fps=video.FPS / every)
     except video.RenderError as error:
         print(f"ghgg video: error: {error}", file=sys.stderr)
@@ -254,6 +255,8 @@ def build_parser() -> argparse.ArgumentParser:
                        help="scripted: push the block (blocked gripper) or pick and place it (free gripper) in a "
                             "straight line; random: uniform actions")
     video.add_argument("--episodes", type=int, default=3)
+    video.add_argument("--view", choices=["fetch", "top"], default="fetch",
+                       help="fetch: Gymnasium's camera; top: from high above the table, the field as a map")
     video.add_argument("--seed", type=int, default=EVAL_SEED, help="draws the tasks (and random actions)")
     video.add_argument("--out", help="FILE.mp4 or FILE.gif (default <run>-<checkpoint>-it<N>-seed<K>.mp4, .gif "
                                      "where imageio-ffmpeg is not installed)")

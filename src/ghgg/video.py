@@ -5,8 +5,9 @@ EGL cannot make one. MuJoCo fixes its backend from ``MUJOCO_GL`` when it is firs
 failed cannot be swapped for another in the same process, so `select_gl` tries each candidate in a short
 subprocess and sets ``MUJOCO_GL`` before this process imports mujoco.
 
-Each frame is the scene from Gymnasium's Fetch camera (`ghgg.sim.gym_env.CAMERA`), with the goal (red sphere) and
-the obstacles, above a banner giving the policy, the episode, the step and whether the block is at the goal.
+Each frame is the scene from Gymnasium's Fetch camera (`ghgg.sim.gym_env.CAMERA`; ``view="top"``: from high
+above the table's far edge, framing the graph field, where the walls of a maze read as a map), with the goal
+(red sphere) and the obstacles, above a banner giving the policy, the episode, the step and whether the block is at the goal.
 Episodes are drawn as the trainer's test episodes (`ghgg.rollout.evaluate_run`): object starts, then goals, from
 ``np.random.default_rng(seed)``.
 
@@ -31,7 +32,7 @@ import numpy as np
 
 from ghgg import scripted
 from ghgg.rollout import EVAL_SEED
-from ghgg.scenes import GripperMode, Scene
+from ghgg.scenes import TABLE_TOP_Z, GripperMode, Scene
 
 GL_BACKENDS = ("egl", "osmesa")  # offscreen backends, in the order tried
 _GL_PROBE = "import mujoco; c = mujoco.GLContext(16, 16); c.make_current(); c.free()"
@@ -184,15 +185,27 @@ def frame_steps(horizon: int, every: int) -> list[int]:
     return steps if steps[-1] == horizon else steps + [horizon]
 
 
-def make_camera():
-    """Gymnasium's Fetch camera, as `FetchGoalEnv.render` uses it."""
+VIEWS = ("fetch", "top")
+
+
+def make_camera(scene: Scene | None = None, view: str = "fetch"):
+    """Gymnasium's Fetch camera, as `FetchGoalEnv.render` uses it ("fetch"), or one looking down at the scene's
+    field from 75° above its far side, the robot at the top of the picture ("top")."""
     import mujoco
 
     from ghgg.sim.gym_env import CAMERA
 
     camera = mujoco.MjvCamera()
-    camera.distance, camera.azimuth, camera.elevation = CAMERA["distance"], CAMERA["azimuth"], CAMERA["elevation"]
-    camera.lookat[:] = CAMERA["lookat"]
+    if view == "fetch":
+        camera.distance, camera.azimuth, camera.elevation = CAMERA["distance"], CAMERA["azimuth"], CAMERA["elevation"]
+        camera.lookat[:] = CAMERA["lookat"]
+    elif view == "top" and scene is not None:
+        area = scene.field
+        camera.lookat[:] = (area.center[0], area.center[1], TABLE_TOP_Z)
+        camera.distance = max(0.9, 3.2 * max(area.half_size[:2]))  # the field fills the frame
+        camera.azimuth, camera.elevation = 180.0, -75.0
+    else:
+        raise ValueError(f"--view: expected one of {list(VIEWS)} (top needs the scene), found {view!r}")
     return camera
 
 
@@ -225,7 +238,7 @@ def banner(width: int, title: str, line: str, success: bool) -> np.ndarray:
 
 
 def record(scene: Scene, policy: Policy, *, episodes: int = 3, seed: int = EVAL_SEED, every: int = 1,
-           size: int = 256) -> Recording:
+           size: int = 256, view: str = "fetch") -> Recording:
     """Run `episodes` test episodes of `policy` and render every `every`-th step (see `frame_steps`)."""
     import mujoco
 
@@ -239,7 +252,7 @@ def record(scene: Scene, policy: Policy, *, episodes: int = 3, seed: int = EVAL_
     rng = np.random.default_rng(seed)
     starts, goals = scene.sample_object_starts(rng, episodes), scene.goal.sample(rng, episodes)
     env = FetchBatch(scene, 1, nthread=1)
-    model, camera = env.model, make_camera()  # the batch steps a copy of env.model: moving the goal site is safe
+    model, camera = env.model, make_camera(scene, view)  # the batch steps a copy of env.model: moving the goal site is safe
     goal_site = id_of(model, mujoco.mjtObj.mjOBJ_SITE, GOAL_SITE)
     horizon = scene.max_episode_steps
     shown = set(frame_steps(horizon, every))
