@@ -11,19 +11,27 @@ from ghgg.report import RESULTS_END, RESULTS_START, judge_final, judge_first, wr
 from ghgg.summary import first_reaching, moving_average, paper_curve
 
 
-@pytest.mark.parametrize("ours, completed, low, high, expected", [
-    (165, 300, 162, 170, "reproduced"),
-    (206, 300, 162, 170, "not reproduced"),
-    (150, 300, 162, 170, "not reproduced"),  # faster than three quarters of the paper's runs
-    (None, 300, 162, 170, "not reproduced"),  # every quartile of the paper got there by 170
-    (None, 120, 162, 170, "pending"),
-    (None, 300, 250, None, "reproduced"),  # a quarter of the paper's runs never get there
-    (None, 200, 250, None, "pending"),
-    (None, 300, None, None, "reproduced"),
-    (40, 300, None, None, "not reproduced"),
+@pytest.mark.parametrize("ours, completed, planned, low, high, expected", [
+    (165, 300, 300, 162, 170, "reproduced"),
+    (165, 180, 300, 162, 170, "reproduced"),
+    (206, 300, 300, 162, 170, "not reproduced"),
+    (150, 300, 300, 162, 170, "not reproduced"),  # faster than three quarters of the paper's runs
+    (None, 300, 300, 162, 170, "not reproduced"),  # every quartile of the paper got there by 170
+    (None, 170, 300, 162, 170, "not reproduced"),
+    (None, 120, 300, 162, 170, "pending"),
+    (None, 300, 300, 250, None, "reproduced"),  # a quarter of the paper's runs never get there
+    (None, 260, 300, 250, None, "reproduced"),  # so a first after 260 would be in the band too
+    (None, 200, 300, 250, None, "pending"),
+    (None, 200, 200, 339, None, "reproduced"),  # runs ending before the paper's band begins
+    (None, 200, 200, 150, 339, "reproduced"),  # ... or before it ends
+    (None, 300, 300, None, None, "reproduced"),
+    (None, 116, 300, None, None, "pending"),  # the paper never gets there; ours may yet
+    (40, 300, 300, None, None, "not reproduced"),
+    (40, 116, 300, None, None, "not reproduced"),
 ])
-def test_first_iteration_is_judged_against_the_band_of_first_iterations(ours, completed, low, high, expected):
-    assert judge_first(ours, completed, low, high, paper=None).judgement == expected
+def test_first_iteration_is_judged_against_the_band_of_first_iterations(ours, completed, planned, low, high, expected):
+    verdict = judge_first(ours, completed, completed >= planned, low, high, paper=None)
+    assert verdict.judgement == expected
 
 
 def test_final_is_judged_against_the_paper_band_at_our_last_iteration():

@@ -57,32 +57,36 @@ def _iteration(value: int | None) -> str:
     return "never" if value is None else str(value)
 
 
-def judge_first(ours: int | None, completed: int, band_low: int | None, band_high: int | None,
+def judge_first(ours: int | None, completed: int, finished: bool, band_low: int | None, band_high: int | None,
                 paper: int | None) -> Verdict:
     """Our first iteration at a threshold against the paper's band of first iterations [band_low, band_high].
 
+    completed: the iterations every run has done; finished: whether the runs are at their planned length.
     band_low: where the paper's 75 % curve first reaches the threshold; band_high: where its 25 % curve does
     (None: never, within the paper's iterations).
     """
     band = "band: never" if band_low is None else f"band {band_low}–{_iteration(band_high)}"
-    if band_low is None:
-        judgement = "not reproduced" if ours is not None else "reproduced"
+    if band_low is None:  # the paper never gets there: neither must we, to the end of our runs
+        judgement = "not reproduced" if ours is not None else "reproduced" if finished else "pending"
     elif ours is not None:
         judgement = "reproduced" if band_low <= ours and (band_high is None or ours <= band_high) else "not reproduced"
     elif band_high is not None and completed >= band_high:
         judgement = "not reproduced"
     elif band_high is None and completed >= band_low:
-        judgement = "reproduced"  # not yet there, and a quarter of the paper's runs never get there
+        judgement = "reproduced"  # a quarter of the paper's runs never get there, so any later first is in the band
+    elif finished:
+        judgement = "reproduced"  # our runs end before the band does: not there yet, and nor is a quarter of the paper's
     else:
         judgement = "pending"
     return Verdict(_iteration(ours), _iteration(paper), band, judgement)
 
 
-def judge_final(ours: float | None, at: int, finished: bool, paper_curve_: dict[str, np.ndarray]) -> Verdict:
-    """Our final smoothed median at iteration `at` against the paper's smoothed band there."""
+def judge_final(ours: float | None, at: int, finished: bool, paper_curve_: dict[str, np.ndarray],
+                window: int = SMOOTH_WINDOW) -> Verdict:
+    """Our final smoothed median at iteration `at` against the paper's band there, smoothed over `window` as ours."""
     iterations = paper_curve_["iteration"]
     index = int(np.searchsorted(iterations, min(at, int(iterations[-1]))))
-    median, q25, q75 = (moving_average(paper_curve_[k], SMOOTH_WINDOW)[index] for k in ("median", "q25", "q75"))
+    median, q25, q75 = (moving_average(paper_curve_[k], window)[index] for k in ("median", "q25", "q75"))
     inside = ours is not None and q25 - FINAL_TOLERANCE <= ours <= q75 + FINAL_TOLERANCE
     judgement = "pending" if not finished else ("reproduced" if inside else "not reproduced")
     return Verdict("–" if ours is None else f"{ours:.2f}", f"{median:.2f}", f"band {q25:.2f}–{q75:.2f}", judgement)
@@ -95,14 +99,16 @@ def judge_setting(scene: str, method: str, stats: dict[str, Any]) -> dict[str, A
         return None
     completed = int(stats["iterations_completed"])
     planned = max(int(n) for n in stats["iterations_planned"])
-    smoothed = {k: moving_average(curve[k], SMOOTH_WINDOW) for k in ("median", "q25", "q75")}
+    finished = completed >= planned
+    window = int(stats.get("smoothing_window", SMOOTH_WINDOW))
+    smoothed = {k: moving_average(curve[k], window) for k in ("median", "q25", "q75")}
     first = {}
     for t in JUDGED_THRESHOLDS:
         band_low = first_reaching(curve["iteration"], smoothed["q75"], t)
         band_high = first_reaching(curve["iteration"], smoothed["q25"], t)
         paper = first_reaching(curve["iteration"], smoothed["median"], t)
-        first[t] = judge_first(stats["first_iteration"][f"{t:g}"], completed, band_low, band_high, paper)
-    final = judge_final(stats["final_median_smoothed"], completed, completed >= planned, curve)
+        first[t] = judge_first(stats["first_iteration"][f"{t:g}"], completed, finished, band_low, band_high, paper)
+    final = judge_final(stats["final_median_smoothed"], completed, finished, curve, window)
     return {"runs": stats["runs"], "seeds": stats["seeds"], "completed": completed, "planned": planned,
             "first": first, "final": final}
 
@@ -121,7 +127,8 @@ def load_summaries(paths: Sequence[str | Path]) -> dict[str, dict[str, tuple[Pat
                 if method in settings.get(scene, {}):
                     raise ValueError(f"{scene} {method} is summarised twice: in {settings[scene][method][0]} "
                                      f"and {path}; give each setting's summary once")
-                settings.setdefault(scene, {})[method] = (path, stats)
+                window = summary.get("smoothing", {}).get("window", SMOOTH_WINDOW)
+                settings.setdefault(scene, {})[method] = (path, {**stats, "smoothing_window": window})
     return settings
 
 
