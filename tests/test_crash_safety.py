@@ -20,13 +20,13 @@ import numpy as np
 import pytest
 
 from ghgg import train
-from ghgg.agent import AgentConfig
+from ghgg.agent import AgentConfig, TargetClip
 from ghgg.checkpoint import CheckpointError, GhggWarning, VersionWarning, library_versions, read_arrays
 from ghgg.cli import main
 from ghgg.config import TrainConfig
-from ghgg.curriculum import CurriculumConfig
+from ghgg.curriculum import CurriculumConfig, Method
 from ghgg.replay import ReplayConfig
-from ghgg.rundir import TIMING_COLUMNS, RunDirectoryError, load_run_config
+from ghgg.rundir import CONFIG_FORMAT, TIMING_COLUMNS, RunDirectoryError, load_run_config
 from ghgg.scenes import SCENES
 from ghgg.train import Trainer, TrainingDiverged
 
@@ -490,3 +490,26 @@ def test_a_non_finite_parameter_stops_the_run_at_once(monkeypatch, tmp_path):
         trainer.run(progress=False)
     trainer.close()
     assert json.loads((tmp_path / "run" / "checkpoint" / "manifest.json").read_text())["iteration"] == 1
+
+
+def test_a_config_json_of_the_first_format_is_read_as_it_was_meant(tmp_path):
+    """Before CONFIG_FORMAT 2, config.json had no agent.target_clip (the critic clipped the sum) and HGG with
+    stop_fraction None never stopped: read back, such a file keeps that meaning; a file of a newer format is
+    refused, naming it."""
+    settings = config(iterations=1, method=Method.HGG)
+    scene = SCENES["FetchPushLabyrinth"].replace(max_episode_steps=10)
+    trainer = Trainer.create(settings, tmp_path / "run", scene=scene)
+    trainer.close()
+    path = tmp_path / "run" / "config.json"
+    raw = json.loads(path.read_text())
+    assert raw["config_format"] == CONFIG_FORMAT and load_run_config(tmp_path / "run")[0] == settings
+    del raw["config_format"], raw["config"]["agent"]["target_clip"]
+    path.write_text(json.dumps(raw))
+    old = load_run_config(tmp_path / "run")[0]
+    assert old.agent.target_clip is TargetClip.SUM and old.curriculum.stop_fraction == 1.0
+    assert old == dataclasses.replace(settings, agent=dataclasses.replace(settings.agent, target_clip=TargetClip.SUM),
+                                      curriculum=dataclasses.replace(settings.curriculum, stop_fraction=1.0))
+    raw["config_format"] = CONFIG_FORMAT + 1
+    path.write_text(json.dumps(raw))
+    with pytest.raises(CheckpointError, match=f"config format {CONFIG_FORMAT + 1}.*newer ghgg"):
+        load_run_config(tmp_path / "run")

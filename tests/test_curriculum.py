@@ -182,6 +182,28 @@ def test_stop_condition_fires_exactly_when_the_close_fraction_passes_delta(close
         assert np.array_equal(following, goals) and curriculum.stopped_at is None
 
 
+@pytest.mark.parametrize("method, configured, expected", [
+    (Method.GHGG, None, 0.9), (Method.HGG, None, 0.9),  # the scene's, for both: the authors ran HGG with the stop
+    (Method.HGG, 0.6, 0.6), (Method.HER, None, None), (Method.HER, 0.6, None)])
+def test_stop_fraction_is_the_scenes_for_hgg_and_g_hgg_and_none_for_her(method, configured, expected):
+    scene = SCENES["FetchPickAndThrow"]  # δ_stop 0.9
+    curriculum = GoalCurriculum(scene, method, CurriculumConfig(stop_fraction=configured), obs_dim=25, gamma=0.98,
+                                metric=EuclideanMetric())
+    assert curriculum.stop_fraction == expected
+
+
+def test_stop_fraction_one_never_stops():
+    scene = SCENES["FetchPushLabyrinth"].replace(goal=GoalDistribution(points=((1.2, 0.56, 0.4),)))
+    config = CurriculumConfig(stop_fraction=1.0, goal_noise=False, pool_size=50)
+    curriculum = GoalCurriculum(scene, Method.HGG, config, obs_dim=25, gamma=0.98, metric=EuclideanMetric())
+    trajectories = np.tile(np.float32([1.2, 0.56, 0.4]), (50, 101, 1))  # every trajectory at the target
+    curriculum.pool.insert(trajectories, np.zeros((50, 25), np.float32))
+    curriculum.max_dis = 0.5
+    targets, starts = np.tile([1.2, 0.56, 0.4], (50, 1)), np.tile([1.2, 0.94, 0.425], (50, 1))
+    curriculum.exploration_goals(7, starts, targets, zero_value, np.random.default_rng(0))
+    assert curriculum.last_close_fraction == 1.0 and curriculum.stopped_at is None
+
+
 def test_state_dict_round_trip():
     scene = SCENES["FetchPushLabyrinth"]
     curriculum = GoalCurriculum(scene, Method.HGG, CurriculumConfig(pool_size=8), obs_dim=25, gamma=0.98)

@@ -57,7 +57,9 @@ class CurriculumConfig:
     min_object_motion: float = 0.01  # a trajectory enters the pool only if the object moved more than this (m)
     goal_noise: bool = True  # add N(0, threshold²) on x and y to each matched goal (as the authors)
     max_dis_samples: int = 1000  # resets used to estimate max_dis (tasks)
-    stop_fraction: float | None = None  # δ_stop; None: the scene's (Scene.stop_fraction) for G-HGG, none for HGG (1)
+    # δ_stop; None: the scene's (Scene.stop_fraction), for HGG as for G-HGG (the authors ran both with the stop);
+    # 1 never stops (the close fraction cannot exceed 1)
+    stop_fraction: float | None = None
     stop_check_targets: int = 50  # fresh target goals for the stop check (goals)
     graph_shape: tuple[int, int, int] | None = None  # G-HGG lattice n_x×n_y×n_z; None: the scene's (Scene.graph_shape)
     graph_margin: float = GRAPH_MARGIN  # safety margin added to obstacle half-sizes when removing lattice points (m)
@@ -188,9 +190,8 @@ class GoalCurriculum:
         if metric is None and method is not Method.HER:
             metric = make_metric(scene, method, config)
         self.metric = metric
-        self.stop_fraction = config.stop_fraction
-        if self.stop_fraction is None and method is Method.GHGG:
-            self.stop_fraction = scene.stop_fraction
+        self.stop_fraction = None if method is Method.HER else (
+            scene.stop_fraction if config.stop_fraction is None else config.stop_fraction)
         self.stopped_at: int | None = None  # iteration at which the stop condition fired
         self.max_dis: float | None = None
         self.last_close_fraction = float("nan")

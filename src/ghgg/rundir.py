@@ -40,6 +40,10 @@ from ghgg.config import TrainConfig, config_from_dict, config_to_dict
 from ghgg.scenes import SCENES, Scene, scene_from_dict, scene_to_dict
 
 CHECKPOINT_FORMAT = 2  # 2: AgentHParams.clip_sum
+# config.json's meaning: 2 added agent.target_clip (default next_value; before: the clipped sum) and made HGG stop
+# at the scene's δ_stop when curriculum.stop_fraction is None (before: HGG never stopped). Older files are read
+# with the meaning they were written with (`_as_written`).
+CONFIG_FORMAT = 2
 
 PROGRESS_COLUMNS = (
     "iteration", "episodes", "env_steps", "test_success", "explore_success", "critic_loss", "actor_loss",
@@ -67,13 +71,30 @@ def load_run_config(run_dir: Path) -> tuple[TrainConfig, Scene]:
     if not (run_dir / "config.json").is_file():
         raise RunDirectoryError(f"{run_dir} is not a ghgg run directory (no config.json)")
     raw = read_json(run_dir / "config.json")
+    if raw.get("config_format", 1) not in range(1, CONFIG_FORMAT + 1):
+        raise CheckpointError(f"{run_dir / 'config.json'}: config format {raw.get('config_format')!r}, this ghgg "
+                              f"({__version__}) reads 1-{CONFIG_FORMAT}: it was written by a newer ghgg")
     try:
-        config = config_from_dict(TrainConfig, raw["config"])
+        config = config_from_dict(TrainConfig, _as_written(raw["config"], raw.get("config_format", 1)))
         scene = scene_from_dict(_with_paper_settings(raw["scene_definition"]))
     except (KeyError, ValueError) as error:
         raise CheckpointError(f"{run_dir / 'config.json'} does not describe a run of this ghgg version "
                               f"({__version__}): {error}") from error
     return config, scene
+
+
+def _as_written(config: Any, config_format: Any) -> Any:
+    """A config.json "config" of an older CONFIG_FORMAT, with what its missing or None fields meant then."""
+    if config_format != 1 or not isinstance(config, dict):
+        return config
+    config = json.loads(json.dumps(config))  # a deep copy
+    agent = config.setdefault("agent", {})
+    if isinstance(agent, dict):
+        agent.setdefault("target_clip", "sum")
+    curriculum = config.setdefault("curriculum", {})
+    if config.get("method") == "hgg" and isinstance(curriculum, dict) and curriculum.get("stop_fraction") is None:
+        curriculum["stop_fraction"] = 1.0  # never
+    return config
 
 
 def _with_paper_settings(definition: Any) -> Any:
@@ -139,7 +160,8 @@ def create_run_dir(run_dir: Path, config: TrainConfig, scene: Scene) -> RunLock:
         lock = RunLock(staging)  # first, so that a creation in progress is never taken for an abandoned one
         for sub in ("goals", "replay"):
             (staging / sub).mkdir()
-        write_json(staging / "config.json", {"ghgg_version": __version__, "config": config_to_dict(config),
+        write_json(staging / "config.json", {"ghgg_version": __version__, "config_format": CONFIG_FORMAT,
+                                             "config": config_to_dict(config),
                                              "scene_definition": scene_to_dict(scene)})
         write_text(staging / "progress.csv", csv_line(PROGRESS_COLUMNS))
         try:

@@ -195,7 +195,7 @@ def describe_scene(scene: Scene) -> str:
     goal = scene.goal
     lines = [f"scene {scene.name}: gripper {scene.gripper.value}, {scene.max_episode_steps} steps per episode, "
              f"success within {scene.distance_threshold:g} m, cube half-size {scene.object_half_size:g} m",
-             f"  G-HGG          stop fraction {scene.stop_fraction:g}, lattice {_shape(scene.graph_shape)}",
+             f"  (G-)HGG        stop fraction {scene.stop_fraction:g}, G-HGG lattice {_shape(scene.graph_shape)}",
              f"  gripper start  {fmt(scene.gripper_start)}"]
     lines += [f"  tables[{i}]      {box(b)}" for i, b in enumerate(scene.tables)]
     lines += [f"  obstacles[{i}]   {box(b)}" for i, b in enumerate(scene.obstacles)]

@@ -15,7 +15,8 @@ Built-in scenes (see `SCENES`):
 | FetchPush            | blocked | 0.05      | 50    | none (Gymnasium-Robotics FetchPush)         | 0.3    | 31x31x11 |
 | FetchPickAndPlace    | free    | 0.05      | 50    | none (Gymnasium-Robotics FetchPickAndPlace) | 0.3    | 31x31x11 |
 
-δ_stop (`Scene.stop_fraction`) and the lattice (`Scene.graph_shape`) are the paper's G-HGG settings: the scene
+δ_stop (`Scene.stop_fraction`, HGG's and G-HGG's) and the lattice (`Scene.graph_shape`, G-HGG's) are the paper's
+settings: the scene
 carries them, so that one Scene drives the simulator, the obstacle graph, the curriculum and the pictures
 (`curriculum.stop_fraction` and `curriculum.graph_shape` override them for a run).
 
@@ -27,7 +28,7 @@ A user scene is a TOML file, loaded with `ghgg.scene_check.load_scene("path.toml
     gripper = "free"                       # "free" or "blocked"
     distance_threshold = 0.05
     max_episode_steps = 100
-    stop_fraction = 0.3                    # G-HGG's δ_stop (optional; default 0.3)
+    stop_fraction = 0.3                    # HGG's and G-HGG's δ_stop (optional; default 0.3)
     graph_shape = [31, 31, 11]             # G-HGG's lattice n_x, n_y, n_z (optional; default 31 x 31 x 11)
     gripper_start = [1.30, 0.95, 0.50]
     tables = [{ center = [1.3, 0.75, 0.2], half_size = [0.25, 0.35, 0.2] }]
@@ -158,8 +159,8 @@ class Scene:
         timestep: physics timestep (s); env step time = n_substeps * timestep.
         object_half_size: half edge of the cube object (m).
         object_mass: mass of the cube (kg).
-        stop_fraction: G-HGG's δ_stop: goal generation stops for good once more than this fraction of the
-            exploration goals lies within the threshold of fresh target goals.
+        stop_fraction: δ_stop of HGG and G-HGG: goal generation stops for good once more than this fraction of
+            the exploration goals lies within the threshold of fresh target goals.
         graph_shape: G-HGG's lattice, points per axis (n_x, n_y, n_z) over `field`.
     """
 
