@@ -4,15 +4,16 @@
     python results/collect.py runs/fetchpush_her results/fetchpush_her
 
 For every run under RUNS it copies config.json and progress.csv to OUT/runs/<run>/, then writes OUT/curves.png
-(median and IQR per method, the paper's curve overlaid), OUT/summary.json, and for the runs named with --goals
+(median and IQR per method, the paper's curve overlaid) and OUT/summary.json from every run in OUT/runs/ (also
+those collected earlier, whose checkpoints may be gone), and for the runs named with --goals
 OUT/goals_<run>.png. For FetchPushLabyrinth it also writes OUT/goal_regions.csv: per run and iteration, the
 fraction of exploration goals in the start pocket, pressed against the middle wall (start pocket, within 5 cm
 of the wall's face), in the corridor, and in the goal pocket; and OUT/block_paths.csv: per run and iteration, the
 fraction of that iteration's episodes (from the run's replay chunks) in which the block was raised more than 2.5 cm
 above the table, raised above the walls, fell off the table, reached the goal pocket from the start pocket by the
 corridor, and reached it without passing the corridor (through or over the middle wall, which the physics must
-not allow). A run's replay keeps only its last 200 iterations, so rows already in block_paths.csv for chunks that
-are gone are kept: collect during a run to cover all of it.
+not allow). A run's replay keeps only its last 200 iterations, so rows already in the two CSVs for runs or chunks
+that are gone are kept: collect during a run to cover all of it.
 """
 
 from __future__ import annotations
@@ -104,21 +105,22 @@ def main() -> None:
     parser.add_argument("--goals", nargs="*", default=[], help="run names whose exploration goals to draw")
     args = parser.parse_args()
     run_dirs = find_runs([args.runs])
-    copies = []
     for run_dir in run_dirs:
         target = args.out / "runs" / run_dir.name
         target.mkdir(parents=True, exist_ok=True)
         for name in ("config.json", "progress.csv"):
             shutil.copy2(run_dir / name, target / name)
-        copies.append(target)
-    plot_curves(copies, args.out / "curves.png")
-    write_summary(copies, args.out / "summary.json")
+    # Runs collected in an earlier session stay in OUT/runs/ after their checkpoints are gone: count them too.
+    collected = find_runs([args.out / "runs"])
+    plot_curves(collected, args.out / "curves.png")
+    write_summary(collected, args.out / "summary.json")
     for name in args.goals:
         plot_goals(args.runs / name, args.out / f"goals_{name}.png")
     labyrinth = [r for r in run_dirs if json.loads((r / "config.json").read_text())["scene_definition"]["name"]
                  == "FetchPushLabyrinth"]
     if labyrinth:
-        write_rows(args.out / "goal_regions.csv", [row for r in labyrinth for row in goal_regions(r)])
+        regions = merge_rows(args.out / "goal_regions.csv", [row for r in labyrinth for row in goal_regions(r)])
+        write_rows(args.out / "goal_regions.csv", regions)
         paths = merge_rows(args.out / "block_paths.csv", [row for r in labyrinth for row in block_paths(r)])
         write_rows(args.out / "block_paths.csv", paths)
     print(json.dumps({"runs": [str(r) for r in run_dirs], "out": str(args.out)}))
