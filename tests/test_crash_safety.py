@@ -111,11 +111,12 @@ def final_state(run_dir):
             "agent": read_arrays(run_dir / "checkpoint" / "agent.npz"),
             "curriculum": read_arrays(run_dir / "checkpoint" / "curriculum.npz"),
             "best": read_arrays(run_dir / "best" / "agent.npz"), "best_iteration": best_manifest["iteration"],
-            "config": json.loads((run_dir / "config.json").read_text())}
+            "config": json.loads((run_dir / "config.json").read_text()),
+            "line_ends": [line[-2:] for line in (run_dir / "progress.csv").read_bytes().splitlines(keepends=True)]}
 
 
 def assert_same_state(found, expected, what):
-    for key in ("rows", "files", "best_iteration", "config"):
+    for key in ("rows", "files", "best_iteration", "config", "line_ends"):
         assert found[key] == expected[key], f"{what}: {key}"
     for key in ("agent", "curriculum", "best"):
         assert found[key].keys() == expected[key].keys(), f"{what}: {key}"
@@ -301,6 +302,15 @@ def two_iterations(tmp_path, reference):
     return run_dir
 
 
+def test_resume_refuses_a_best_agent_of_another_configuration(two_iterations):
+    manifest_path = two_iterations / "best" / "manifest.json"
+    manifest = json.loads(manifest_path.read_text())
+    manifest["config_hash"] = "0" * 64
+    manifest_path.write_text(json.dumps(manifest))
+    with pytest.raises(CheckpointError, match="best.*another configuration"):
+        Trainer.resume(two_iterations)
+
+
 def test_resume_refuses_a_run_whose_manifest_is_deleted(two_iterations, capsys):
     run_dir = two_iterations
     (run_dir / "checkpoint" / "manifest.json").unlink()
@@ -344,8 +354,7 @@ def test_resume_names_a_garbage_progress_row(two_iterations):
 def test_a_row_cut_short_by_a_kill_is_restored_from_the_checkpoint(two_iterations, reference):
     # Killed while appending the row of iteration 2 (after its checkpoint): the checkpoint holds the row.
     path = two_iterations / "progress.csv"
-    text = path.read_text()
-    path.write_text(text[:-20])
+    path.write_bytes(path.read_bytes()[:-20])
     resume_to_the_end(two_iterations)
     assert_same_state(final_state(two_iterations), reference[0], "row cut short")
 

@@ -3,15 +3,16 @@ import sys
 import pytest
 
 from ghgg.cli import main
+from ghgg.rundir import PROGRESS_COLUMNS, csv_line
 from ghgg.scenes import SceneError
-from ghgg.sweep import BackendMissing, completed_iterations, run_cell, run_grids_ray, sweep_commands
+from ghgg.sweep import BackendMissing, completed_iterations, log_path, run_cell, run_grids_ray, sweep_commands
 
 
-def fake_run(run_dir, iterations_done):
+def fake_run(run_dir, iterations_done, cut_last_row=False):
     run_dir.mkdir(parents=True)
     (run_dir / "config.json").write_text("{}")
-    rows = "".join(f"{i},0\n" for i in range(1, iterations_done + 1))
-    (run_dir / "progress.csv").write_text("iteration,test_success\n" + rows)
+    rows = "".join(csv_line([i] + [0] * (len(PROGRESS_COLUMNS) - 1)) for i in range(1, iterations_done + 1))
+    (run_dir / "progress.csv").write_bytes((csv_line(PROGRESS_COLUMNS) + rows).encode()[:-4 if cut_last_row else None])
 
 
 def test_sweep_skips_finished_runs_resumes_unfinished_and_starts_new_ones(tmp_path):
@@ -27,6 +28,17 @@ def test_sweep_skips_finished_runs_resumes_unfinished_and_starts_new_ones(tmp_pa
     assert new[-1] == "agent.actor_lr=3e-4" and new[new.index("--iterations") + 1] == "5"
     assert completed_iterations(tmp_path / "FetchPush-her-s1") == 3
     assert completed_iterations(tmp_path / "nothing") == 0
+
+
+def test_a_run_whose_last_row_a_kill_cut_short_is_resumed_not_skipped(tmp_path):
+    fake_run(tmp_path / "FetchPush-her-s0", 5, cut_last_row=True)
+    assert completed_iterations(tmp_path / "FetchPush-her-s0") == 4
+    command = dict(sweep_commands(["FetchPush"], ["her"], [0], 5, tmp_path, []))[tmp_path / "FetchPush-her-s0"]
+    assert command[-2:] == ["--resume", str(tmp_path / "FetchPush-her-s0")]
+
+
+def test_a_run_name_with_a_dot_gets_its_own_log(tmp_path):
+    assert log_path(tmp_path / "v1.2-ghgg-s0") == tmp_path / "v1.2-ghgg-s0.log"
 
 
 def test_sweep_refuses_an_unknown_scene_before_starting_anything(tmp_path):

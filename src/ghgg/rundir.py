@@ -232,7 +232,8 @@ def progress_lines(path: Path) -> list[tuple[int, str]]:
     """(iteration, CSV line) of each row of a run's progress.csv, checked; a last line cut short by a kill
     (no line end) is left out. Raises RunDirectoryError naming the file and the line."""
     try:
-        text = Path(path).read_text()
+        with open(path, newline="") as handle:  # the lines' own ends: rewritten rows keep them
+            text = handle.read()
     except FileNotFoundError:
         raise RunDirectoryError(f"{path} is missing (every run directory has it from its creation on). Fix: "
                                 f"restore it from a backup, or start the run again") from None

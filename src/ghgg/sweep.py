@@ -33,15 +33,22 @@ import tomllib
 from collections.abc import Iterator
 from pathlib import Path
 
+from ghgg.rundir import RunDirectoryError, progress_lines
 from ghgg.scene_check import load_scene
 
 
 def completed_iterations(run_dir: Path) -> int:
-    """Rows in a run's progress.csv (0 when it has none)."""
-    path = run_dir / "progress.csv"
-    if not path.exists():
+    """Complete rows in a run's progress.csv: a last row cut short by a kill does not count, so the run is resumed
+    (which restores it). 0 when the file is missing or malformed: the resume then says what is wrong."""
+    try:
+        return len(progress_lines(run_dir / "progress.csv"))
+    except RunDirectoryError:
         return 0
-    return max(0, sum(1 for line in path.read_text().splitlines() if line.strip()) - 1)
+
+
+def log_path(run_dir: Path) -> Path:
+    """RUN_DIR.log beside the run directory (a dot in the run's name is kept)."""
+    return run_dir.with_name(run_dir.name + ".log")
 
 
 def cell_command(scene_name: str, method: str, seed: int, iterations: int, root: Path, overrides: list[str],
@@ -133,7 +140,7 @@ def run_grids(grids: list[dict], *, jobs: int) -> int:
         while pending and len(running) < jobs:
             run_dir, command = pending.pop(0)
             slot = next(s for s in slots if all(s is not r[3] for r in running))
-            log = open(run_dir.with_suffix(".log"), "a")
+            log = open(log_path(run_dir), "a")
             print(f"start    {run_dir} ({'resume' if '--resume' in command else 'new'})", flush=True)
             pin = (lambda: os.sched_setaffinity(0, slot)) if jobs > 1 else None
             process = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, preexec_fn=pin)
@@ -146,7 +153,7 @@ def run_grids(grids: list[dict], *, jobs: int) -> int:
                 running.remove(item)
                 status = "finished" if process.returncode == 0 else f"failed ({process.returncode})"
                 failures += process.returncode != 0
-                print(f"{status:8s} {run_dir} ({completed_iterations(run_dir)} iterations; log {run_dir}.log)",
+                print(f"{status:8s} {run_dir} ({completed_iterations(run_dir)} iterations; log {log_path(run_dir)})",
                       flush=True)
     print(summary(len(cells), skipped, failures, time.monotonic() - start), flush=True)
     return 1 if failures else 0
@@ -183,7 +190,7 @@ def run_cell(scene_name: str, method: str, seed: int, iterations: int, root: str
     code = 0
     if command is not None:
         run_dir.parent.mkdir(parents=True, exist_ok=True)
-        with open(run_dir.with_suffix(".log"), "a") as log:
+        with open(log_path(run_dir), "a") as log:
             code = subprocess.run(command, stdout=log, stderr=subprocess.STDOUT, preexec_fn=_die_with_parent,
                                   check=False).returncode
     return {"run_dir": str(run_dir), "returncode": code, "iterations": completed_iterations(run_dir),
@@ -236,12 +243,12 @@ def run_grids_ray(grids: list[dict], *, address: str | None = None, cpus_per_run
         except Exception as error:  # noqa: BLE001  (a task that failed for good: its node died max_retries times)
             failures += 1
             print(f"[{finished}/{len(todo)}] failed   {run_dir} ({type(error).__name__}; "
-                  f"{completed_iterations(run_dir)} iterations; log {run_dir}.log)", flush=True)
+                  f"{completed_iterations(run_dir)} iterations; log {log_path(run_dir)})", flush=True)
             continue
         ok = result["returncode"] == 0
         failures += not ok
         status = "finished" if ok else f"failed ({result['returncode']})"
         print(f"[{finished}/{len(todo)}] {status:8s} {run_dir} ({result['iterations']} iterations on "
-              f"{result['node']}; log {run_dir}.log)", flush=True)
+              f"{result['node']}; log {log_path(run_dir)})", flush=True)
     print(summary(len(cells), skipped, failures, time.monotonic() - start), flush=True)
     return 1 if failures else 0

@@ -392,6 +392,10 @@ class Trainer:
         if directory is not None:
             self._check_meta(manifest, directory)
         done = int(manifest.get("iteration", 0))
+        if found_best:
+            # best/ may be one iteration ahead of the checkpoint (killed between the two saves): the redone
+            # iteration saves the same agent again, the run being reproducible (VersionWarning where it may not be).
+            self._check_meta(found_best[1], found_best[0])
         rows = progress_lines(self.run_dir / "progress.csv")
         refuse_lost_iterations(self.run_dir, done, rows, directory)
         if iterations is not None and iterations < done:
