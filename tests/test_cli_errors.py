@@ -5,6 +5,7 @@ import json
 import os
 import subprocess
 import sys
+import warnings
 
 import pytest
 
@@ -73,6 +74,20 @@ def test_an_unexpected_error_is_one_line_unless_debugging(monkeypatch, capsys):
     monkeypatch.setenv("GHGG_DEBUG", "1")
     with pytest.raises(ZeroDivisionError):
         main(["scenes"])
+
+
+def test_ghggs_warnings_are_one_prefixed_line_and_other_libraries_keep_theirs(monkeypatch, capsys):
+    from ghgg.checkpoint import GhggWarning
+
+    def warns(args):
+        warnings.warn("a checkpoint\n  of another version", GhggWarning)
+        warnings.warn("from another library", UserWarning)
+        return 0
+
+    monkeypatch.setattr(cli, "_scenes", warns)
+    with pytest.warns(UserWarning, match="from another library"):  # handed on to the usual display
+        assert main(["scenes"]) == 0
+    assert capsys.readouterr().err.splitlines() == ["ghgg scenes: warning: a checkpoint of another version"]
 
 
 def run_ghgg(*argv, **env):

@@ -232,8 +232,9 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--resume", metavar="RUN_DIR", help="continue a killed or finished run")
     train.add_argument("--no-progress", action="store_true", help="no progress bar")
     train.add_argument("--threads", type=int, default=DEFAULT_THREADS,
-                       help=f"CPU threads for simulation and learning (default {DEFAULT_THREADS}); results do not "
-                            "depend on it")
+                       help=f"MuJoCo's simulation threads (default {DEFAULT_THREADS}, the cores this process may use); "
+                            "1 also runs XLA on one thread, else XLA uses every core the process may use (limit "
+                            "them with taskset). Results do not depend on it")
     train.add_argument("overrides", nargs="*", metavar="KEY=VALUE",
                        help="config overrides, anywhere among the options")
     train.set_defaults(func=_train)
@@ -355,8 +356,14 @@ def main(argv: list[str] | None = None) -> int:
     expected = (SceneError, CheckpointError, RunDirectoryError, TrainingDiverged, ValueError, OSError, ImportError)
     with warnings.catch_warnings():
         warnings.simplefilter("always", GhggWarning)  # ghgg's own warnings come once per event anyway
-        warnings.showwarning = lambda message, category, *_, **__: print(
-            f"ghgg {args.command}: warning: {_one_line(message)}", file=sys.stderr)
+        show_other = warnings.showwarning
+
+        def show(message, category, *rest, **options):  # ghgg's own on one line; JAX's and others' as they are
+            if issubclass(category, GhggWarning):
+                print(f"ghgg {args.command}: warning: {_one_line(message)}", file=sys.stderr)
+            else:
+                show_other(message, category, *rest, **options)
+        warnings.showwarning = show
         try:
             return args.func(args)
         except KeyboardInterrupt:
