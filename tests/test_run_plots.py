@@ -122,6 +122,15 @@ def test_goals_figure_draws_the_goals_coloured_by_iteration(tmp_path):
     assert any(a.get_ylabel() == "iteration" for a in figure.axes[1:])  # the colour bar
 
 
+def test_the_side_view_draws_the_goals_heights(tmp_path):
+    run = make_run(tmp_path, "run", [0.0] * 3, goals=True)
+    ax = plots.goals_figure(run, view="side").axes[0]
+    coloured = next(c for c in ax.collections if isinstance(c, PathCollection) and c.get_array() is not None)
+    goals = plots.goals_data(run)["exploration_goals"]
+    np.testing.assert_allclose(np.asarray(coloured.get_offsets()), goals[:, [1, 2]], rtol=1e-6)
+    assert ax.get_xlabel().startswith("y") and ax.get_ylabel().startswith("z")
+
+
 def test_goals_figure_of_a_run_whose_stop_never_fired(tmp_path):
     run = make_run(tmp_path, "run", [0.0] * 4, method="hgg", goals=True)
     assert "the stop condition has not fired" in plots.goals_figure(run).get_suptitle()
@@ -185,6 +194,9 @@ def test_cli_goals_and_curves(curve_runs, tmp_path, capsys):
     assert (run / "goals.png").read_bytes()[:8] == PNG_SIGNATURE
     assert main(["plot", "goals", str(run), "--out", str(tmp_path / "g.png"), "--every", "2"]) == 0
     assert (tmp_path / "g.png").is_file()
+    assert main(["plot", "goals", str(run), "--out", str(tmp_path / "side.png"), "--view", "side"]) == 0
+    assert (tmp_path / "side.png").read_bytes()[:8] == PNG_SIGNATURE
+    assert main(["plot", "curves", str(run), "--view", "side"]) == 2
     out = tmp_path / "c.png"
     assert main(["plot", "curves", *map(str, curve_runs[:3]), "--out", str(out), "--no-paper", "--smooth", "3"]) == 0
     assert out.read_bytes()[:8] == PNG_SIGNATURE

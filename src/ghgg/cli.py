@@ -157,6 +157,8 @@ def _plot(args: argparse.Namespace) -> int:
         raise ValueError("--graph-dir: an option of `ghgg plot scene`")
     if args.what != "goals" and args.every != 1:
         raise ValueError("--every: an option of `ghgg plot goals`")
+    if args.what != "goals" and args.view != "top":
+        raise ValueError("--view: an option of `ghgg plot goals`")
     if args.what != "curves" and (args.smooth is not None or args.no_paper):
         raise ValueError("--smooth and --no-paper: options of `ghgg plot curves`")
     if args.what == "scene":
@@ -170,7 +172,7 @@ def _plot(args: argparse.Namespace) -> int:
     elif args.what == "goals":
         for run_dir in args.targets:
             out = Path(args.out) if args.out and len(args.targets) == 1 else Path(run_dir) / "goals.png"
-            plots.plot_goals(Path(run_dir), out, every=args.every)
+            plots.plot_goals(Path(run_dir), out, every=args.every, view=args.view)
             print(out)
     else:
         out = Path(args.out or "curves.png")
@@ -296,6 +298,8 @@ def build_parser() -> argparse.ArgumentParser:
     plot.add_argument("--graph-dir", help="scene: also the obstacle-graph picture of each paper scene, into this "
                                           "directory (e.g. docs/graph)")
     plot.add_argument("--every", type=int, default=1, help="goals: draw every N-th iteration (default 1: all)")
+    plot.add_argument("--view", choices=["top", "front", "side"], default="top",
+                      help="goals: seen from above (x-y, default), the front (x-z) or the side (y-z, heights)")
     plot.add_argument("--smooth", type=int, help=f"curves: centred moving-average window in iterations, odd "
                                                  f"(default {SMOOTH_WINDOW}; 1: none)")
     plot.add_argument("--no-paper", action="store_true", help="curves: leave out the paper's curve")

@@ -488,12 +488,13 @@ def goals_figure(run_dir: str | os.PathLike, *, every: int = 1, view: str = "top
     return figure
 
 
-def plot_goals(run_dir: str | os.PathLike, out_png: str | os.PathLike, *, every: int = 1) -> Path:
-    """Write the hindsight-goal picture of a run: the scene's top view with the exploration goals of every
-    `every`-th iteration as dots coloured by iteration (colour bar), the target goals as faint grey dots, and
-    the stop condition in the title. Iterations after the stop (exploration goals = target goals, plain HER) are
-    not coloured; a HER run's exploration goals are its target goals. Returns the path."""
-    return _save(goals_figure(run_dir, every=every), out_png)
+def plot_goals(run_dir: str | os.PathLike, out_png: str | os.PathLike, *, every: int = 1, view: str = "top") -> Path:
+    """Write the hindsight-goal picture of a run: the scene seen from `view` ("top", "front": x-z, "side": y-z)
+    with the exploration goals of every `every`-th iteration as dots coloured by iteration (colour bar), the
+    target goals as faint grey dots, and the stop condition in the title. Iterations after the stop (exploration
+    goals = target goals, plain HER) are not coloured; a HER run's exploration goals are its target goals.
+    Returns the path."""
+    return _save(goals_figure(run_dir, every=every, view=view), out_png)
 
 
 def curves_figure(run_dirs: Sequence[str | os.PathLike], *, paper: bool = True,
