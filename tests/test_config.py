@@ -6,11 +6,11 @@ import json
 
 import pytest
 
-from ghgg.agent import TargetClip
+from ghgg.agent import AgentConfig, TargetClip
 from ghgg.config import TrainConfig, apply_overrides, config_from_dict, config_to_dict
 from ghgg.curriculum import CurriculumConfig, Method
 from ghgg.graph import OutOfField
-from ghgg.replay import Prioritization
+from ghgg.replay import Prioritization, ReplayConfig
 from ghgg.rundir import config_hash
 
 
@@ -81,3 +81,14 @@ def test_target_updates_that_would_never_happen_are_refused():
         TrainConfig(rollout_batch=1, target_update_every=40)
     with pytest.raises(ValueError, match="target_update_every=3: .* the last 2 updates of every call are never"):
         apply_overrides(TrainConfig(), ["rollout_batch=5", "updates_per_episode=4", "target_update_every=3"])
+
+
+def test_every_enum_field_takes_its_string_in_python_too():
+    assert AgentConfig(target_clip="sum").target_clip is TargetClip.SUM
+    assert ReplayConfig(prioritization="uniform").prioritization is Prioritization.UNIFORM
+    assert CurriculumConfig(out_of_field="authors").out_of_field is OutOfField.AUTHORS
+    assert TrainConfig(method="hgg").method is Method.HGG
+    with pytest.raises(ValueError, match="target_clip"):
+        AgentConfig(target_clip="clip")
+    with pytest.raises(ValueError, match="prioritization"):
+        ReplayConfig(prioritization="random")

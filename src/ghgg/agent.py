@@ -86,6 +86,8 @@ class AgentConfig:
     norm_std_floor: float = 0.01  # normaliser std is at least this (baselines' eps)
 
     def __post_init__(self) -> None:
+        if isinstance(self.target_clip, str) and self.target_clip in {c.value for c in TargetClip}:
+            object.__setattr__(self, "target_clip", TargetClip(self.target_clip))  # a string given in Python
         self.validate()
 
     def validate(self) -> None:

@@ -45,6 +45,8 @@ class ReplayConfig:
     prioritization: Prioritization = Prioritization.ENERGY  # episode sampling
 
     def __post_init__(self) -> None:
+        if isinstance(self.prioritization, str) and self.prioritization in {p.value for p in Prioritization}:
+            object.__setattr__(self, "prioritization", Prioritization(self.prioritization))  # a string given in Python
         self.validate()
 
     def validate(self) -> None:
