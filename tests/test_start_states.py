@@ -9,6 +9,8 @@ from ghgg.scenes import SCENES, TABLE_TOP_Z
 from ghgg.sim import FetchBatch
 
 # Grip site at reset, measured by running the authors' scene files (mbrucker07/gym@0e011cf) under mujoco 2.2.
+# A copy of scenes.AUTHORS_START on purpose: these measurements are the specification the simulated reset is
+# held to, so an edit of the scene data cannot move both.
 AUTHORS_GRIP_AT_RESET = {
     "FetchPushLabyrinth": (1.2023, 0.9373, 0.4162),
     "FetchPickObstacle": (1.3009, 0.9480, 0.4163),

@@ -296,7 +296,9 @@ def count_work(monkeypatch, run_dir, rollout_batch, warmup_steps, iterations=2):
     def spy_update(state, batches, *, target_update_every):
         updates = batches["reward"].shape[0]
         counts[-1]["updates"] += updates
-        counts[-1]["target_updates"] += updates // target_update_every  # update_many: after every k-th
+        # update_many moves the targets after every k-th update of a call (tests/test_agent.py), so a call's
+        # size decides its count: chunks that are not multiples of k would lose target updates here.
+        counts[-1]["target_updates"] += updates // target_update_every
         return real_update(state, batches, target_update_every=target_update_every)
 
     with monkeypatch.context() as patch:
