@@ -26,7 +26,7 @@ from ghgg.cli import main
 from ghgg.config import TrainConfig
 from ghgg.curriculum import CurriculumConfig, Method
 from ghgg.replay import ReplayConfig
-from ghgg.rundir import CONFIG_FORMAT, TIMING_COLUMNS, RunDirectoryError, load_run_config
+from ghgg.rundir import CONFIG_FORMAT, TIMING_COLUMNS, RunDirectoryError, load_agent, load_run_config
 from ghgg.scenes import SCENES
 from ghgg.train import Trainer, TrainingDiverged
 
@@ -309,6 +309,17 @@ def test_resume_refuses_a_best_agent_of_another_configuration(two_iterations):
     manifest_path.write_text(json.dumps(manifest))
     with pytest.raises(CheckpointError, match="best.*another configuration"):
         Trainer.resume(two_iterations)
+
+
+@pytest.mark.parametrize("found, message", [(1, "an earlier ghgg.*start a new run"),
+                                            (99, "format 99.*use the ghgg that wrote it")])
+def test_a_checkpoint_of_another_format_is_refused_saying_what_to_do(two_iterations, found, message):
+    manifest_path = two_iterations / "checkpoint" / "manifest.json"
+    manifest_path.write_text(json.dumps({**json.loads(manifest_path.read_text()), "format": found}))
+    with pytest.raises(CheckpointError, match=message):
+        Trainer.resume(two_iterations)
+    with pytest.raises(CheckpointError, match=message):
+        load_agent(two_iterations)
 
 
 def test_resume_refuses_a_run_whose_manifest_is_deleted(two_iterations, capsys):

@@ -182,7 +182,7 @@ def replace_directory(final: Path) -> None:
     shutil.rmtree(old, ignore_errors=True)
 
 
-def _complete(directory: Path) -> dict[str, Any] | None:
+def complete_manifest(directory: Path) -> dict[str, Any] | None:
     """The manifest of a checkpoint directory whose files all match it, else None."""
     if not (directory / "manifest.json").is_file():
         return None
@@ -201,7 +201,7 @@ def newest_complete(final: Path) -> tuple[Path, dict[str, Any]] | None:
             NAME was damaged afterwards; the error names the file and its checksum.
     """
     final, staging, old = _siblings(final)
-    found = [(d, m) for d in (final, staging, old) if d.is_dir() and (m := _complete(d)) is not None]
+    found = [(d, m) for d in (final, staging, old) if d.is_dir() and (m := complete_manifest(d)) is not None]
     if final.exists() and not any(d in (final, staging) for d, _ in found):
         verify_manifest(final)  # raises with the name and checksum of the damaged file
         raise CheckpointError(f"{final} is not a complete checkpoint")

@@ -88,8 +88,6 @@ def evaluate_run(run_dir: Path, *, episodes: int = 100, which: str = "latest", s
     """Success of a run's latest or best agent over `episodes` deterministic target tasks."""
     from ghgg.sim import FetchBatch
 
-    if which not in ("latest", "best"):
-        raise ValueError(f"checkpoint: expected 'latest' or 'best', found {which!r}")
     if not isinstance(episodes, int) or episodes < 1:
         raise ValueError(f"--episodes: expected an integer >= 1, found {episodes!r}")
     _, scene, state, iteration = load_agent(Path(run_dir), which)

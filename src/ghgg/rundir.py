@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 
 from ghgg import __version__
-from ghgg.checkpoint import CheckpointError, newest_complete, read_json, verify_manifest, write_json
+from ghgg.checkpoint import CheckpointError, complete_manifest, newest_complete, read_json, write_json
 from ghgg.config import TrainConfig, config_from_dict, config_to_dict
 from ghgg.scenes import SCENES, Scene, scene_from_dict, scene_to_dict
 
@@ -299,14 +299,6 @@ def saved_iterations(run_dir: Path, sub: str) -> list[int]:
     return sorted(int(p.stem) for p in (Path(run_dir) / sub).glob("*.npz") if p.stem.isdigit())
 
 
-def is_complete(directory: Path) -> bool:
-    try:
-        verify_manifest(directory)
-        return True
-    except CheckpointError:
-        return False
-
-
 def newest_checkpoint(run_dir: Path, which: str = "latest") -> tuple[Path, dict[str, Any]]:
     """The newest complete checkpoint/ ("latest") or best/ ("best") of a run, with its manifest (a run killed
     during a save may hold it as NAME.tmp or NAME.old); its format checked."""
@@ -317,10 +309,22 @@ def newest_checkpoint(run_dir: Path, which: str = "latest") -> tuple[Path, dict[
     if found is None:
         raise CheckpointError(f"{run_dir} has no complete {name}/ yet: expected one after its first iteration")
     directory, manifest = found
-    if manifest.get("format") != CHECKPOINT_FORMAT:
-        raise CheckpointError(f"{directory}: checkpoint format {manifest.get('format')!r}, this ghgg reads "
-                              f"{CHECKPOINT_FORMAT}")
+    check_format(manifest, directory)
     return directory, manifest
+
+
+def check_format(manifest: dict[str, Any], where: Path) -> None:
+    """Refuse a checkpoint of another CHECKPOINT_FORMAT, saying what to do."""
+    found = manifest.get("format")
+    if found == CHECKPOINT_FORMAT:
+        return
+    written = f"ghgg {manifest.get('ghgg_version', '?')}, format {found!r}"
+    if isinstance(found, int) and found < CHECKPOINT_FORMAT:
+        raise CheckpointError(f"{where}: a checkpoint of an earlier ghgg ({written}); this ghgg ({__version__}) "
+                              f"reads format {CHECKPOINT_FORMAT} only. Its progress.csv and config.json stay readable "
+                              f"(summaries, curves); to train on, start a new run")
+    raise CheckpointError(f"{where}: checkpoint {written}; this ghgg ({__version__}) reads format "
+                          f"{CHECKPOINT_FORMAT}: use the ghgg that wrote it")
 
 
 def load_agent(run_dir: Path, which: str = "latest") -> tuple[TrainConfig, Scene, Any, int | None]:
@@ -335,10 +339,8 @@ def load_agent(run_dir: Path, which: str = "latest") -> tuple[TrainConfig, Scene
     from ghgg.checkpoint import arrays_to_pytree, read_arrays
     from ghgg.sim.batch import ACTION_DIM, GOAL_DIM, OBS_DIM
 
-    if which not in ("latest", "best"):
-        raise ValueError(f"checkpoint: expected 'latest' or 'best', found {which!r}")
-    config, scene = load_run_config(run_dir)
     directory, manifest = newest_checkpoint(run_dir, which)
+    config, scene = load_run_config(run_dir)
     template = agent.init_agent(jax.random.key(0), OBS_DIM, GOAL_DIM, ACTION_DIM, config.agent)
     state = arrays_to_pytree(template, read_arrays(directory / "agent.npz"), "agent")
     return config, scene, state, manifest.get("iteration")
@@ -361,7 +363,7 @@ def inventory(run_dir: Path) -> str:
         if path.is_dir():
             state = ("without manifest.json" if not (path / "manifest.json").is_file() else
                      f"of iteration {read_json(path / 'manifest.json').get('iteration')}"
-                     if is_complete(path) else "incomplete or corrupt")
+                     if complete_manifest(path) is not None else "incomplete or corrupt")
             parts.append(f"{name}/ {state}")
         else:
             parts.append(f"no {name}/")

@@ -44,10 +44,10 @@ from ghgg.curriculum import GoalCurriculum
 from ghgg.replay import EpisodeReplay
 from ghgg.rollout import Episodes, RolloutMode, rollout
 from ghgg.rundir import (  # noqa: F401  (read_progress: results/ scripts import it from here)
-    CHECKPOINT_FORMAT, PROGRESS_COLUMNS, RunDirectoryError, RunLock, TensorBoardLog, config_hash, create_run_dir,
-    csv_line, inventory, load_run_config, progress_line, progress_lines, read_progress, recovery_hint,
-    refuse_existing, refuse_lost_iterations, remove_files_outside, set_run_iterations, tensorboardx_installed,
-    write_text,
+    CHECKPOINT_FORMAT, PROGRESS_COLUMNS, RunDirectoryError, RunLock, TensorBoardLog, check_format, config_hash,
+    create_run_dir, csv_line, inventory, load_run_config, progress_line, progress_lines, read_progress,
+    recovery_hint, refuse_existing, refuse_lost_iterations, remove_files_outside, set_run_iterations,
+    tensorboardx_installed, write_text,
 )
 from ghgg.scene_check import load_scene
 from ghgg.scenes import Scene
@@ -366,10 +366,7 @@ class Trainer:
                 "config_hash": config_hash(self.config), "versions": library_versions()}
 
     def _check_meta(self, manifest: dict[str, Any], where: Path) -> None:
-        if manifest.get("format") != CHECKPOINT_FORMAT:
-            raise CheckpointError(f"{where}: checkpoint format {manifest.get('format')!r} (ghgg "
-                                  f"{manifest.get('ghgg_version')}), this ghgg {__version__} reads format "
-                                  f"{CHECKPOINT_FORMAT}")
+        check_format(manifest, where)
         if manifest.get("config_hash") != config_hash(self.config):
             raise CheckpointError(f"{where}: the checkpoint was written with another configuration than "
                                   f"{self.run_dir / 'config.json'}; it cannot be resumed with this one")
