@@ -193,10 +193,10 @@ def test_kill_after_the_renames_before_checkpoint_old_is_removed(monkeypatch, tm
     # The reported case: every later resume crashed with "Directory not empty: checkpoint -> checkpoint.old".
     expected, snapshots = reference
     operations = save_operations(monkeypatch, tmp_path, reference, 3)
-    # The operation after the second rename: the first file removed from checkpoint.old (by name, rmtree
-    # works relative to the folder).
-    kill_at = 1 + operations.index("rename RUN/checkpoint.tmp RUN/checkpoint") + 1
-    assert operations[kill_at - 1] == "unlink agent.npz", operations
+    # The operation after the second rename and the directory's sync: the first file removed from
+    # checkpoint.old (by name, rmtree works relative to the folder).
+    kill_at = 1 + operations.index("rename RUN/checkpoint.tmp RUN/checkpoint") + 2
+    assert operations[kill_at - 2].startswith("fsync") and operations[kill_at - 1] == "unlink agent.npz", operations
     run_dir = tmp_path / "run"
     shutil.copytree(snapshots[2], run_dir)
     with kill_in_save(monkeypatch, 3, kill_at):

@@ -62,17 +62,28 @@ def version_differences(recorded: dict[str, str] | None) -> list[str]:
             if recorded[name] != now.get(name)]
 
 
-def _atomic_write(path: Path, write) -> None:
+def sync_directory(directory: Path) -> None:
+    """Flush a directory's entries (renames into it) to disk, so that they survive a power loss too."""
+    descriptor = os.open(directory, os.O_RDONLY)
+    try:
+        os.fsync(descriptor)
+    finally:
+        os.close(descriptor)
+
+
+def atomic_write(path: Path, write) -> None:
+    """Write a file through `write(binary handle)` into a temporary file, flushed, then renamed into place."""
     tmp = path.with_name(path.name + ".tmp")
     with open(tmp, "wb") as handle:
         write(handle)
         handle.flush()
         os.fsync(handle.fileno())
     os.replace(tmp, path)
+    sync_directory(path.parent)
 
 
 def write_json(path: Path, data: Any) -> None:
-    _atomic_write(Path(path), lambda handle: handle.write(json.dumps(data, indent=2, sort_keys=True).encode()))
+    atomic_write(Path(path), lambda handle: handle.write(json.dumps(data, indent=2, sort_keys=True).encode()))
 
 
 def read_json(path: Path) -> Any:
@@ -85,7 +96,7 @@ def read_json(path: Path) -> Any:
 
 
 def write_arrays(path: Path, arrays: dict[str, np.ndarray]) -> None:
-    _atomic_write(Path(path), lambda handle: np.savez(handle, **arrays))
+    atomic_write(Path(path), lambda handle: np.savez(handle, **arrays))
 
 
 def read_arrays(path: Path) -> dict[str, np.ndarray]:
@@ -179,6 +190,7 @@ def replace_directory(final: Path) -> None:
     if final.exists():
         final.rename(old)
     staging.rename(final)
+    sync_directory(final.parent)
     shutil.rmtree(old, ignore_errors=True)
 
 

@@ -35,7 +35,8 @@ from typing import Any
 import numpy as np
 
 from ghgg import __version__
-from ghgg.checkpoint import CheckpointError, complete_manifest, newest_complete, read_json, write_json
+from ghgg.checkpoint import (CheckpointError, atomic_write, complete_manifest, newest_complete, read_json,
+                             write_json)
 from ghgg.config import TrainConfig, config_from_dict, config_to_dict
 from ghgg.scenes import SCENES, Scene, scene_from_dict, scene_to_dict
 
@@ -219,13 +220,8 @@ def progress_line(row: dict[str, Any]) -> str:
 
 
 def write_text(path: Path, text: str) -> None:
-    """Write a small text file atomically (a temporary file renamed into place)."""
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "w", newline="") as handle:
-        handle.write(text)
-        handle.flush()
-        os.fsync(handle.fileno())
-    os.replace(tmp, path)
+    """Write a small text file atomically (a temporary file renamed into place), line ends as given."""
+    atomic_write(path, lambda handle: handle.write(text.encode()))
 
 
 def progress_lines(path: Path) -> list[tuple[int, str]]:
