@@ -1,4 +1,5 @@
 import sys
+import warnings
 
 import pytest
 
@@ -35,6 +36,21 @@ def test_a_run_whose_last_row_a_kill_cut_short_is_resumed_not_skipped(tmp_path):
     assert completed_iterations(tmp_path / "FetchPush-her-s0") == 4
     command = dict(sweep_commands(["FetchPush"], ["her"], [0], 5, tmp_path, []))[tmp_path / "FetchPush-her-s0"]
     assert command[-2:] == ["--resume", str(tmp_path / "FetchPush-her-s0")]
+
+
+def test_a_resumed_run_whose_plan_overrides_changed_says_it_keeps_its_own(tmp_path):
+    from ghgg.checkpoint import GhggWarning
+    from ghgg.config import TrainConfig
+    from ghgg.rundir import create_run_dir
+    from ghgg.scenes import SCENES
+
+    run_dir = tmp_path / "FetchPush-her-s0"
+    create_run_dir(run_dir, TrainConfig(method="her", iterations=5), SCENES["FetchPush"]).release()
+    with pytest.warns(GhggWarning, match="created with other settings than agent.actor_lr=3e-4"):
+        sweep_commands(["FetchPush"], ["her"], [0], 5, tmp_path, ["agent.actor_lr=3e-4"])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sweep_commands(["FetchPush"], ["her"], [0], 5, tmp_path, ["agent.actor_lr=1e-3"])  # as it was created
 
 
 def test_a_run_name_with_a_dot_gets_its_own_log(tmp_path):

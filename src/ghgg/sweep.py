@@ -30,6 +30,7 @@ import subprocess
 import sys
 import time
 import tomllib
+import warnings
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -58,10 +59,29 @@ def cell_command(scene_name: str, method: str, seed: int, iterations: int, root:
     base = [sys.executable, "-m", "ghgg.cli", "train", "--no-progress", "--iterations", str(iterations),
             "--threads", str(threads)]
     if (run_dir / "config.json").exists():
+        warn_if_overrides_differ(run_dir, overrides)
         done = completed_iterations(run_dir) >= iterations
         return run_dir, None if done else base + ["--resume", str(run_dir)]
     return run_dir, base + ["--scene", scene_name, "--method", method, "--seed", str(seed), "--run-dir", str(run_dir),
                             *overrides]
+
+
+def warn_if_overrides_differ(run_dir: Path, overrides: list[str]) -> None:
+    """An existing run keeps the configuration it was created with: say so when the plan now asks for another."""
+    from ghgg.checkpoint import CheckpointError, GhggWarning
+    from ghgg.config import apply_overrides
+    from ghgg.rundir import load_run_config
+
+    if not overrides:
+        return
+    try:
+        config = load_run_config(run_dir)[0]
+    except (CheckpointError, RunDirectoryError, OSError, ValueError):
+        return  # the resume reports what is wrong with it
+    if apply_overrides(config, overrides) != config:
+        warnings.warn(f"{run_dir} was created with other settings than {' '.join(overrides)}; it goes on with "
+                      f"its own (config.json). To run the new settings, give the grid another root",
+                      GhggWarning, stacklevel=2)
 
 
 def grid_cells(grid: dict) -> Iterator[tuple[str, str, int]]:
