@@ -335,8 +335,8 @@ def load_agent(run_dir: Path, which: str = "latest") -> tuple[TrainConfig, Scene
     from ghgg.checkpoint import arrays_to_pytree, read_arrays
     from ghgg.sim.batch import ACTION_DIM, GOAL_DIM, OBS_DIM
 
+    config, scene = load_run_config(run_dir)  # first: a directory that is no run is named as such
     directory, manifest = newest_checkpoint(run_dir, which)
-    config, scene = load_run_config(run_dir)
     template = agent.init_agent(jax.random.key(0), OBS_DIM, GOAL_DIM, ACTION_DIM, config.agent)
     state = arrays_to_pytree(template, read_arrays(directory / "agent.npz"), "agent")
     return config, scene, state, manifest.get("iteration")
