@@ -118,7 +118,8 @@ def main() -> None:
     write_summary(collected, args.out / "summary.json")
     for name in args.goals:
         plot_goals(args.runs / name, args.out / f"goals_{name}.png")
-        if load_run_config(args.runs / name)[1].goal.region().high[2] > TABLE_TOP + BLOCK_HALF + RAISED_BY:
+        scene = load_run_config(args.runs / name)[1]
+        if scene.goal.region().high[2] > TABLE_TOP + scene.object_half_size + RAISED_BY:
             plot_goals(args.runs / name, args.out / f"goals_{name}_side.png", view="side")  # goals in the air
     labyrinth = [r for r in run_dirs if json.loads((r / "config.json").read_text())["scene_definition"]["name"]
                  == "FetchPushLabyrinth"]

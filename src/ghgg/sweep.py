@@ -34,7 +34,9 @@ import warnings
 from collections.abc import Iterator
 from pathlib import Path
 
-from ghgg.rundir import RunDirectoryError, progress_lines
+from ghgg.checkpoint import CheckpointError, GhggWarning
+from ghgg.config import apply_overrides
+from ghgg.rundir import RunDirectoryError, load_run_config, progress_lines
 from ghgg.scene_check import load_scene
 
 
@@ -68,10 +70,6 @@ def cell_command(scene_name: str, method: str, seed: int, iterations: int, root:
 
 def warn_if_overrides_differ(run_dir: Path, overrides: list[str]) -> None:
     """An existing run keeps the configuration it was created with: say so when the plan now asks for another."""
-    from ghgg.checkpoint import CheckpointError, GhggWarning
-    from ghgg.config import apply_overrides
-    from ghgg.rundir import load_run_config
-
     if not overrides:
         return
     try:
