@@ -1,0 +1,107 @@
+"""One run's matching redone under each metric: which exploration goals HGG's and G-HGG's cost would pick from the
+same pool of achieved trajectories and the same critic.
+
+    python results/match_compare.py RUN_DIR [--tasks 50] [--seed 0]
+
+Reads the run's newest complete checkpoint (the agent and the trajectory pool; nothing unpickled), draws target
+tasks from the scene, and matches them with: the Euclidean distance (HGG), the graph with each off-field rule
+(G-HGG), and each of these without the value term. Prints one JSON line per variant: the goals' heights, how many
+come from lifted points, the mean distance and value terms of the chosen points, and the pool's own lifted share.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ghgg import agent
+from ghgg.checkpoint import read_arrays
+from ghgg.curriculum import GoalCurriculum, Method, make_metric, match_goals
+from ghgg.graph import OutOfField
+from ghgg.rundir import load_agent, newest_checkpoint
+from ghgg.scenes import Box, Scene
+
+LIFTED = 0.02  # metres above the block's resting height: a point counted as lifted
+
+
+def authors_mesh_scene(scene: Scene) -> Scene:
+    """The scene with the field of the authors' earlier DistanceMesh (mbrucker07/Hindsight-Goal-Generation,
+    envs/distance_mesh.py), the code of their "-mesh" runs: its top is z_max = m_y + h (the field's y centre, not
+    its z centre, plus its z half-size)."""
+    low = scene.field.low
+    top = scene.field.center[1] + scene.field.half_size[2]
+    high = np.array([scene.field.high[0], scene.field.high[1], top])
+    return scene.replace(field=Box(center=tuple((low + high) / 2), half_size=tuple((high - low) / 2)))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("run_dir", type=Path)
+    parser.add_argument("--tasks", type=int, default=50, help="target tasks matched (the iteration's episodes)")
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+
+    config, scene, state, iteration = load_agent(args.run_dir)
+    directory, _ = newest_checkpoint(args.run_dir)
+    curriculum_state = read_arrays(directory / "curriculum.npz")
+    rest_height = scene.object_start.center[2]
+    gamma = config.agent.gamma
+
+    def value_fn(obs: np.ndarray, goals: np.ndarray) -> np.ndarray:
+        return np.asarray(agent.value(state, obs, goals))
+
+    rng = np.random.default_rng(args.seed)
+    object_starts = scene.sample_object_starts(rng, args.tasks)
+    target_goals = scene.goal.sample(rng, args.tasks)
+
+    fine = (*scene.graph_shape[:2], 4 * (scene.graph_shape[2] - 1) + 1)  # the same field in layers 4 times closer
+    variants = [("euclidean", Method.HGG, {}, scene),
+                ("graph", Method.GHGG, {"out_of_field": OutOfField.EXTEND}, scene),
+                ("graph_authors_field", Method.GHGG, {"out_of_field": OutOfField.AUTHORS}, scene),
+                (f"graph_{'x'.join(map(str, fine))}", Method.GHGG, {"graph_shape": fine}, scene),
+                ("graph_authors_mesh", Method.GHGG, {"out_of_field": OutOfField.AUTHORS}, authors_mesh_scene(scene))]
+    for name, method, changes, metric_scene in variants:
+        curriculum_config = dataclasses.replace(config.curriculum, **changes)
+        curriculum = GoalCurriculum(scene, method, curriculum_config, obs_dim=curriculum_state["pool.initial_obs"].shape[1],
+                                    gamma=gamma, metric=make_metric(metric_scene, method, curriculum_config))
+        curriculum.load_state_dict(curriculum_state)
+        max_dis = curriculum.estimate_max_dis(np.random.default_rng(args.seed))
+        trajectories, initial_obs = curriculum.pool.padded(curriculum_config.pool_size)
+        pool_lifted = float(np.mean(trajectories[..., 2].max(axis=1) > rest_height + LIFTED))
+        point_lifted = trajectories[..., 2] > rest_height + LIFTED  # [P, T+1]
+        n_pool, n_points = trajectories.shape[:2]
+        point_values = value_fn(np.repeat(initial_obs, n_points, axis=0), trajectories.reshape(-1, 3))
+        point_values = point_values.reshape(n_pool, n_points)
+        point_distance = curriculum.metric.distance(trajectories, target_goals)  # [P, T+1, K]
+        start_distance = np.linalg.norm(trajectories[:, None, 0] - object_starts[None], axis=-1)  # [P, K]
+        for with_value in (True, False):
+            scale = max_dis * (1 - gamma) / curriculum_config.lipschitz if with_value else 0.0
+            goals, matched, cost = match_goals(trajectories, initial_obs, object_starts, target_goals,
+                                               metric=curriculum.metric, value_fn=value_fn, value_scale=scale,
+                                               start_distance_weight=curriculum_config.start_distance_weight)
+            distance = np.diagonal(curriculum.metric.distance(goals, target_goals))
+            values = value_fn(initial_obs[matched], goals)
+            heights = goals[:, 2]
+            point_cost = (curriculum_config.start_distance_weight * start_distance[:, None, :] + point_distance
+                          - scale * point_values[:, :, None])  # [P, T+1, K]
+            best_lifted = np.where(point_lifted[..., None], point_cost, np.inf).min(axis=(0, 1))  # [K]
+            best_resting = np.where(point_lifted[..., None], np.inf, point_cost).min(axis=(0, 1))
+            print(json.dumps({
+                "run": str(args.run_dir), "iteration": iteration, "metric": name, "value_term": with_value,
+                "max_dis": round(max_dis, 4), "pool_lifted_share": round(pool_lifted, 3),
+                "goal_height_median": round(float(np.median(heights)), 4),
+                "goal_height_p90": round(float(np.quantile(heights, 0.9)), 4),
+                "goals_lifted_share": round(float(np.mean(heights > rest_height + LIFTED)), 3),
+                "mean_distance": round(float(distance.mean()), 4),
+                "mean_value_term": round(float(scale * values.mean()), 4),
+                "mean_cost": round(float(cost.mean()), 4),
+                # > 0: for the mean target, the best lifted point costs less than the best point near the table
+                "lift_advantage": round(float(np.mean(best_resting - best_lifted)), 4)}))
+
+
+if __name__ == "__main__":
+    main()
