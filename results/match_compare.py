@@ -3,10 +3,13 @@ same pool of achieved trajectories and the same critic.
 
     python results/match_compare.py RUN_DIR [--tasks 50] [--seed 0]
 
-Reads the run's newest complete checkpoint (the agent and the trajectory pool; nothing unpickled), draws target
-tasks from the scene, and matches them with: the Euclidean distance (HGG), the graph with each off-field rule
-(G-HGG), and each of these without the value term. Prints one JSON line per variant: the goals' heights, how many
-come from lifted points, the mean distance and value terms of the chosen points, and the pool's own lifted share.
+Reads the run's newest complete checkpoint (the agent and the trajectory pool; nothing unpickled, a running run's
+directory can be read), draws target tasks from the scene, and matches them, with and without the value term,
+under: the Euclidean distance (HGG); the scene's graph (G-HGG) with each off-field rule; the same field in layers 4
+times closer; and the field of the authors' earlier DistanceMesh. Prints one JSON line per matching: the goals'
+heights and the share of them at raised points, the mean distance and value terms of the chosen points, the pool's
+share of trajectories that raise the block, and how much cheaper the best raised point is than the best one at
+rest, for the mean target.
 """
 
 from __future__ import annotations
@@ -25,7 +28,7 @@ from ghgg.graph import OutOfField
 from ghgg.rundir import load_agent, newest_checkpoint
 from ghgg.scenes import Box, Scene
 
-LIFTED = 0.02  # metres above the block's resting height: a point counted as lifted
+LIFTED = 0.02  # metres above the block's resting height: a point counted as raised
 
 
 def authors_mesh_scene(scene: Scene) -> Scene:
@@ -66,8 +69,9 @@ def main() -> None:
                 ("graph_authors_mesh", Method.GHGG, {"out_of_field": OutOfField.AUTHORS}, authors_mesh_scene(scene))]
     for name, method, changes, metric_scene in variants:
         curriculum_config = dataclasses.replace(config.curriculum, **changes)
-        curriculum = GoalCurriculum(scene, method, curriculum_config, obs_dim=curriculum_state["pool.initial_obs"].shape[1],
-                                    gamma=gamma, metric=make_metric(metric_scene, method, curriculum_config))
+        obs_dim = curriculum_state["pool.initial_obs"].shape[1]
+        curriculum = GoalCurriculum(scene, method, curriculum_config, obs_dim=obs_dim, gamma=gamma,
+                                    metric=make_metric(metric_scene, method, curriculum_config))
         curriculum.load_state_dict(curriculum_state)
         max_dis = curriculum.estimate_max_dis(np.random.default_rng(args.seed))
         trajectories, initial_obs = curriculum.pool.padded(curriculum_config.pool_size)
@@ -99,7 +103,7 @@ def main() -> None:
                 "mean_distance": round(float(distance.mean()), 4),
                 "mean_value_term": round(float(scale * values.mean()), 4),
                 "mean_cost": round(float(cost.mean()), 4),
-                # > 0: for the mean target, the best lifted point costs less than the best point near the table
+                # > 0: for the mean target, the best raised point costs less than the best point at rest
                 "lift_advantage": round(float(np.mean(best_resting - best_lifted)), 4)}))
 
 

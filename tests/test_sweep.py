@@ -97,3 +97,18 @@ def test_sweep_refuses_options_of_the_other_backend(tmp_path, capsys):
     assert "--address and --cpus-per-run are options of --backend ray" in capsys.readouterr().err
     assert main(["sweep", "--backend", "ray", "--jobs", "2", "--root", str(tmp_path)]) == 2
     assert "--cpus-per-run" in capsys.readouterr().err
+
+
+def test_the_projects_queue_reads_and_every_scene_and_override_in_it_is_valid():
+    """results/plan.toml is run at the start of every session: a typo there would fail a queue nobody watches."""
+    from pathlib import Path
+
+    from ghgg.config import TrainConfig, apply_overrides
+    from ghgg.sweep import grid_cells, read_plan
+
+    project = Path(__file__).resolve().parent.parent
+    grids = read_plan(project / "results" / "plan.toml")
+    for grid in grids:
+        scenes = [str(project / s) if s.endswith(".toml") else s for s in grid["scenes"]]  # relative to the root
+        assert list(grid_cells({**grid, "scenes": scenes}))  # loads every scene
+        apply_overrides(TrainConfig(), grid["overrides"])
