@@ -23,7 +23,7 @@ import numpy as np
 
 from ghgg import agent
 from ghgg.checkpoint import read_arrays
-from ghgg.curriculum import GoalCurriculum, Method, make_metric, match_goals
+from ghgg.curriculum import GoalCurriculum, Method, make_metric, match_goals, trajectory_values
 from ghgg.graph import OutOfField
 from ghgg.rundir import load_agent, newest_checkpoint
 from ghgg.scenes import Box, Scene
@@ -61,6 +61,15 @@ def main() -> None:
     object_starts = scene.sample_object_starts(rng, args.tasks)
     target_goals = scene.goal.sample(rng, args.tasks)
 
+    obs_dim = curriculum_state["pool.initial_obs"].shape[1]
+    saved = GoalCurriculum(scene, Method.HER, config.curriculum, obs_dim=obs_dim, gamma=gamma)  # HER: builds no metric
+    saved.load_state_dict(curriculum_state)
+    trajectories, initial_obs = saved.pool.padded(config.curriculum.pool_size)  # as the run's next matching sees them
+    point_lifted = trajectories[..., 2] > rest_height + LIFTED  # [P, T+1]
+    pool_lifted = float(np.mean(point_lifted.any(axis=1)))
+    point_values = trajectory_values(trajectories, initial_obs, value_fn)  # [P, T+1]
+    start_distance = np.linalg.norm(trajectories[:, None, 0] - object_starts[None], axis=-1)  # [P, K]
+
     fine = (*scene.graph_shape[:2], 4 * (scene.graph_shape[2] - 1) + 1)  # the same field in layers 4 times closer
     variants = [("euclidean", Method.HGG, {}, scene),
                 ("graph", Method.GHGG, {"out_of_field": OutOfField.EXTEND}, scene),
@@ -69,19 +78,10 @@ def main() -> None:
                 ("graph_authors_mesh", Method.GHGG, {"out_of_field": OutOfField.AUTHORS}, authors_mesh_scene(scene))]
     for name, method, changes, metric_scene in variants:
         curriculum_config = dataclasses.replace(config.curriculum, **changes)
-        obs_dim = curriculum_state["pool.initial_obs"].shape[1]
         curriculum = GoalCurriculum(scene, method, curriculum_config, obs_dim=obs_dim, gamma=gamma,
                                     metric=make_metric(metric_scene, method, curriculum_config))
-        curriculum.load_state_dict(curriculum_state)
         max_dis = curriculum.estimate_max_dis(np.random.default_rng(args.seed))
-        trajectories, initial_obs = curriculum.pool.padded(curriculum_config.pool_size)
-        pool_lifted = float(np.mean(trajectories[..., 2].max(axis=1) > rest_height + LIFTED))
-        point_lifted = trajectories[..., 2] > rest_height + LIFTED  # [P, T+1]
-        n_pool, n_points = trajectories.shape[:2]
-        point_values = value_fn(np.repeat(initial_obs, n_points, axis=0), trajectories.reshape(-1, 3))
-        point_values = point_values.reshape(n_pool, n_points)
         point_distance = curriculum.metric.distance(trajectories, target_goals)  # [P, T+1, K]
-        start_distance = np.linalg.norm(trajectories[:, None, 0] - object_starts[None], axis=-1)  # [P, K]
         for with_value in (True, False):
             scale = max_dis * (1 - gamma) / curriculum_config.lipschitz if with_value else 0.0
             goals, matched, cost = match_goals(trajectories, initial_obs, object_starts, target_goals,

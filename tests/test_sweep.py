@@ -1,12 +1,15 @@
 import sys
 import warnings
+from pathlib import Path
 
 import pytest
 
 from ghgg.cli import main
+from ghgg.config import TrainConfig, apply_overrides
 from ghgg.rundir import PROGRESS_COLUMNS, csv_line
 from ghgg.scenes import SceneError
-from ghgg.sweep import BackendMissing, completed_iterations, log_path, run_cell, run_grids_ray, sweep_commands
+from ghgg.sweep import (BackendMissing, completed_iterations, grid_cells, log_path, read_plan, run_cell, run_grids_ray,
+                        sweep_commands)
 
 
 def fake_run(run_dir, iterations_done, cut_last_row=False):
@@ -101,11 +104,6 @@ def test_sweep_refuses_options_of_the_other_backend(tmp_path, capsys):
 
 def test_the_projects_queue_reads_and_every_scene_and_override_in_it_is_valid():
     """results/plan.toml is run at the start of every session: a typo there would fail a queue nobody watches."""
-    from pathlib import Path
-
-    from ghgg.config import TrainConfig, apply_overrides
-    from ghgg.sweep import grid_cells, read_plan
-
     project = Path(__file__).resolve().parent.parent
     grids = read_plan(project / "results" / "plan.toml")
     for grid in grids:

@@ -138,6 +138,14 @@ class TrajectoryPool:
         self.count = int(state["count"])
 
 
+def trajectory_values(trajectories: np.ndarray, initial_obs: np.ndarray, value_fn: ValueFunction) -> np.ndarray:
+    """V(s0_i ⊕ τ_i(t)) [P, T+1]: the critic's value of reaching each point of each trajectory [P, T+1, 3] from the
+    observation [P, obs_dim] the trajectory started from."""
+    n_pool, n_points = trajectories.shape[:2]
+    values = value_fn(np.repeat(initial_obs, n_points, axis=0), trajectories.reshape(-1, 3))
+    return np.asarray(values, np.float32).reshape(n_pool, n_points)
+
+
 def match_goals(trajectories: np.ndarray, initial_obs: np.ndarray, target_initial_positions: np.ndarray,
                 target_goals: np.ndarray, *, metric: Metric, value_fn: ValueFunction, value_scale: float,
                 start_distance_weight: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -153,9 +161,7 @@ def match_goals(trajectories: np.ndarray, initial_obs: np.ndarray, target_initia
     Returns:
         goals [K, 3] (τ_i(t*) of the trajectory matched to each target), matched pool index [K], cost [K].
     """
-    n_pool, n_points = trajectories.shape[:2]
-    values = value_fn(np.repeat(initial_obs, n_points, axis=0), trajectories.reshape(-1, 3))
-    values = np.asarray(values, np.float32).reshape(n_pool, n_points)  # V(s0_i ⊕ τ_i(t)), [P, T+1]
+    values = trajectory_values(trajectories, initial_obs, value_fn)  # [P, T+1]
     distance = metric.distance(trajectories, target_goals)  # d(τ_i(t), g*_j), [P, T+1, K]
     point_cost = distance - value_scale * values[:, :, None]  # [P, T+1, K]
     best_t = np.argmin(point_cost, axis=1)  # [P, K]
