@@ -6,7 +6,7 @@
 For every run under RUNS it copies config.json and progress.csv to OUT/runs/<run>/, then writes OUT/curves.png
 (median and IQR per method, the paper's curve overlaid) and OUT/summary.json from every run in OUT/runs/ (also
 those collected earlier, whose checkpoints may be gone), and for the runs named with --goals
-OUT/goals_<run>.png (and OUT/goals_<run>_side.png, heights, where goals lie in the air). For FetchPushLabyrinth
+OUT/goals_<run>.png (and OUT/goals_<run>_side.png, heights, in scenes where the block can be lifted). For FetchPushLabyrinth
 it also writes OUT/goal_regions.csv: per run and iteration, the
 fraction of exploration goals in the start pocket, pressed against the middle wall (start pocket, within 5 cm
 of the wall's face), in the corridor, and in the goal pocket; and OUT/block_paths.csv: per run and iteration, the
@@ -29,7 +29,7 @@ import numpy as np
 
 from ghgg.plots import plot_curves, plot_goals
 from ghgg.rundir import load_run_config
-from ghgg.scenes import SCENES, TABLE_TOP_Z
+from ghgg.scenes import SCENES, TABLE_TOP_Z, GripperMode
 from ghgg.summary import find_runs, write_summary
 
 LABYRINTH = SCENES["FetchPushLabyrinth"]
@@ -119,8 +119,9 @@ def main() -> None:
     for name in args.goals:
         plot_goals(args.runs / name, args.out / f"goals_{name}.png")
         scene = load_run_config(args.runs / name)[1]
-        if scene.goal.region().high[2] > TABLE_TOP + scene.object_half_size + RAISED_BY:
-            plot_goals(args.runs / name, args.out / f"goals_{name}_side.png", view="side")  # goals in the air
+        goals_in_the_air = scene.goal.region().high[2] > TABLE_TOP + scene.object_half_size + RAISED_BY
+        if goals_in_the_air or scene.gripper is GripperMode.FREE:  # heights matter where the block can be lifted
+            plot_goals(args.runs / name, args.out / f"goals_{name}_side.png", view="side")
     labyrinth = [r for r in run_dirs if json.loads((r / "config.json").read_text())["scene_definition"]["name"]
                  == "FetchPushLabyrinth"]
     if labyrinth:
