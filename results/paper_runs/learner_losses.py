@@ -1,0 +1,99 @@
+"""Our learner's losses beside the authors' logs: the actor loss -Q(o, g, pi) + mean(pi^2) and the critic's TD
+loss per iteration, for the settings whose logs are in paper_losses.csv.
+
+    python results/paper_runs/learner_losses.py            # writes learner_losses.png, prints JSON
+
+The authors' logs hold sums over an iteration's 1,000 updates; paper_losses.csv has them divided by 1,000
+(per-update means, from iteration 3, the first with a full iteration of updates). Ours are the means that
+progress.csv logs. Where the two learners see the same kind of data, the curves should lie on each other.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from collections import defaultdict
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+HERE = Path(__file__).resolve().parent
+RESULTS = HERE.parent
+SETTINGS = (  # (scene, method, our run directories)
+    ("FetchPickNoObstacle", "her", ["pick_noobstacle/runs/FetchPickNoObstacle-her-s0"]),
+    ("FetchPickNoObstacle", "hgg", [f"pick_noobstacle/runs/FetchPickNoObstacle-hgg-s{s}" for s in range(3)]),
+    ("FetchPickNoObstacle", "ghgg", ["pick_noobstacle/runs/FetchPickNoObstacle-ghgg-s0",
+                                     "pick_noobstacle/partial_runs/FetchPickNoObstacle-ghgg-s1"]),
+    ("FetchPickObstacle", "hgg", [f"pick_obstacle/runs/FetchPickObstacle-hgg-s{s}" for s in range(2)]),
+    ("FetchPickObstacle", "ghgg", [f"pick_obstacle/runs/FetchPickObstacle-ghgg-s{s}" for s in range(2)]),
+)
+NAMES = {"her": "HER", "hgg": "HGG", "ghgg": "G-HGG"}
+WINDOW = (10, 60)  # iterations compared in the JSON: after the first updates, before any run of either side scores
+
+
+def authors_runs() -> dict[tuple[str, str], dict[str, dict[str, np.ndarray]]]:
+    """(scene, method) -> run -> columns (iteration, actor, critic, success) from paper_losses.csv."""
+    rows: dict[tuple[str, str], dict[str, list]] = defaultdict(lambda: defaultdict(list))
+    with open(HERE / "paper_losses.csv", newline="") as f:
+        for r in csv.DictReader(f):
+            rows[(r["scene"], r["method"])][r["run"]].append(
+                (int(r["iteration"]), float(r["pi_q_loss"]) + float(r["pi_l2_loss"]), float(r["q_loss"]),
+                 float(r["success"])))
+    return {key: {run: dict(zip(("iteration", "actor", "critic", "success"), np.array(v).T)) for run, v in runs.items()}
+            for key, runs in rows.items()}
+
+
+def our_run(run_dir: Path) -> dict[str, np.ndarray]:
+    """Columns (iteration, actor, critic, success) of one of our runs' progress.csv, iterations with updates."""
+    with open(run_dir / "progress.csv", newline="") as f:
+        rows = [(int(r["iteration"]), float(r["actor_loss"]), float(r["critic_loss"]), float(r["test_success"]))
+                for r in csv.DictReader(f) if r["actor_loss"] not in ("", "nan")]
+    return dict(zip(("iteration", "actor", "critic", "success"), np.array(rows).T))
+
+
+def window_mean(run: dict[str, np.ndarray], column: str) -> float:
+    inside = (run["iteration"] >= WINDOW[0]) & (run["iteration"] <= WINDOW[1])
+    return float(np.mean(run[column][inside]))
+
+
+def main() -> None:
+    authors = authors_runs()
+    fig, axes = plt.subplots(len(SETTINGS), 2, figsize=(11, 2.6 * len(SETTINGS)), squeeze=False)
+    report = []
+    for row, (scene, method, dirs) in enumerate(SETTINGS):
+        theirs = authors.get((scene, method), {})
+        ours = {d.split("/")[-1]: our_run(RESULTS / d) for d in dirs if (RESULTS / d / "progress.csv").exists()}
+        for col, (column, label) in enumerate((("actor", "actor loss  −Q(o,g,π) + mean π²"),
+                                               ("critic", "critic loss (TD, per update)"))):
+            ax = axes[row, col]
+            for i, run in enumerate(theirs.values()):
+                ax.plot(run["iteration"], run[column], color="0.35", lw=1.0, ls="--",
+                        label=f"authors ({len(theirs)} run{'s' if len(theirs) > 1 else ''})" if i == 0 else None)
+            for i, (name, run) in enumerate(ours.items()):
+                ax.plot(run["iteration"], run[column], color=f"C{i}", lw=1.2, label=f"ours, seed {name[-1]}")
+            ax.set_title(f"{scene} · {NAMES[method]} — {label}", fontsize=9)
+            ax.set_xlim(0, 200)
+            ax.grid(alpha=0.3)
+            if row == len(SETTINGS) - 1:
+                ax.set_xlabel("iteration")
+            if col == 0:
+                ax.legend(fontsize=7, loc="lower right")
+        report.append({
+            "scene": scene, "method": method, "window": list(WINDOW),
+            "actor_loss_mean": {"authors": [round(window_mean(r, "actor"), 3) for r in theirs.values()],
+                                "ours": [round(window_mean(r, "actor"), 3) for r in ours.values()]},
+            "critic_loss_mean": {"authors": [round(window_mean(r, "critic"), 4) for r in theirs.values()],
+                                 "ours": [round(window_mean(r, "critic"), 4) for r in ours.values()]},
+        })
+    fig.suptitle("Our learner beside the authors' logs (zhenshan-bing/G-HGG figures/*/progress.csv)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(HERE / "learner_losses.png", dpi=110)
+    print(json.dumps(report, indent=1))
+
+
+if __name__ == "__main__":
+    main()
