@@ -32,7 +32,7 @@ SETTINGS = (  # (scene, method, our run directories)
     ("FetchPickObstacle", "ghgg", [f"pick_obstacle/runs/FetchPickObstacle-ghgg-s{s}" for s in range(2)]),
 )
 NAMES = {"her": "HER", "hgg": "HGG", "ghgg": "G-HGG"}
-WINDOW = (10, 60)  # iterations compared in the JSON: after the first updates, before any run of either side scores
+WINDOW = (10, 45)  # iterations compared in the JSON: after the first updates, before any run of either side scores
 
 
 def authors_runs() -> dict[tuple[str, str], dict[str, dict[str, np.ndarray]]]:
