@@ -46,3 +46,21 @@ def test_per_run_first_iterations_are_those_of_the_csv():
             assert [first_reaching(iterations, smoothed, t) for t in (0.5, 0.8, 0.9)] == \
                 [row["first_0.5"], row["first_0.8"], row["first_0.9"]], row["run"]
             assert row["final"] == run[-1]
+
+
+def test_the_logged_losses_come_from_the_same_logs_as_the_success_runs():
+    """paper_losses.csv was copied from the logs separately from paper_runs.csv: its success column must be theirs."""
+    names = json.loads((FOLDER / "paper_runs.json").read_text())["settings"]
+    runs = runs_by_setting()
+    with open(FOLDER / "paper_losses.csv", newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    checked = set()
+    for row in rows:
+        key = (row["scene"], row["method"])
+        k = names[f"{row['scene']} {row['method']}"]["runs"].index(row["run"])
+        assert float(row["success"]) == runs[key][k, int(row["iteration"]) - 1], row
+        for column in ("pi_q_loss", "pi_l2_loss", "q_loss"):
+            assert np.isfinite(float(row[column])) and float(row[column]) >= 0, row
+        assert float(row["pi_l2_loss"]) <= 1.0, row  # mean of squared tanh actions, times act_l2 = 1
+        checked.add(row["run"])
+    assert len(checked) == 10 and len(rows) == 10 * 198
