@@ -52,17 +52,18 @@ EARLIER_OTHER_HASH = "b8b92383d04f333d7928bcc0c22d0534efa46bc86f5f1be2d1cb0f7422
 
 
 def test_configs_turn_into_the_same_plain_data_and_hash_as_before_the_enums():
-    assert config_to_dict(TrainConfig()) == EARLIER_DEFAULT
-    assert config_hash(TrainConfig()) == EARLIER_DEFAULT_HASH
+    earlier = apply_overrides(TrainConfig(), ["curriculum.out_of_field=extend"])  # the default then
+    assert config_to_dict(earlier) == EARLIER_DEFAULT
+    assert config_hash(earlier) == EARLIER_DEFAULT_HASH
     other = apply_overrides(TrainConfig(), ["method=hgg", "rollout_batch=1", "curriculum.out_of_field=authors",
                                             "curriculum.graph_shape=11x11x5", "curriculum.stop_fraction=0.6"])
     assert config_hash(other) == EARLIER_OTHER_HASH
-    assert config_from_dict(TrainConfig, EARLIER_DEFAULT) == TrainConfig()
+    assert config_from_dict(TrainConfig, EARLIER_DEFAULT) == earlier
 
 
 def test_method_and_out_of_field_are_parsed_once_into_their_enums():
-    config = apply_overrides(TrainConfig(), ["method=her", "curriculum.out_of_field=authors"])
-    assert config.method is Method.HER and config.curriculum.out_of_field is OutOfField.AUTHORS
+    config = apply_overrides(TrainConfig(), ["method=her", "curriculum.out_of_field=extend"])
+    assert config.method is Method.HER and config.curriculum.out_of_field is OutOfField.EXTEND
     assert TrainConfig(method="hgg").method is Method.HGG  # a string given in Python too
     assert CurriculumConfig(out_of_field="authors").out_of_field is OutOfField.AUTHORS
     with pytest.raises(ValueError, match=r"method: expected one of \['her', 'hgg', 'ghgg'\], found 'hger'"):

@@ -46,7 +46,7 @@ def small():
     # No lattice point lies on a grown obstacle face, so boundary conventions cannot make the two disagree.
     for box in SMALL.obstacles:
         assert np.array_equal(box.contains(positions, SMALL_MARGIN - 1e-6), box.contains(positions, SMALL_MARGIN + 1e-6))
-    graph = ObstacleGraph(SMALL, shape=SMALL_SHAPE, margin=SMALL_MARGIN, dtype=np.float64)
+    graph = ObstacleGraph(SMALL, shape=SMALL_SHAPE, margin=SMALL_MARGIN, out_of_field="extend", dtype=np.float64)
     return graph, positions, free, free_positions, table
 
 
@@ -92,6 +92,23 @@ def test_blocked_points_snap_to_the_nearest_free_vertex(small):
     inside_wall = np.array(SMALL.obstacles[0].center)
     assert authors.distance(inside_wall, target).tolist() == [AUTHORS_FAR, AUTHORS_FAR]
     assert authors.distance(target, inside_wall[None]).ravel().tolist() == [AUTHORS_FAR, AUTHORS_FAR]
+
+
+def test_the_default_keeps_a_block_falling_beside_the_wall_from_looking_past_it():
+    """With "extend" a point below the table beside FetchPickObstacle's wall end clamps onto a blocked lattice
+    point and snaps to the far side: nearer the goal than a block resting before the wall. The authors' 9999 (the
+    default) never picks it."""
+    from ghgg.curriculum import CurriculumConfig
+
+    scene = SCENES["FetchPickObstacle"]
+    goal = np.array([[1.30, 0.55, 0.425]])                      # behind the wall (y in [0.71, 0.79])
+    resting = np.array([1.30, 0.85, 0.425])                      # before the wall, on the table
+    falling = np.array([1.58, 0.70, 0.35])                       # off the table's x-edge, beside the wall's end
+    extend = ObstacleGraph(scene, out_of_field="extend")
+    assert extend.distance(falling, goal)[0] < extend.distance(resting, goal)[0] - 0.05
+    default = ObstacleGraph(scene, out_of_field=CurriculumConfig().out_of_field)
+    assert default.distance(falling, goal)[0] == AUTHORS_FAR
+    np.testing.assert_allclose(default.distance(resting, goal), extend.distance(resting, goal))
 
 
 def test_out_of_field_extend_adds_the_distance_to_the_field_and_authors_gives_9999(small):

@@ -63,7 +63,9 @@ class CurriculumConfig:
     stop_check_targets: int = 50  # fresh target goals for the stop check (goals)
     graph_shape: tuple[int, int, int] | None = None  # G-HGG lattice n_x×n_y×n_z; None: the scene's (Scene.graph_shape)
     graph_margin: float = GRAPH_MARGIN  # safety margin added to obstacle half-sizes when removing lattice points (m)
-    out_of_field: OutOfField = OutOfField.EXTEND  # graph value outside the field: EXTEND (finite) or AUTHORS (9999)
+    # graph value outside the field or on a blocked lattice point: AUTHORS (9999, their code) or EXTEND (finite; it
+    # lets a block falling off the table beside a wall's end look past the wall, see ghgg.graph)
+    out_of_field: OutOfField = OutOfField.AUTHORS
 
     def __post_init__(self) -> None:
         for name in ("start_distance_weight", "min_object_motion"):

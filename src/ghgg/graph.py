@@ -26,11 +26,15 @@ Mapping a point to the graph (:meth:`ObstacleGraph.distance`, :meth:`ObstacleGra
 - a blocked lattice point snaps to the nearest free lattice point (Euclidean, from a distance transform
   precomputed at construction); the snapping distance (metres, lattice point to free lattice point) is
   added to the distance, so the cost keeps growing into an obstacle instead of jumping;
-- a point outside the field, with ``out_of_field="extend"`` (default): the distance is the Euclidean
-  distance from the point to the field box plus the graph distance of the point clamped into the box.
-  A lifted, thrown or fallen object therefore costs a little more than its projection, not 9999;
-- ``out_of_field="authors"`` reproduces the authors' code: 9999 (:data:`AUTHORS_FAR`) for a point outside
-  the field or whose nearest lattice point is blocked, and no snapping distance.
+- ``out_of_field="authors"`` (default) reproduces the authors' code: 9999 (:data:`AUTHORS_FAR`) for a point
+  outside the field or whose nearest lattice point is blocked, and no snapping distance;
+- ``out_of_field="extend"``: a point outside the field costs the Euclidean distance from the point to the field
+  box plus the graph distance of the point clamped into the box, so a lifted, thrown or fallen object costs a
+  little more than its projection, not 9999. The clamped point can snap across an obstacle that reaches the
+  field's face: on FetchPickObstacle a block falling off the table beside the wall's end, (1.58, 0.70, 0.35),
+  is 0.42 m from the goal (1.30, 0.55, 0.425) behind the wall, nearer than a block resting on the near side at
+  (1.30, 0.85) (0.52 m), so such points were picked as exploration goals
+  (``results/pick_obstacle/authors_field/``).
 
 Both sides are mapped the same way, so ``distance(p, [t]) = extra(p) + D[v(t), v(p)] + extra(t)`` with
 ``extra`` = out-of-field distance + snapping distance (zero for a point whose lattice point is free and
@@ -183,7 +187,7 @@ class ObstacleGraph:
         spacing: instead of ``shape``, metres between points (a scalar or one per axis); the shape is
             ``round(extent / spacing) + 1`` per axis and the actual spacing is ``extent / (n - 1)``.
         margin: metres added to every obstacle half-size when removing lattice points (:data:`GRAPH_MARGIN`).
-        out_of_field: ``"extend"`` (default) or ``"authors"``; see the module docstring.
+        out_of_field: ``"authors"`` (default) or ``"extend"``; see the module docstring.
         cache_dir: directory for the ``.npz`` row cache (created if missing); ``None`` keeps rows in memory only.
         dtype: dtype of the cached rows and of :meth:`distance`'s result (float32 default; float64 for exact
             comparisons).
@@ -197,7 +201,7 @@ class ObstacleGraph:
 
     def __init__(self, scene: Scene, *, shape: tuple[int, int, int] | None = None,
                  spacing: float | tuple[float, float, float] | None = None, margin: float = GRAPH_MARGIN,
-                 out_of_field: str | OutOfField = "extend", cache_dir: str | os.PathLike | None = None,
+                 out_of_field: str | OutOfField = "authors", cache_dir: str | os.PathLike | None = None,
                  dtype: Any = np.float32) -> None:
         if not (isinstance(margin, (int, float)) and math.isfinite(margin) and margin >= 0):
             raise GraphError(f"margin: expected a number of metres >= 0, found {margin!r}")
