@@ -24,8 +24,8 @@ Mapping a point to the graph (:meth:`ObstacleGraph.distance`, :meth:`ObstacleGra
 
 - nearest lattice point by per-axis rounding;
 - a blocked lattice point snaps to the nearest free lattice point (Euclidean, from a distance transform
-  precomputed at construction); the snapping distance (metres, lattice point to free lattice point) is
-  added to the distance, so the cost keeps growing into an obstacle instead of jumping;
+  precomputed at construction); with ``extend`` the snapping distance (metres, lattice point to free lattice
+  point) is added to the distance, so the cost keeps growing into an obstacle instead of jumping;
 - ``out_of_field="authors"`` (default) reproduces the authors' code: 9999 (:data:`AUTHORS_FAR`) for a point
   outside the field or whose nearest lattice point is blocked, and no snapping distance;
 - ``out_of_field="extend"``: a point outside the field costs the Euclidean distance from the point to the field
