@@ -27,12 +27,17 @@ MOVED = CurriculumConfig().min_object_motion
 HELD_WITHIN = 0.03  # grip site this close to the block's centre while it is lifted: held, not thrown
 
 
+def held_steps(block: np.ndarray, grip: np.ndarray, rest_z: float) -> np.ndarray:
+    """[episodes, T+1] whether the block is held at each step: lifted, with the grip site within HELD_WITHIN."""
+    return (block[..., 2] > rest_z + RAISED_BY) & (np.linalg.norm(grip - block, axis=-1) < HELD_WITHIN)
+
+
 def iteration_row(chunk: dict[str, np.ndarray], rest_z: float) -> dict[str, float]:
     block, grip = chunk["achieved_goal"], chunk["obs"][..., 0:3]  # [episodes, T+1, 3]
     goal = chunk["desired_goal"][:, -1]
     success = chunk["success"].astype(bool)
     lifted_steps = block[..., 2] > rest_z + RAISED_BY
-    near = np.linalg.norm(grip - block, axis=-1) < HELD_WITHIN
+    held = held_steps(block, grip, rest_z)
     touched = np.linalg.norm(block - block[:, :1], axis=-1).max(axis=1) > MOVED
     off_table = block[:, -1, 2] < TABLE_TOP_Z
     in_air = lifted_steps[:, -1] & ~off_table
@@ -42,8 +47,8 @@ def iteration_row(chunk: dict[str, np.ndarray], rest_z: float) -> dict[str, floa
     return {
         "touched": float(touched.mean()),
         "lifted": float(lifted_steps.any(axis=1).mean()),
-        "held": float((lifted_steps & near).any(axis=1).mean()),
-        "held_at_end": float((lifted_steps & near)[:, -1].mean()),
+        "held": float(held.any(axis=1).mean()),
+        "held_at_end": float(held[:, -1].mean()),
         "success": float(success.mean()),
         "final_distance_median": round(float(np.median(np.linalg.norm(block[:, -1] - goal, axis=-1))), 3),
         "failed_ends": {name: round(float(np.mean(where[failed])), 2) if failed.any() else None

@@ -17,11 +17,11 @@ import json
 from pathlib import Path
 
 import numpy as np
-from collect import RAISED_BY
-from pick_diagnose import HELD_WITHIN
+from pick_diagnose import held_steps
 
 from ghgg.rollout import RolloutMode, rollout
 from ghgg.rundir import load_agent
+from ghgg.scenes import TABLE_TOP_Z
 from ghgg.sim.batch import FetchBatch
 
 
@@ -33,6 +33,9 @@ def main() -> None:
     args = parser.parse_args()
 
     config, scene, state, iteration = load_agent(args.run_dir)
+    if not scene.goal.points:
+        parser.error(f"{args.run_dir} is a {scene.name} run, whose goals are a box, not bins: expected a "
+                     "FetchPickAndThrow run (or another scene whose goals are points)")
     points = np.asarray(scene.goal.points, float)
     per = args.episodes_per_bin
     goals = np.repeat(points, per, axis=0)
@@ -41,8 +44,7 @@ def main() -> None:
         episodes = rollout(env, state, scene.sample_object_starts(rng, len(goals)), goals, rng,
                            mode=RolloutMode.DETERMINISTIC)
     grip, block = episodes.obs[:, :, 0:3], episodes.achieved_goal
-    held = (np.linalg.norm(grip - block, axis=-1) < HELD_WITHIN) & (block[:, :, 2] > scene.object_start.center[2]
-                                                                    + RAISED_BY)
+    held = held_steps(block, grip, TABLE_TOP_Z + scene.object_half_size)
     last_held = np.array([block[e, np.flatnonzero(h)[-1], 0] if h.any() else np.nan for e, h in enumerate(held)])
     bins = []
     for k, point in enumerate(points):

@@ -21,6 +21,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ghgg.rundir import read_progress  # noqa: E402
+
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE.parent
 SETTINGS = (  # (scene, method, our run directories)
@@ -36,23 +38,22 @@ WINDOW = (10, 45)  # iterations compared in the JSON: after the first updates, b
 
 
 def authors_runs() -> dict[tuple[str, str], dict[str, dict[str, np.ndarray]]]:
-    """(scene, method) -> run -> columns (iteration, actor, critic, success) from paper_losses.csv."""
+    """(scene, method) -> run -> columns (iteration, actor, critic) from paper_losses.csv."""
     rows: dict[tuple[str, str], dict[str, list]] = defaultdict(lambda: defaultdict(list))
     with open(HERE / "paper_losses.csv", newline="") as f:
         for r in csv.DictReader(f):
             rows[(r["scene"], r["method"])][r["run"]].append(
-                (int(r["iteration"]), float(r["pi_q_loss"]) + float(r["pi_l2_loss"]), float(r["q_loss"]),
-                 float(r["success"])))
-    return {key: {run: dict(zip(("iteration", "actor", "critic", "success"), np.array(v).T)) for run, v in runs.items()}
+                (int(r["iteration"]), float(r["pi_q_loss"]) + float(r["pi_l2_loss"]), float(r["q_loss"])))
+    return {key: {run: dict(zip(("iteration", "actor", "critic"), np.array(v).T)) for run, v in runs.items()}
             for key, runs in rows.items()}
 
 
 def our_run(run_dir: Path) -> dict[str, np.ndarray]:
-    """Columns (iteration, actor, critic, success) of one of our runs' progress.csv, iterations with updates."""
-    with open(run_dir / "progress.csv", newline="") as f:
-        rows = [(int(r["iteration"]), float(r["actor_loss"]), float(r["critic_loss"]), float(r["test_success"]))
-                for r in csv.DictReader(f) if r["actor_loss"] not in ("", "nan")]
-    return dict(zip(("iteration", "actor", "critic", "success"), np.array(rows).T))
+    """Columns (iteration, actor, critic) of one of our runs' progress.csv, iterations with updates."""
+    progress = read_progress(run_dir)
+    updated = np.isfinite(progress["actor_loss"])
+    return {"iteration": progress["iteration"][updated], "actor": progress["actor_loss"][updated],
+            "critic": progress["critic_loss"][updated]}
 
 
 def window_mean(run: dict[str, np.ndarray], column: str) -> float:
