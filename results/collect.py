@@ -2,8 +2,9 @@
 
     python results/collect.py runs/labyrinth results/labyrinth --goals FetchPushLabyrinth-ghgg-s0 FetchPushLabyrinth-hgg-s0
     python results/collect.py runs/fetchpush_her results/fetchpush_her
+    python results/collect.py runs/pick_obstacle/FetchPickObstacle-hgg-s0 runs/pick_obstacle_authors_field results/pick_obstacle
 
-For every run under RUNS it copies config.json and progress.csv to OUT/runs/<run>/, then writes OUT/curves.png
+RUNS are sweep roots or single run directories; the last path is OUT. For every run under RUNS it copies config.json and progress.csv to OUT/runs/<run>/, then writes OUT/curves.png
 (median and IQR per method, the paper's curve overlaid) and OUT/summary.json from every run in OUT/runs/ (also
 those collected earlier, whose checkpoints may be gone), and for the runs named with --goals
 OUT/goals_<run>.png (and OUT/goals_<run>_side.png, heights, in scenes where the block can be lifted). For FetchPushLabyrinth
@@ -102,13 +103,20 @@ def goal_regions(run_dir: Path) -> list[dict[str, float]]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("runs", type=Path)
+    parser.add_argument("runs", type=Path, nargs="+", help="sweep roots or run directories")
     parser.add_argument("out", type=Path)
     parser.add_argument("--goals", nargs="*", default=[], help="run names whose exploration goals to draw")
     args = parser.parse_args()
-    run_dirs = find_runs([args.runs])
+    run_dirs = find_runs(args.runs)
+    by_name = {run_dir.name: run_dir for run_dir in run_dirs}
+    if len(by_name) < len(run_dirs):  # each is copied to OUT/runs/<name>/
+        parser.error("two runs share a name: " + " ".join(map(str, run_dirs)))
+    if missing := [name for name in args.goals if name not in by_name]:
+        parser.error(f"--goals names no run under {' '.join(map(str, args.runs))}: {' '.join(missing)}")
     for run_dir in run_dirs:
         target = args.out / "runs" / run_dir.name
+        if target.resolve() == run_dir.resolve():  # summarising OUT/runs/ itself: nothing to copy
+            continue
         target.mkdir(parents=True, exist_ok=True)
         for name in ("config.json", "progress.csv"):
             shutil.copy2(run_dir / name, target / name)
@@ -117,11 +125,11 @@ def main() -> None:
     plot_curves(collected, args.out / "curves.png")
     write_summary(collected, args.out / "summary.json")
     for name in args.goals:
-        plot_goals(args.runs / name, args.out / f"goals_{name}.png")
-        scene = load_run_config(args.runs / name)[1]
+        plot_goals(by_name[name], args.out / f"goals_{name}.png")
+        scene = load_run_config(by_name[name])[1]
         goals_in_the_air = scene.goal.region().high[2] > TABLE_TOP + scene.object_half_size + RAISED_BY
         if goals_in_the_air or scene.gripper is GripperMode.FREE:  # heights matter where the block can be lifted
-            plot_goals(args.runs / name, args.out / f"goals_{name}_side.png", view="side")
+            plot_goals(by_name[name], args.out / f"goals_{name}_side.png", view="side")
     labyrinth = [r for r in run_dirs if json.loads((r / "config.json").read_text())["scene_definition"]["name"]
                  == "FetchPushLabyrinth"]
     if labyrinth:

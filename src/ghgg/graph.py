@@ -34,7 +34,7 @@ Mapping a point to the graph (:meth:`ObstacleGraph.distance`, :meth:`ObstacleGra
   field's face: on FetchPickObstacle a block falling off the table beside the wall's end, (1.58, 0.70, 0.35),
   is 0.42 m from the goal (1.30, 0.55, 0.425) behind the wall, nearer than a block resting on the near side at
   (1.30, 0.85) (0.52 m), so such points were picked as exploration goals
-  (``results/pick_obstacle/authors_field/``).
+  (``results/pick_obstacle/extend_field/``).
 
 Both sides are mapped the same way, so ``distance(p, [t]) = extra(p) + D[v(t), v(p)] + extra(t)`` with
 ``extra`` = out-of-field distance + snapping distance (zero for a point whose lattice point is free and
