@@ -2,9 +2,11 @@
 
     python results/collect.py runs/labyrinth results/labyrinth --goals FetchPushLabyrinth-ghgg-s0 FetchPushLabyrinth-hgg-s0
     python results/collect.py runs/fetchpush_her results/fetchpush_her
-    python results/collect.py runs/pick_obstacle/FetchPickObstacle-hgg-s0 runs/pick_obstacle_authors_field results/pick_obstacle
+    python results/collect.py runs/pick_obstacle_authors_field runs/pick_obstacle/FetchPickObstacle-hgg-s0 results/pick_obstacle
 
-RUNS are sweep roots or single run directories; the last path is OUT. For every run under RUNS it copies config.json and progress.csv to OUT/runs/<run>/, then writes OUT/curves.png
+RUNS are sweep roots or single run directories, OUT the last path (give --goals after it). For every run under RUNS
+it copies config.json and progress.csv to OUT/runs/<run>/ (refusing to replace a run collected there from another
+configuration, as a same-named run of an earlier rule would), then writes OUT/curves.png
 (median and IQR per method, the paper's curve overlaid) and OUT/summary.json from every run in OUT/runs/ (also
 those collected earlier, whose checkpoints may be gone), and for the runs named with --goals
 OUT/goals_<run>.png (and OUT/goals_<run>_side.png, heights, in scenes where the block can be lifted). For FetchPushLabyrinth
@@ -108,15 +110,21 @@ def main() -> None:
     parser.add_argument("--goals", nargs="*", default=[], help="run names whose exploration goals to draw")
     args = parser.parse_args()
     run_dirs = find_runs(args.runs)
-    by_name = {run_dir.name: run_dir for run_dir in run_dirs}
-    if len(by_name) < len(run_dirs):  # each is copied to OUT/runs/<name>/
-        parser.error("two runs share a name: " + " ".join(map(str, run_dirs)))
+    by_name: dict[str, list[Path]] = {}
+    for run_dir in run_dirs:
+        by_name.setdefault(run_dir.name, []).append(run_dir)
+    if clashes := [" ".join(map(str, dirs)) for dirs in by_name.values() if len(dirs) > 1]:
+        parser.error("runs share a name, and each is copied to OUT/runs/<name>/: " + "; ".join(clashes))
     if missing := [name for name in args.goals if name not in by_name]:
         parser.error(f"--goals names no run under {' '.join(map(str, args.runs))}: {' '.join(missing)}")
-    for run_dir in run_dirs:
-        target = args.out / "runs" / run_dir.name
-        if target.resolve() == run_dir.resolve():  # summarising OUT/runs/ itself: nothing to copy
-            continue
+    # (run, its copy in OUT), leaving out runs that are OUT/runs/ themselves (summarising a results folder)
+    copies = [(run_dir, args.out / "runs" / run_dir.name) for run_dir in run_dirs
+              if (args.out / "runs" / run_dir.name).resolve() != run_dir.resolve()]
+    for run_dir, target in copies:
+        if (target / "config.json").is_file() and \
+                (target / "config.json").read_bytes() != (run_dir / "config.json").read_bytes():
+            parser.error(f"{target} holds a run of another configuration than {run_dir}; move it away first")
+    for run_dir, target in copies:
         target.mkdir(parents=True, exist_ok=True)
         for name in ("config.json", "progress.csv"):
             shutil.copy2(run_dir / name, target / name)
@@ -125,11 +133,11 @@ def main() -> None:
     plot_curves(collected, args.out / "curves.png")
     write_summary(collected, args.out / "summary.json")
     for name in args.goals:
-        plot_goals(by_name[name], args.out / f"goals_{name}.png")
-        scene = load_run_config(by_name[name])[1]
+        plot_goals(by_name[name][0], args.out / f"goals_{name}.png")
+        scene = load_run_config(by_name[name][0])[1]
         goals_in_the_air = scene.goal.region().high[2] > TABLE_TOP + scene.object_half_size + RAISED_BY
         if goals_in_the_air or scene.gripper is GripperMode.FREE:  # heights matter where the block can be lifted
-            plot_goals(by_name[name], args.out / f"goals_{name}_side.png", view="side")
+            plot_goals(by_name[name][0], args.out / f"goals_{name}_side.png", view="side")
     labyrinth = [r for r in run_dirs if json.loads((r / "config.json").read_text())["scene_definition"]["name"]
                  == "FetchPushLabyrinth"]
     if labyrinth:
