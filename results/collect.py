@@ -84,6 +84,8 @@ def merge_rows(path: Path, new_rows: list[dict]) -> list[dict]:
 
 
 def write_rows(path: Path, rows: list[dict]) -> None:
+    if not rows:  # runs without goals or replay chunks (their checkpoints gone) add nothing
+        return
     with open(path, "w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
         writer.writeheader()
