@@ -135,11 +135,12 @@ def main() -> None:
     plot_curves(collected, args.out / "curves.png")
     write_summary(collected, args.out / "summary.json")
     for name in args.goals:
-        plot_goals(by_name[name][0], args.out / f"goals_{name}.png")
-        scene = load_run_config(by_name[name][0])[1]
+        [run_dir] = by_name[name]  # names are unique, checked above
+        plot_goals(run_dir, args.out / f"goals_{name}.png")
+        scene = load_run_config(run_dir)[1]
         goals_in_the_air = scene.goal.region().high[2] > TABLE_TOP + scene.object_half_size + RAISED_BY
         if goals_in_the_air or scene.gripper is GripperMode.FREE:  # heights matter where the block can be lifted
-            plot_goals(by_name[name][0], args.out / f"goals_{name}_side.png", view="side")
+            plot_goals(run_dir, args.out / f"goals_{name}_side.png", view="side")
     labyrinth = [r for r in run_dirs if json.loads((r / "config.json").read_text())["scene_definition"]["name"]
                  == "FetchPushLabyrinth"]
     if labyrinth:
