@@ -56,3 +56,10 @@ def test_cli_writes_scene_and_graph_pictures(tmp_path, capsys):
     assert "graph" in capsys.readouterr().out
     assert main(["plot", "goals", str(tmp_path), "--graph-dir", str(tmp_path)]) == 2
     assert "--graph-dir: an option of `ghgg plot scene`" in capsys.readouterr().err
+
+
+def test_cli_refuses_one_out_file_for_the_goals_of_several_runs(tmp_path, capsys):
+    out = tmp_path / "goals.png"
+    assert main(["plot", "goals", str(tmp_path / "a"), str(tmp_path / "b"), "--out", str(out)]) == 2
+    assert "--out names the picture of one run" in capsys.readouterr().err
+    assert not out.exists()

@@ -6,7 +6,7 @@ import pytest
 
 from ghgg.cli import main
 from ghgg.config import TrainConfig, apply_overrides
-from ghgg.rundir import PROGRESS_COLUMNS, csv_line
+from ghgg.rundir import PROGRESS_COLUMNS, csv_line, load_run_config
 from ghgg.scenes import SceneError
 from ghgg.sweep import (BackendMissing, completed_iterations, grid_cells, log_path, read_plan, run_cell, run_grids_ray,
                         sweep_commands)
@@ -102,11 +102,28 @@ def test_sweep_refuses_options_of_the_other_backend(tmp_path, capsys):
     assert "--cpus-per-run" in capsys.readouterr().err
 
 
-def test_the_projects_queue_reads_and_every_scene_and_override_in_it_is_valid():
+PROJECT = Path(__file__).resolve().parent.parent
+
+
+@pytest.mark.parametrize("plan", ["plan.toml", "paper_grid.toml"])
+def test_the_projects_queue_reads_and_every_scene_and_override_in_it_is_valid(plan):
     """results/plan.toml is run at the start of every session: a typo there would fail a queue nobody watches."""
-    project = Path(__file__).resolve().parent.parent
-    grids = read_plan(project / "results" / "plan.toml")
+    grids = read_plan(PROJECT / "results" / plan)
     for grid in grids:
-        scenes = [str(project / s) if s.endswith(".toml") else s for s in grid["scenes"]]  # relative to the root
+        scenes = [str(PROJECT / s) if s.endswith(".toml") else s for s in grid["scenes"]]  # relative to the root
         assert list(grid_cells({**grid, "scenes": scenes}))  # loads every scene
         apply_overrides(TrainConfig(), grid["overrides"])
+
+
+def test_the_paper_grid_makes_every_collected_run_of_the_paper_scenes_with_its_own_configuration():
+    """results/paper_grid.toml is how a reader makes the results again: each run must come out as it was made."""
+    grid_configs = {}
+    for grid in read_plan(PROJECT / "results" / "paper_grid.toml"):
+        for scene, method, seed in grid_cells(grid):
+            cell = [f"scene={scene}", f"method={method}", f"seed={seed}", f"iterations={grid['iterations']}"]
+            grid_configs[f"{scene}-{method}-s{seed}"] = apply_overrides(TrainConfig(), cell + grid["overrides"])
+    collected = [run for folder in ("labyrinth", "pick_noobstacle", "pick_obstacle", "pick_and_throw")
+                 for run in sorted((PROJECT / "results" / folder / "runs").iterdir())]
+    assert len(collected) >= 19
+    for run in collected:
+        assert load_run_config(run)[0] == grid_configs.get(run.name), run

@@ -170,8 +170,10 @@ def _plot(args: argparse.Namespace) -> int:
             print(f"{result['png']}: graph {result['graph_distance']:.3f} m, Euclidean "
                   f"{result['euclidean_distance']:.3f} m, {result['n_free']} / {result['n_lattice']} free")
     elif args.what == "goals":
+        if args.out and len(args.targets) > 1:
+            raise ValueError("--out names the picture of one run; with several, each goes to RUN_DIR/goals.png")
         for run_dir in args.targets:
-            out = Path(args.out) if args.out and len(args.targets) == 1 else Path(run_dir) / "goals.png"
+            out = Path(args.out) if args.out else Path(run_dir) / "goals.png"
             plots.plot_goals(Path(run_dir), out, every=args.every, view=args.view)
             print(out)
     else:
@@ -261,8 +263,9 @@ def build_parser() -> argparse.ArgumentParser:
     video.add_argument("--view", choices=["fetch", "top"], default="fetch",
                        help="fetch: Gymnasium's camera; top: from high above the table, the field as a map")
     video.add_argument("--seed", type=int, default=EVAL_SEED, help="draws the tasks (and random actions)")
-    video.add_argument("--out", help="FILE.mp4 or FILE.gif (default <run>-<checkpoint>-it<N>-seed<K>.mp4, .gif "
-                                     "where imageio-ffmpeg is not installed)")
+    video.add_argument("--out", help="FILE.mp4 or FILE.gif (default <run>-<checkpoint>-it<N>-seed<K>.mp4, or "
+                                     "<scene>-<policy>-seed<K>.mp4 with --scene; .gif where imageio-ffmpeg is not "
+                                     "installed)")
     video.add_argument("--every", type=int, help="render every N-th step (default 1 for .mp4, 2 for .gif)")
     video.add_argument("--size", type=int, default=256, help="frame width in pixels (default 256)")
     video.set_defaults(func=_video)

@@ -123,7 +123,7 @@ def apply_overrides(config: Any, overrides: list[str]) -> Any:
 
 @dataclass(frozen=True)
 class TrainConfig:
-    """A training run; every value has the authors' default."""
+    """A training run; every value has the authors' default except rollout_batch (theirs is 1)."""
 
     scene: str = "FetchPushLabyrinth"  # built-in scene name or path of a .toml scene
     method: Method = Method.GHGG  # HER, HGG or GHGG (config.json, the command line: "her", "hgg", "ghgg")

@@ -9,8 +9,8 @@ the trajectory i is
 with m(s) the initial object position, V the critic's value clipped to [−1/(1−γ), 0] and max_dis the largest
 initial-object-to-target distance of the task distribution. An exact min-cost assignment gives every target a
 distinct pool entry; its argmin point τ_i(t*) plus N(0, threshold²) noise on x and y is the exploration goal.
-HGG uses the Euclidean distance for d, G-HGG the obstacle graph's shortest-path distance, and G-HGG stops
-generating goals for good once a fraction δ_stop of them lies within the threshold of target goals.
+HGG uses the Euclidean distance for d, G-HGG the obstacle graph's shortest-path distance; both stop generating
+goals for good once a fraction δ_stop of them lies within the threshold of target goals.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ class Method(enum.Enum):
 
     HER = "her"  # the target goals themselves
     HGG = "hgg"  # matching with the Euclidean distance
-    GHGG = "ghgg"  # matching with the obstacle-graph distance, plus the stop condition
+    GHGG = "ghgg"  # matching with the obstacle-graph distance
 
     @classmethod
     def parse(cls, value: str | Method) -> Method:
