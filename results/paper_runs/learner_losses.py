@@ -29,7 +29,7 @@ SETTINGS = (  # (scene, method, our run directories)
     ("FetchPickNoObstacle", "her", ["pick_noobstacle/runs/FetchPickNoObstacle-her-s0"]),
     ("FetchPickNoObstacle", "hgg", [f"pick_noobstacle/runs/FetchPickNoObstacle-hgg-s{s}" for s in range(3)]),
     ("FetchPickNoObstacle", "ghgg", ["pick_noobstacle/runs/FetchPickNoObstacle-ghgg-s0",
-                                     "pick_noobstacle/partial_runs/FetchPickNoObstacle-ghgg-s1"]),
+                                     "pick_noobstacle/runs/FetchPickNoObstacle-ghgg-s1"]),
     ("FetchPickObstacle", "hgg", [f"pick_obstacle/runs/FetchPickObstacle-hgg-s{s}" for s in range(2)]),
     ("FetchPickObstacle", "ghgg", [f"pick_obstacle/runs/FetchPickObstacle-ghgg-s{s}" for s in range(2)]),
 )
