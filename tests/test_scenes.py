@@ -6,7 +6,7 @@ import pytest
 from ghgg.rundir import load_run_config
 from ghgg.scene_check import load_scene
 from ghgg.scenes import (
-    PAPER_SCENES, SCENES, Box, GoalDistribution, SceneError, scene_from_dict, scene_to_dict,
+    PAPER_SCENES, SCENES, Box, GoalDistribution, GripperWeld, SceneError, scene_from_dict, scene_to_dict,
 )
 
 LABYRINTH = SCENES["FetchPushLabyrinth"]
@@ -133,6 +133,19 @@ def test_stop_fraction_and_graph_shape_are_toml_keys_with_defaults_and_checks(tm
         path.write_text(line + "\n" + WALL_TOML)
         with pytest.raises(SceneError, match=f"wall.toml: {message}"):
             load_scene(path)
+
+
+def test_gripper_weld_is_a_toml_key_this_mujocos_weld_by_default(tmp_path):
+    path = tmp_path / "wall.toml"
+    path.write_text(WALL_TOML)
+    assert load_scene(path).gripper_weld is GripperWeld.MUJOCO3
+    path.write_text('gripper_weld = "mujoco2"\n' + WALL_TOML)
+    scene = load_scene(path)
+    assert scene.gripper_weld is GripperWeld.MUJOCO2
+    assert scene_from_dict(scene_to_dict(scene)) == scene
+    path.write_text('gripper_weld = "mujoco1"\n' + WALL_TOML)
+    with pytest.raises(SceneError, match=r"wall.toml: gripper_weld: expected one of \['mujoco3', 'mujoco2'\]"):
+        load_scene(path)
 
 
 def test_a_scene_definition_from_an_older_run_directory_gets_the_settings_of_the_built_in_scene_of_its_name(

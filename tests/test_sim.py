@@ -2,15 +2,16 @@
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import mujoco
 import numpy as np
 import pytest
 
-from ghgg.scenes import FETCH_PUSH_LABYRINTH, SCENES, GripperMode
+from ghgg.scenes import FETCH_PUSH_LABYRINTH, SCENES, GripperMode, GripperWeld
 from ghgg.sim import FetchBatch, build_model, euler_from_axes, sensor_slices
-from ghgg.sim.model import GRIP_SITE, OBJECT_SITE
+from ghgg.sim.model import GRIP_SITE, GRIPPER_BODY, OBJECT_SITE
 
 STEP_TIME = 0.04
 
@@ -314,6 +315,43 @@ def test_gripper_moves_by_action_times_scale():
     assert np.all((along[1:] > 0.6 * 0.05) & (along[1:] < 0.05)), along
     assert np.all(np.abs(moves - along[..., None] * directions).max(axis=-1)[1:] < 0.003)
     assert np.all(along[0] < along[1])  # half action, smaller move
+
+
+def test_the_mujoco2_weld_holds_the_gripper_orientation_stiffly_and_changes_only_the_weld_rows():
+    """MuJoCo 3.0 on regularises the weld's rotation rows with the gripper's rotational inverse weight (16 x the
+    translational); MuJoCo 2.x, the authors' simulator, used the translational one on all six rows."""
+    rng = np.random.default_rng(0)
+    actions = np.concatenate([np.tile([0.0, 0.0, -1.0, 1.0], (6, 1)), rng.uniform(-1, 1, (60, 4))])[:, None]
+    tilt, weld_d, states = {}, {}, {}
+    for weld in GripperWeld:
+        batch = FetchBatch(dataclasses.replace(SCENES["FetchPickNoObstacle"], gripper_weld=weld), 1, nthread=1)
+        batch.reset(seed=3)
+        gripper = batch.model.body(GRIPPER_BODY).id
+        start = batch.get_data(0).xquat[gripper].copy()
+        angles = []
+        for action in actions:
+            batch.step(action)
+            angles.append(np.degrees(2 * np.arccos(min(1.0, abs(start @ batch.get_data(0).xquat[gripper])))))
+        data = batch.get_data(0)
+        rows = data.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY
+        tilt[weld], weld_d[weld], states[weld] = max(angles), data.efc_D[rows], batch.get_states()[0]
+    assert len(weld_d[GripperWeld.MUJOCO2]) == 6
+    np.testing.assert_allclose(weld_d[GripperWeld.MUJOCO2], weld_d[GripperWeld.MUJOCO2][0])  # one weight, all rows
+    assert weld_d[GripperWeld.MUJOCO3][3:].max() < weld_d[GripperWeld.MUJOCO3][:3].min() / 10
+    np.testing.assert_allclose(weld_d[GripperWeld.MUJOCO3][:3], weld_d[GripperWeld.MUJOCO2][:3])
+    assert tilt[GripperWeld.MUJOCO2] < 2.5 and tilt[GripperWeld.MUJOCO3] > 3 * tilt[GripperWeld.MUJOCO2], tilt
+    # The same state (with contacts) under both models: every row but the weld's is regularised alike.
+    regularisers = []
+    for weld in GripperWeld:
+        model = build_model(dataclasses.replace(SCENES["FetchPickNoObstacle"], gripper_weld=weld))
+        data = mujoco.MjData(model)
+        mujoco.mj_setState(model, data, states[GripperWeld.MUJOCO3], mujoco.mjtState.mjSTATE_INTEGRATION)
+        mujoco.mj_forward(model, data)
+        assert data.ncon > 0  # the block on the table at least
+        regularisers.append((data.efc_type.copy(), data.efc_D.copy()))
+    (types, d3), (_, d2) = regularisers
+    others = types != mujoco.mjtConstraint.mjCNSTR_EQUALITY
+    np.testing.assert_array_equal(d3[others], d2[others])
 
 
 @pytest.mark.parametrize("name", ["FetchPush", "FetchPickAndPlace"])

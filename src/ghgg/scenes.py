@@ -30,6 +30,7 @@ A user scene is a TOML file, loaded with `ghgg.scene_check.load_scene("path.toml
     max_episode_steps = 100
     stop_fraction = 0.3                    # HGG's and G-HGG's δ_stop (optional; default 0.3)
     graph_shape = [31, 31, 11]             # G-HGG's lattice n_x, n_y, n_z (optional; default 31 x 31 x 11)
+    gripper_weld = "mujoco3"               # or "mujoco2", MuJoCo 2.x's stiffer weld (optional; default "mujoco3")
     gripper_start = [1.30, 0.95, 0.50]
     tables = [{ center = [1.3, 0.75, 0.2], half_size = [0.25, 0.35, 0.2] }]
     obstacles = [{ center = [1.3, 0.75, 0.475], half_size = [0.25, 0.04, 0.075] }]
@@ -74,6 +75,19 @@ class GripperMode(enum.Enum):
 
     FREE = "free"
     BLOCKED = "blocked"
+
+
+class GripperWeld(enum.Enum):
+    """How stiffly the mocap weld holds the gripper's orientation (`ghgg.sim.model.build_model`).
+
+    MUJOCO3: this MuJoCo's weld (3.0 on): its rotation rows are regularised with the welded body's rotational
+    inverse weight. MUJOCO2: the weld of MuJoCo 2.x, the authors' simulator (mujoco-py): the translational
+    weight on all six rows, which holds the Fetch gripper's orientation about 16 times as stiffly (under random
+    actions it tilts a median 0.5° instead of 7°; ``results/pick_physics/mujoco_versions.md``).
+    """
+
+    MUJOCO3 = "mujoco3"
+    MUJOCO2 = "mujoco2"
 
 
 @dataclass(frozen=True)
@@ -162,6 +176,7 @@ class Scene:
         stop_fraction: δ_stop of HGG and G-HGG: goal generation stops for good once more than this fraction of
             the exploration goals lies within the threshold of fresh target goals.
         graph_shape: G-HGG's lattice, points per axis (n_x, n_y, n_z) over `field`.
+        gripper_weld: the mocap weld's rotational stiffness, this MuJoCo's or MuJoCo 2.x's (`GripperWeld`).
     """
 
     name: str
@@ -182,6 +197,7 @@ class Scene:
     object_mass: float = 2.0
     stop_fraction: float = 0.3
     graph_shape: tuple[int, int, int] = (31, 31, 11)
+    gripper_weld: GripperWeld = GripperWeld.MUJOCO3
 
     def __post_init__(self) -> None:
         validate_scene(self)
@@ -367,6 +383,9 @@ def validate_scene(scene: Scene) -> None:
         raise SceneError(f"name: expected a non-empty string, found {scene.name!r}")
     if not isinstance(scene.gripper, GripperMode):
         raise SceneError(f"gripper: expected one of {[m.value for m in GripperMode]}, found {scene.gripper!r}")
+    if not isinstance(scene.gripper_weld, GripperWeld):
+        raise SceneError(f"gripper_weld: expected one of {[m.value for m in GripperWeld]}, "
+                         f"found {scene.gripper_weld!r}")
     if not scene.tables:
         raise SceneError("tables: at least one table is needed for the object to rest on")
     for i, table in enumerate(scene.tables):
@@ -603,6 +622,11 @@ def scene_from_dict(raw: dict[str, Any], where: str | None = None) -> Scene:
         if raw["gripper"] not in modes:
             raise SceneError(f"gripper: expected one of {modes}, found {raw['gripper']!r}")
         values["gripper"] = GripperMode(raw["gripper"])
+        if "gripper_weld" in raw:
+            welds = [m.value for m in GripperWeld]
+            if raw["gripper_weld"] not in welds:
+                raise SceneError(f"gripper_weld: expected one of {welds}, found {raw['gripper_weld']!r}")
+            values["gripper_weld"] = GripperWeld(raw["gripper_weld"])
         values["gripper_start"] = _vec3(raw["gripper_start"], "gripper_start")
         if "graph_shape" in raw:
             shape = raw["graph_shape"]
@@ -633,6 +657,7 @@ def scene_to_dict(scene: Scene) -> dict[str, Any]:
         goal["points"] = [list(p) for p in scene.goal.points]
     raw["goal"] = goal
     raw["gripper"] = scene.gripper.value
+    raw["gripper_weld"] = scene.gripper_weld.value
     raw["gripper_start"] = list(scene.gripper_start)
     raw["graph_shape"] = list(scene.graph_shape)
     return raw

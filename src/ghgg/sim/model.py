@@ -40,7 +40,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from ghgg.scenes import Scene
+from ghgg.scenes import GripperWeld, Scene
 
 OBSTACLE_RGBA = (0.80, 0.35, 0.15, 1.0)  # obstacles are orange-brown, tables stay Gymnasium's light grey
 # Obstacles are rigid walls. With MuJoCo's default soft contact (solref 0.02, solimp 0.9 0.95) the mocap weld pushes
@@ -136,7 +136,8 @@ def build_model(scene: Scene) -> mujoco.MjModel:
     """Compile `scene` into an MjModel (timestep scene.timestep, warmstart on, Newton solver as in the assets).
 
     The mocap weld's relative pose is set to identity, as Gymnasium-Robotics' ``reset_mocap_welds`` does, so the
-    gripper_link body frame follows the mocap pose exactly.
+    gripper_link body frame follows the mocap pose exactly. With ``scene.gripper_weld`` MUJOCO2 the weld holds the
+    gripper's orientation as MuJoCo 2.x's did (`ghgg.scenes.GripperWeld`).
 
     Args:
       scene: the task description.
@@ -148,6 +149,12 @@ def build_model(scene: Scene) -> mujoco.MjModel:
     for i in range(model.neq):
         if model.eq_type[i] == mujoco.mjtEq.mjEQ_WELD:
             model.eq_data[i, :7] = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)
+            if scene.gripper_weld is GripperWeld.MUJOCO2:
+                # MuJoCo 2.x regularised all six weld rows with the bodies' translational inverse weight (fixed in
+                # 3.0, google-deepmind/mujoco#1483). The rotational weight is read only by the constraint
+                # regulariser, and no other constraint row of these bodies uses it (their contacts are condim 3).
+                for body in (model.eq_obj1id[i], model.eq_obj2id[i]):
+                    model.body_invweight0[body, 1] = model.body_invweight0[body, 0]
     return model
 
 
