@@ -57,10 +57,15 @@ OPEN, CLOSED = 1.0, -1.0
 class Env:
     """One Fetch env on the exported model, stepped as ghgg's FetchBatch steps it."""
 
-    def __init__(self, xml: Path = XML):
+    def __init__(self, xml: Path = XML, weld: str = "native"):
         self.m = mujoco.MjModel.from_xml_path(str(xml))
-        self.d = mujoco.MjData(self.m)
         m = self.m
+        if weld == "mujoco2":  # as ghgg's GripperWeld.MUJOCO2: the translational weight on all six weld rows
+            for i in range(m.neq):
+                if m.eq_type[i] == mujoco.mjtEq.mjEQ_WELD:
+                    for body in (m.eq_obj1id[i], m.eq_obj2id[i]):
+                        m.body_invweight0[body, 1] = m.body_invweight0[body, 0]
+        self.d = mujoco.MjData(m)
 
         def sensor(name: str, count: int = 1) -> slice:
             first = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, f"ghgg:{name}:0")
@@ -350,13 +355,13 @@ def summarise_open(o: dict, warn: np.ndarray) -> dict:
             "episodes_with_mujoco_warnings": int((warn > 0).sum())}
 
 
-def run(tag: str | None, perturb: float, closed_n: int, free_n: int) -> None:
+def run(tag: str | None, perturb: float, closed_n: int, free_n: int, weld: str = "native") -> None:
     tag = tag or mujoco.__version__
-    env, resets = Env(), load_resets()
+    env, resets = Env(weld=weld), load_resets()
     with np.load(DATA / "actions.npz") as f:
         acts = {k: f[k] for k in f.files}
     stats = {"tag": tag, "mujoco": mujoco.__version__, "python": platform.python_version(),
-             "numpy": np.__version__, "perturb_block_x_m": perturb, "model": model_info(env.m), "experiments": {}}
+             "numpy": np.__version__, "perturb_block_x_m": perturb, "weld": weld, "model": model_info(env.m), "experiments": {}}
     traj = {}
     for name in ("scripted", "random"):
         start = time.process_time()
@@ -528,6 +533,8 @@ def main() -> None:
     p.add_argument("--perturb", type=float, default=0.0, help="move every block start by this much in x (m)")
     p.add_argument("--closed", type=int, default=20, help="closed-loop pick resets")
     p.add_argument("--free", type=int, default=20, help="contact-free replays of the scripted actions")
+    p.add_argument("--weld", choices=("native", "mujoco2"), default="native",
+                   help="mujoco2: the weld of MuJoCo 2.x, as ghgg's scene field gripper_weld = \"mujoco2\"")
     p = sub.add_parser("compare")
     p.add_argument("tags", nargs=2)
     p.add_argument("--reference", nargs="*", default=[], help="runs (tags) of the first version with perturbed "
@@ -537,7 +544,7 @@ def main() -> None:
     if args.mode == "actions":
         make_actions(args.episodes)
     elif args.mode == "run":
-        run(args.tag, args.perturb, args.closed, args.free)
+        run(args.tag, args.perturb, args.closed, args.free, args.weld)
     else:
         compare(args.tags, args.reference, args.out)
 
