@@ -1,0 +1,59 @@
+"""One agent, the same tasks and the same exploration noise, under both gripper welds: how often is the block
+raised, held, held at the end, and the goal reached? One JSON line per run, goal kind and mode.
+
+    .venv/bin/python results/pick_noobstacle/mujoco2_weld/same_policy_both_welds.py RUN_DIR... \
+        > results/pick_noobstacle/mujoco2_weld/same_policy_both_welds.jsonl
+
+Goals: the scene's targets (in the air), or the same points lowered to the block's resting height (the table
+goals G-HGG explores with before its goals climb). 200 episodes each, from the run's newest checkpoint.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from ghgg.rollout import RolloutMode, rollout
+from ghgg.rundir import load_agent
+from ghgg.scenes import GripperWeld
+from ghgg.sim import FetchBatch
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # results/, for pick_diagnose
+from pick_diagnose import RAISED_BY, held_steps  # noqa: E402
+
+EPISODES = 200
+SEED = 7
+
+
+def outcomes(run_dir: Path, goal_kind: str, mode: RolloutMode) -> dict[str, dict[str, float]]:
+    config, scene, state, iteration = load_agent(run_dir, "latest")
+    row = {}
+    for weld in GripperWeld:
+        weld_scene = dataclasses.replace(scene, gripper_weld=weld)
+        rng = np.random.default_rng(SEED)  # the same tasks and noise under both welds
+        starts, goals = weld_scene.sample_object_starts(rng, EPISODES), weld_scene.goal.sample(rng, EPISODES)
+        if goal_kind == "under_targets":
+            goals[:, 2] = starts[0, 2]
+        episodes = rollout(FetchBatch(weld_scene, EPISODES, nthread=1), state, starts, goals, rng, mode=mode,
+                           random_action_prob=config.random_action_prob, action_noise_std=config.action_noise_std)
+        block, grip = episodes.achieved_goal, episodes.obs[..., 0:3]
+        rest = starts[:, 2:3]
+        held = held_steps(block, grip, rest)
+        row[weld.value] = {"raised": float((block[..., 2] > rest + RAISED_BY).any(1).mean()),
+                           "held": float(held.any(1).mean()), "held_end": float(held[:, -1].mean()),
+                           "success": float(episodes.success.mean())}
+    return {"run": str(run_dir), "iteration": iteration, "goals": goal_kind, "mode": mode.value, **row}
+
+
+def main() -> None:
+    for run in sys.argv[1:]:
+        for goal_kind in ("targets", "under_targets"):
+            for mode in (RolloutMode.EXPLORE, RolloutMode.DETERMINISTIC):
+                print(json.dumps(outcomes(Path(run), goal_kind, mode)), flush=True)
+
+
+if __name__ == "__main__":
+    main()
