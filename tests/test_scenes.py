@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from ghgg.rundir import load_run_config
-from ghgg.scene_check import load_scene
+from ghgg.scene_check import describe_scene, load_scene
 from ghgg.scenes import (
     PAPER_SCENES, SCENES, Box, GoalDistribution, GripperWeld, SceneError, scene_from_dict, scene_to_dict,
 )
@@ -143,6 +143,7 @@ def test_gripper_weld_is_a_toml_key_this_mujocos_weld_by_default(tmp_path):
     scene = load_scene(path)
     assert scene.gripper_weld is GripperWeld.MUJOCO2
     assert scene_from_dict(scene_to_dict(scene)) == scene
+    assert "gripper weld mujoco2" in describe_scene(scene)
     path.write_text('gripper_weld = "mujoco1"\n' + WALL_TOML)
     with pytest.raises(SceneError, match=r"wall.toml: gripper_weld: expected one of \['mujoco3', 'mujoco2'\]"):
         load_scene(path)
