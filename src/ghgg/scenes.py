@@ -83,7 +83,8 @@ class GripperWeld(enum.Enum):
     MUJOCO3: this MuJoCo's weld (3.0 on): its rotation rows are regularised with the welded body's rotational
     inverse weight. MUJOCO2: the weld of MuJoCo 2.x, the authors' simulator (mujoco-py): the translational
     weight on all six rows, which holds the Fetch gripper's orientation about 16 times as stiffly (under random
-    actions it tilts a median 0.5° instead of 7°; ``results/pick_physics/mujoco_versions.md``).
+    actions it tilts by up to 2–3° instead of 10–20°; ``results/pick_physics/mujoco_versions.md``). It changes
+    nothing in how G-HGG learns FetchPickNoObstacle (``results/pick_noobstacle/mujoco2_weld/``).
     """
 
     MUJOCO3 = "mujoco3"

@@ -151,8 +151,8 @@ def build_model(scene: Scene) -> mujoco.MjModel:
             model.eq_data[i, :7] = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)
             if scene.gripper_weld is GripperWeld.MUJOCO2:
                 # MuJoCo 2.x regularised all six weld rows with the bodies' translational inverse weight (fixed in
-                # 3.0, google-deepmind/mujoco#1483). The rotational weight is read only by the constraint
-                # regulariser, and no other constraint row of these bodies uses it (their contacts are condim 3).
+                # 3.0, google-deepmind/mujoco#1483). The rotational weight enters only the constraint regulariser,
+                # and no other row of the Fetch model reads these bodies' (tests/test_sim.py checks).
                 for body in (model.eq_obj1id[i], model.eq_obj2id[i]):
                     model.body_invweight0[body, 1] = model.body_invweight0[body, 0]
     return model
