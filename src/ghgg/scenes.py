@@ -91,6 +91,10 @@ class GripperWeld(enum.Enum):
     MUJOCO2 = "mujoco2"
 
 
+# The Scene's enum fields: their values in TOML and JSON (`scene_from_dict`, `scene_to_dict`).
+_ENUM_FIELDS = (("gripper", GripperMode), ("gripper_weld", GripperWeld))
+
+
 @dataclass(frozen=True)
 class Box:
     """Axis-aligned box: centre (x, y, z) and half-sizes (hx, hy, hz), in metres."""
@@ -382,11 +386,9 @@ def validate_scene(scene: Scene) -> None:
     """
     if not scene.name or not isinstance(scene.name, str):
         raise SceneError(f"name: expected a non-empty string, found {scene.name!r}")
-    if not isinstance(scene.gripper, GripperMode):
-        raise SceneError(f"gripper: expected one of {[m.value for m in GripperMode]}, found {scene.gripper!r}")
-    if not isinstance(scene.gripper_weld, GripperWeld):
-        raise SceneError(f"gripper_weld: expected one of {[m.value for m in GripperWeld]}, "
-                         f"found {scene.gripper_weld!r}")
+    for name, kind in _ENUM_FIELDS:
+        if not isinstance(getattr(scene, name), kind):
+            raise SceneError(f"{name}: expected one of {[m.value for m in kind]}, found {getattr(scene, name)!r}")
     if not scene.tables:
         raise SceneError("tables: at least one table is needed for the object to rest on")
     for i, table in enumerate(scene.tables):
@@ -619,15 +621,12 @@ def scene_from_dict(raw: dict[str, Any], where: str | None = None) -> Scene:
         values["field"] = _box(raw["field"], "field")
         values["object_start"] = _box(raw["object_start"], "object_start")
         values["goal"] = _goal(raw["goal"])
-        modes = [m.value for m in GripperMode]
-        if raw["gripper"] not in modes:
-            raise SceneError(f"gripper: expected one of {modes}, found {raw['gripper']!r}")
-        values["gripper"] = GripperMode(raw["gripper"])
-        if "gripper_weld" in raw:
-            welds = [m.value for m in GripperWeld]
-            if raw["gripper_weld"] not in welds:
-                raise SceneError(f"gripper_weld: expected one of {welds}, found {raw['gripper_weld']!r}")
-            values["gripper_weld"] = GripperWeld(raw["gripper_weld"])
+        for name, kind in _ENUM_FIELDS:
+            if name in raw:
+                options = [m.value for m in kind]
+                if raw[name] not in options:
+                    raise SceneError(f"{name}: expected one of {options}, found {raw[name]!r}")
+                values[name] = kind(raw[name])
         values["gripper_start"] = _vec3(raw["gripper_start"], "gripper_start")
         if "graph_shape" in raw:
             shape = raw["graph_shape"]
@@ -657,8 +656,8 @@ def scene_to_dict(scene: Scene) -> dict[str, Any]:
     else:
         goal["points"] = [list(p) for p in scene.goal.points]
     raw["goal"] = goal
-    raw["gripper"] = scene.gripper.value
-    raw["gripper_weld"] = scene.gripper_weld.value
+    for name, _ in _ENUM_FIELDS:
+        raw[name] = getattr(scene, name).value
     raw["gripper_start"] = list(scene.gripper_start)
     raw["graph_shape"] = list(scene.graph_shape)
     return raw

@@ -28,8 +28,9 @@ EPISODES = 200
 SEED = 7
 
 
-def outcomes(run_dir: Path, goal_kind: str, mode: RolloutMode) -> dict[str, dict[str, float]]:
-    config, scene, state, iteration = load_agent(run_dir, "latest")
+def outcomes(run_dir: Path, loaded: tuple, goal_kind: str, mode: RolloutMode) -> dict[str, dict[str, float]]:
+    """`loaded`: the run's `load_agent(run_dir, "latest")`."""
+    config, scene, state, iteration = loaded
     row = {}
     for weld in GripperWeld:
         weld_scene = dataclasses.replace(scene, gripper_weld=weld)
@@ -49,10 +50,11 @@ def outcomes(run_dir: Path, goal_kind: str, mode: RolloutMode) -> dict[str, dict
 
 
 def main() -> None:
-    for run in sys.argv[1:]:
+    for run in map(Path, sys.argv[1:]):
+        loaded = load_agent(run, "latest")
         for goal_kind in ("targets", "under_targets"):
             for mode in (RolloutMode.EXPLORE, RolloutMode.DETERMINISTIC):
-                print(json.dumps(outcomes(Path(run), goal_kind, mode)), flush=True)
+                print(json.dumps(outcomes(run, loaded, goal_kind, mode)), flush=True)
 
 
 if __name__ == "__main__":
