@@ -16,7 +16,7 @@ import ghgg
 from ghgg import cli
 from ghgg.scene_check import check_scene, load_scene
 from ghgg.scenes import (
-    REACH_TOLERANCE, SCENES, Box, GoalDistribution, SceneError, gripper_reach, shoulder_distance,
+    REACH_TOLERANCE, SCENES, Box, GoalDistribution, GripperWeld, SceneError, gripper_reach, shoulder_distance,
 )
 from ghgg.sim import registration
 
@@ -208,14 +208,16 @@ def test_gripper_and_object_starts_out_of_the_arms_reach_are_refused(tmp_path):
                    r"object_start: its corner \(1\.84, 0\.8, 0\.425\) lies 1\.117 m .* beyond the 1\.041 m")
 
 
-def test_the_reach_table_matches_the_simulated_arm():
+@pytest.mark.parametrize("weld", list(GripperWeld))
+def test_the_reach_table_matches_the_simulated_arm(weld):
     # Drive the grip site outwards, far beyond its reach, at three heights and two directions: it stops where
-    # the table says (within the tolerance the directions differ by).
+    # the weld's table says (within the tolerance the directions differ by). With the mujoco2 weld the highest
+    # target leaves the grip at the table's top row (0.967 m), or lower to the side.
     targets = np.array([(0.7245 + 1.5 * np.cos(a), 0.7441 + 1.5 * np.sin(a), z)
                         for a in (0.0, 0.8) for z in (0.45, 0.75, 1.1)])
     scene = SCENES["FetchPickAndPlace"].replace(name="Reach", object_min_gripper_distance=0.0,
                                                 object_start=Box((1.10, 0.45, 0.425), (0.0, 0.0, 0.0)),
-                                                goal=GoalDistribution(points=((1.3, 0.75, 0.5),)))
+                                                goal=GoalDistribution(points=((1.3, 0.75, 0.5),)), gripper_weld=weld)
     from ghgg.sim.batch import FetchBatch
 
     batch = FetchBatch(scene, len(targets), nthread=1)
@@ -225,9 +227,40 @@ def test_the_reach_table_matches_the_simulated_arm():
         actions[:, :3] = np.clip((targets - grip) / scene.action_scale, -1, 1)
         grip = batch.step(actions).observation["observation"][:, :3]
     batch.close()
-    reach = np.array([gripper_reach(z) for z in grip[:, 2]])
+    reach = np.array([gripper_reach(z, weld) for z in grip[:, 2]])
     assert np.all(shoulder_distance(grip) >= reach - 0.005), (shoulder_distance(grip), reach)
     assert np.all(shoulder_distance(grip) <= reach + REACH_TOLERANCE), (shoulder_distance(grip), reach)
+
+
+def test_a_start_the_tipping_gripper_reaches_is_refused_with_the_mujoco2_weld(tmp_path):
+    # A second table out to x = 1.95 and a field over both. Under this MuJoCo's weld the gripper tips and reaches
+    # 1.03 m at z = 0.46; under MuJoCo 2.x's it stays upright and reaches 0.82 m.
+    far_table = {"center": [1.75, 0.75, 0.2], "half_size": [0.2, 0.35, 0.2]}
+    both = {"tables": TWO_WALLS["tables"] + [far_table],
+            "field": {"center": [1.5, 0.75, 0.5], "half_size": [0.45, 0.35, 0.1]}}
+    far_gripper = {"gripper_start": [1.70, 0.75, 0.46], **both}  # 0.976 m from the shoulder
+    far_object = {"object_start": with_start(0.70, 0.80, x=(1.56, 1.62)), **both}  # corner 0.897 m out
+    assert load_scene(write_scene(tmp_path / "g3.toml", **far_gripper)).gripper_start == (1.70, 0.75, 0.46)
+    assert load_scene(write_scene(tmp_path / "o3.toml", **far_object)).object_start.high[0] == pytest.approx(1.62)
+    one_line_error(write_scene(tmp_path / "g2.toml", gripper_weld="mujoco2", **far_gripper),
+                   r"gripper_start: \(1\.7, 0\.75, 0\.46\) lies 0\.976 m .* beyond the arm's reach of 0\.824 m at "
+                   r"z = 0\.46 with the mujoco2 gripper weld; move it closer .* no higher than 0\.967 m\)$")
+    one_line_error(write_scene(tmp_path / "o2.toml", gripper_weld="mujoco2", **far_object),
+                   r"object_start: its corner \(1\.62, 0\.8, 0\.425\) lies 0\.897 m .* beyond the 0\.847 m at which "
+                   r"the gripper still touches a cube with the mujoco2 gripper weld; move or shrink")
+
+
+def test_fetch_pick_and_throw_bins_within_reach_depend_on_the_weld():
+    # The tipping gripper reaches over the near row of bins; the upright one (MuJoCo 2.x) reaches none of them.
+    notes = {weld: check_scene(SCENES["FetchPickAndThrow"].replace(gripper_weld=weld)).notes for weld in GripperWeld}
+    assert len(notes[GripperWeld.MUJOCO3]) == 1 and "with the" not in notes[GripperWeld.MUJOCO3][0]
+    assert notes[GripperWeld.MUJOCO3][0].endswith("beyond the arm's reach of 1.012 m at its height (plus the 0.06 m "
+                                                  "success threshold): the block gets there only pushed or thrown; "
+                                                  "4 of the 8 goal points lie beyond reach")
+    assert notes[GripperWeld.MUJOCO2] == (
+        "the goal (1.8125, 1.0125, 0.4) lies 1.121 m from the shoulder axis, beyond the arm's reach of 0.821 m at its "
+        "height with the mujoco2 gripper weld (plus the 0.06 m success threshold): the block gets there only pushed "
+        "or thrown; 8 of the 8 goal points lie beyond reach",)
 
 
 # ----------------------------------------------------------------------------------------------- Gymnasium id

@@ -20,7 +20,8 @@ import scipy.sparse.csgraph
 
 from ghgg.graph import GRAPH_MARGIN, GraphError, ObstacleGraph, density_failures
 from ghgg.scenes import (
-    SCENES, SHOULDER_XY, Box, Scene, SceneError, Vec3, fmt, gripper_reach, scene_from_dict, shoulder_distance,
+    SCENES, SHOULDER_XY, Box, Scene, SceneError, Vec3, weld_words, fmt, gripper_reach, scene_from_dict,
+    shoulder_distance,
 )
 
 
@@ -102,17 +103,19 @@ def check_scene(scene: Scene) -> SceneCheck:
     Builds `ghgg.graph.ObstacleGraph` on the scene's lattice (`Scene.graph_shape`, made fine enough for the obstacles if the
     density criterion fails; twice as fine if only that joins the regions), and requires every vertex that an
     object start or a goal maps to to lie in one connected part of the graph. Also measures the graph
-    distance from the start centre to the goal centre and how far the goals lie beyond the arm's reach.
+    distance from the start centre to the goal centre and how far the goals lie beyond the arm's reach (with the
+    scene's gripper weld, `ghgg.scenes.gripper_reach`).
 
     Raises:
         SceneError: ``goal: no path through the obstacle graph ...`` naming a start and a goal it cannot join.
     """
     goal = scene.goal
     support = goal.support()
-    beyond = shoulder_distance(support) - np.array([gripper_reach(z) for z in support[:, 2]])
+    weld = scene.gripper_weld
+    beyond = shoulder_distance(support) - np.array([gripper_reach(z, weld) for z in support[:, 2]])
     far_goal = support[np.argmax(beyond)]
     limit_goal = tuple(float(v) for v in far_goal)
-    goal_reach = (float(shoulder_distance(far_goal)), gripper_reach(far_goal[2]))
+    goal_reach = (float(shoulder_distance(far_goal)), gripper_reach(far_goal[2], weld))
     default = scene.graph_shape
     failures = density_failures(scene, default, GRAPH_MARGIN)
     fine_enough = list(default)
@@ -126,9 +129,13 @@ def check_scene(scene: Scene) -> SceneCheck:
                      f"{list(fine_enough)} in the scene)")
     # A block held at the grip site succeeds within distance_threshold of the goal.
     if goal_reach[0] > goal_reach[1] + scene.distance_threshold:
+        # With goal points (bins), how many lie out of reach is what tells a carrying task from a throwing one.
+        count = (f"; {int(np.sum(beyond > scene.distance_threshold))} of the {len(support)} goal points lie beyond "
+                 "reach" if goal.box is None else "")
         notes.append(f"the goal {fmt(far_goal)} lies {goal_reach[0]:.3f} m from the shoulder axis, beyond the "
-                     f"arm's reach of {goal_reach[1]:.3f} m at its height (plus the {scene.distance_threshold:g} m "
-                     "success threshold): the block gets there only pushed or thrown")
+                     f"arm's reach of {goal_reach[1]:.3f} m at its height{weld_words(weld)} (plus the "
+                     f"{scene.distance_threshold:g} m success threshold): the block gets there only pushed or "
+                     f"thrown{count}")
 
     shapes = [tuple(fine_enough), tuple(2 * n - 1 for n in fine_enough)]
     for attempt, shape in enumerate(shapes):
@@ -215,15 +222,17 @@ def describe_scene(scene: Scene) -> str:
         lines.append(f"  density: {'fine' if not check.density else 'too coarse at ' + _shape(check.default_shape)}")
         lines += [f"    {d}" for d in check.density]
         lines.append("  reachability: every goal is joined to every object start through the graph")
-        lines.append(f"  object start centre -> goal region centre: graph distance {check.graph_distance:.3f} m "
-                     f"(straight {check.euclidean_distance:.3f} m)")
-        if check.goal_point_distances:
+        if check.goal_point_distances:  # the points' centre may lie in a wall between them (bins)
             lines.append("  object start centre -> each goal point: "
                          + ", ".join(f"{d:.3f}" for d in check.goal_point_distances) + " m")
+        else:
+            lines.append(f"  object start centre -> goal region centre: graph distance {check.graph_distance:.3f} m "
+                         f"(straight {check.euclidean_distance:.3f} m)")
+    weld = scene.gripper_weld
     lines.append(f"reach (horizontal distance from the shoulder axis {fmt(SHOULDER_XY)} / the arm's reach at that "
-                 f"height): gripper start {float(shoulder_distance(scene.gripper_start)):.3f} / "
-                 f"{gripper_reach(scene.gripper_start[2]):.3f} m; goal nearest the limit {fmt(check.limit_goal)} "
-                 f"{check.goal_reach[0]:.3f} / {check.goal_reach[1]:.3f} m")
+                 f"height{weld_words(weld)}): gripper start {float(shoulder_distance(scene.gripper_start)):.3f} / "
+                 f"{gripper_reach(scene.gripper_start[2], weld):.3f} m; goal nearest the limit "
+                 f"{fmt(check.limit_goal)} {check.goal_reach[0]:.3f} / {check.goal_reach[1]:.3f} m")
     lines += [f"note: {note}" for note in check.notes]
     lines.append("ok" if not check.notes else "ok, with the notes above")
     return "\n".join(lines)

@@ -84,7 +84,10 @@ class GripperWeld(enum.Enum):
     inverse weight. MUJOCO2: the weld of MuJoCo 2.x, the authors' simulator (mujoco-py): the translational
     weight on all six rows, which holds the Fetch gripper's orientation about 16 times as stiffly (under random
     actions it tilts by up to 2–3° instead of 10–20°; ``results/pick_physics/mujoco_versions.md``). It changes
-    nothing in how G-HGG learns FetchPickNoObstacle (``results/pick_noobstacle/mujoco2_weld/``).
+    nothing in how G-HGG learns FetchPickNoObstacle (``results/pick_noobstacle/mujoco2_weld/``). With this
+    MuJoCo's weld, though, the gripper tips over by 50–60° when the arm stretches out and reaches about 0.2 m
+    farther (`gripper_reach`); on FetchPickAndThrow that decides which bins can be reached without a throw
+    (``results/pick_physics/throw_versions.md``).
     """
 
     MUJOCO3 = "mujoco3"
@@ -242,26 +245,44 @@ class Scene:
 
 # The Fetch arm's reach: the farthest horizontal distance from the shoulder's pan axis (at SHOULDER_XY; the robot
 # base stands where `ghgg.sim.batch.INITIAL_QPOS` puts it in every scene) that the grip site gets to when driven
-# straight outwards at height z, for 150 env steps (mujoco 4.0.1, along the robot's x axis; 0.4 and 0.8 rad to
-# the side it gets up to 2.4 cm farther, hence REACH_TOLERANCE). The mocap weld is soft: near the limit the grip
-# lags its target by up to 5 cm, and it follows within 1 cm out to about 0.9 m. Above z = 1.344 m it gets nowhere.
+# straight outwards at height z along the robot's x axis for 150 env steps (a P-controller on the grip site, as in
+# tests/test_user_scenes.py; 0.4 and 0.8 rad to the side it gets up to 2.5 cm farther, hence REACH_TOLERANCE).
+# It depends on the weld. This MuJoCo's (mujoco 4.0.1; 4.1.0 agrees to 1 mm) lets the gripper tip over near the
+# limit, by 48° at the lowest height and 64° at 0.79 m, more above: it is the reach of a tipped gripper, and the
+# grip lags its target by up to 5 cm there (it follows within 1 cm out to about 0.9 m). MuJoCo 2.x's weld
+# (`GripperWeld.MUJOCO2`, measured under mujoco 4.1.0) keeps the gripper within 7° of upright, and the reach is
+# 0.2 m shorter at the table, 0.4 m at z = 0.93. Its first row was measured at z = 0.418: the fingers rest on the
+# table there. Driven outwards the grip rises no higher than the last row (1.344 m; 0.9664 m with the mujoco2
+# weld, tabulated at 0.967); nearer the robot it gets higher, so a start above it is refused where the arm could
+# get there.
 SHOULDER_XY = (0.7245, 0.7441)
 _REACH_Z = (0.413, 0.460, 0.507, 0.554, 0.601, 0.649, 0.696, 0.743, 0.790, 0.838, 0.885,
             0.932, 0.979, 1.026, 1.073, 1.120, 1.166, 1.213, 1.259, 1.304, 1.344)
-_REACH_R = (1.012, 1.028, 1.040, 1.051, 1.059, 1.066, 1.070, 1.071, 1.071, 1.069, 1.065,
-            1.059, 1.051, 1.041, 1.029, 1.015, 0.999, 0.981, 0.961, 0.939, 0.918)
+_REACH = {  # weld: (heights z, reach at each)
+    GripperWeld.MUJOCO3: (_REACH_Z, (1.012, 1.028, 1.040, 1.051, 1.059, 1.066, 1.070, 1.071, 1.071, 1.069, 1.065,
+                                     1.059, 1.051, 1.041, 1.029, 1.015, 0.999, 0.981, 0.961, 0.939, 0.918)),
+    GripperWeld.MUJOCO2: (_REACH_Z[:12] + (0.967,), (0.821, 0.824, 0.824, 0.821, 0.814, 0.805, 0.792, 0.776, 0.756,
+                                                     0.732, 0.704, 0.671, 0.646)),
+}
 REACH_TOLERANCE = 0.03  # m: how far beyond the tabulated reach a gripper or object start may lie before refusal
 
 _TOUCH = 1e-6  # m: boxes closer than this count as touching, not overlapping (a cube resting on a table)
 _AXES = "xyz"
 
 
-def gripper_reach(z: float) -> float:
+def gripper_reach(z: float, weld: GripperWeld = GripperWeld.MUJOCO3) -> float:
     """How far (m, horizontally from the shoulder axis at `SHOULDER_XY`) the grip site reaches at height z.
 
-    Interpolated in the measured table; 0 above z = 1.344 m, the lowest measured height's value below it.
+    Interpolated in the table measured with that gripper weld: 0 above its top height, the lowest
+    measured height's value below it. The mujoco2 weld's reach is about 0.2 m shorter (the gripper does not tip).
     """
-    return float(np.interp(z, _REACH_Z, _REACH_R, right=0.0))
+    heights, reach = _REACH[weld]
+    return float(np.interp(z, heights, reach, right=0.0))
+
+
+def weld_words(weld: GripperWeld) -> str:
+    """' with the mujoco2 gripper weld' where the reach is the non-default weld's, else ''."""
+    return "" if weld is GripperWeld.MUJOCO3 else f" with the {weld.value} gripper weld"
 
 
 def shoulder_distance(points: np.ndarray) -> np.ndarray:
@@ -356,24 +377,25 @@ def _check_clear_of_static_boxes(scene: Scene) -> None:
 
 def _check_reach(scene: Scene) -> None:
     """Refuse a gripper start or an object start region the arm cannot reach (see `gripper_reach`)."""
+    weld = scene.gripper_weld
     gripper = np.asarray(scene.gripper_start, float)
-    distance, reach = float(shoulder_distance(gripper)), gripper_reach(gripper[2])
+    distance, reach = float(shoulder_distance(gripper)), gripper_reach(gripper[2], weld)
     if distance > reach + REACH_TOLERANCE:
         raise SceneError(f"gripper_start: {fmt(gripper)} lies {distance:.3f} m from the Fetch shoulder axis "
                          f"{fmt(SHOULDER_XY)} (horizontally), beyond the arm's reach of {reach:.3f} m at z = "
-                         f"{gripper[2]:g}; move it closer to the robot (the grip site rises no higher than "
-                         f"{_REACH_Z[-1]} m)")
+                         f"{gripper[2]:g}{weld_words(weld)}; move it closer to the robot (the grip site rises no "
+                         f"higher than {_REACH[weld][0][-1]} m)")
     start = scene.object_start
     # The region's corner farthest from the shoulder, at its lowest z.
     corners = np.array([(x, y, start.low[2]) for x in (start.low[0], start.high[0])
                         for y in (start.low[1], start.high[1])])
     far = corners[np.argmax(shoulder_distance(corners))]
     # The fingers still move a cube whose near face they reach, half a cube short of its centre.
-    distance, reach = float(shoulder_distance(far)), gripper_reach(far[2]) + scene.object_half_size
+    distance, reach = float(shoulder_distance(far)), gripper_reach(far[2], weld) + scene.object_half_size
     if distance > reach + REACH_TOLERANCE:
         raise SceneError(f"object_start: its corner {fmt(far)} lies {distance:.3f} m from the Fetch shoulder axis "
                          f"{fmt(SHOULDER_XY)} (horizontally), beyond the {reach:.3f} m at which the gripper still "
-                         "touches a cube; move or shrink object_start towards the robot")
+                         f"touches a cube{weld_words(weld)}; move or shrink object_start towards the robot")
 
 
 def validate_scene(scene: Scene) -> None:
