@@ -44,6 +44,28 @@ XML_EDITS = (
 )
 
 
+def compare_models(ours: mujoco.MjModel, theirs: mujoco.MjModel) -> tuple[list[str], int]:
+    """The names of the MjModel arrays and solver options that differ, and how many arrays were compared."""
+    differing, compared = [], 0
+    for name in dir(ours):
+        if name.startswith("_"):
+            continue
+        try:
+            a, b = getattr(ours, name), getattr(theirs, name)
+        except Exception:  # noqa: BLE001 - some properties cannot be read
+            continue
+        if isinstance(a, np.ndarray):
+            compared += 1
+            if a.shape != b.shape or not np.array_equal(a, b, equal_nan=True):
+                differing.append(name)
+    for field in ("timestep", "iterations", "ls_iterations", "tolerance", "ls_tolerance", "solver", "cone",
+                  "integrator", "jacobian", "impratio", "disableflags", "enableflags", "noslip_iterations",
+                  "ccd_iterations", "ccd_tolerance"):
+        if getattr(ours.opt, field) != getattr(theirs.opt, field):
+            differing.append(f"opt.{field}")
+    return differing, compared
+
+
 def _num(values) -> str:
     return " ".join(repr(float(v)) for v in np.ravel(values))
 
@@ -120,23 +142,7 @@ def export() -> None:
     # The exported XML must compile, under 4.1, to the very model ghgg builds.
     ours = build_model(SCENE)
     theirs = mujoco.MjModel.from_xml_path(str(XML))
-    differing, compared = [], 0
-    for name in dir(ours):
-        if name.startswith("_"):
-            continue
-        try:
-            a, b = getattr(ours, name), getattr(theirs, name)
-        except Exception:  # noqa: BLE001 - some properties cannot be read
-            continue
-        if isinstance(a, np.ndarray):
-            compared += 1
-            if a.shape != b.shape or not np.array_equal(a, b, equal_nan=True):
-                differing.append(name)
-    for field in ("timestep", "iterations", "ls_iterations", "tolerance", "ls_tolerance", "solver", "cone",
-                  "integrator", "jacobian", "impratio", "disableflags", "enableflags", "noslip_iterations",
-                  "ccd_iterations", "ccd_tolerance"):
-        if getattr(ours.opt, field) != getattr(theirs.opt, field):
-            differing.append(f"opt.{field}")
+    differing, compared = compare_models(ours, theirs)
     print(f"exported {XML} ({len(xml)} chars); compared {compared} MjModel arrays under mujoco "
           f"{mujoco.__version__}: differing {differing or 'none'}")
     # Two 4.x-only fields cannot be written for 2.3.7 and are left at the XML defaults; both were checked to change

@@ -38,34 +38,13 @@ from ghgg.sim.model import build_model, build_spec, fetch_asset_dir  # noqa: E40
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
-from mujoco_versions_setup import XML_EDITS, _full_precision  # noqa: E402 - the same export as before
+from mujoco_versions_setup import XML_EDITS, _full_precision, compare_models  # noqa: E402 - the same export as before
 import throw_versions as tv  # noqa: E402 - the plain stepper / numpy policy
 
 OUT = HERE / "throw_versions"
 XML = OUT / "FetchPickAndThrow.xml"
 PER_BIN = 20
 START_SEED = 0  # results/throw_bins.py's default seed: its object starts for 20 episodes per bin are these
-
-
-def _compare_models(ours: mujoco.MjModel, theirs: mujoco.MjModel) -> tuple[list[str], int]:
-    differing, compared = [], 0
-    for name in dir(ours):
-        if name.startswith("_"):
-            continue
-        try:
-            a, b = getattr(ours, name), getattr(theirs, name)
-        except Exception:  # noqa: BLE001 - some properties cannot be read
-            continue
-        if isinstance(a, np.ndarray):
-            compared += 1
-            if a.shape != b.shape or not np.array_equal(a, b, equal_nan=True):
-                differing.append(name)
-    for field in ("timestep", "iterations", "ls_iterations", "tolerance", "ls_tolerance", "solver", "cone",
-                  "integrator", "jacobian", "impratio", "disableflags", "enableflags", "noslip_iterations",
-                  "ccd_iterations", "ccd_tolerance"):
-        if getattr(ours.opt, field) != getattr(theirs.opt, field):
-            differing.append(f"opt.{field}")
-    return differing, compared
 
 
 def export() -> None:
@@ -93,7 +72,7 @@ def export() -> None:
     for weld in ("native", "mujoco2"):
         scene = SCENE if weld == "native" else SCENE.replace(gripper_weld=GripperWeld.MUJOCO2)
         env = tv.Env(XML, n=1, weld=weld)
-        differing, compared = _compare_models(build_model(scene), env.m)
+        differing, compared = compare_models(build_model(scene), env.m)
         check[weld] = {"arrays_compared": compared, "differing": differing}
         print(f"weld {weld}: compared {compared} MjModel arrays: differing {differing or 'none'}")
     # As on FetchPickNoObstacle, two 4.x-only fields cannot be written for 2.3.7 (actuator_ctrlspec, the stripped
