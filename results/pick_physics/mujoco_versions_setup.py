@@ -117,9 +117,9 @@ def _full_precision(spec: mujoco.MjSpec, xml: str) -> tuple[str, int]:
     return ET.tostring(root, encoding="unicode"), patched
 
 
-def export() -> None:
-    OUT.mkdir(exist_ok=True)
-    spec = build_spec(SCENE)
+def mjcf_for_mujoco2(scene) -> tuple[str, list[dict]]:
+    """ghgg's model of the scene as MJCF that mujoco 2.3.7 parses, and the edits that made it so."""
+    spec = build_spec(scene)
     assets = fetch_asset_dir()
     spec.meshdir = str((assets / ".." / "stls" / "fetch").resolve())
     spec.texturedir = str((assets / ".." / "textures").resolve())
@@ -137,6 +137,12 @@ def export() -> None:
     for pattern, replacement, why in XML_EDITS:
         xml, n = re.subn(pattern, replacement, xml)
         edits.append({"edit": f"{pattern} -> {replacement!r}", "count": n, "why": why})
+    return xml, edits
+
+
+def export() -> None:
+    OUT.mkdir(exist_ok=True)
+    xml, edits = mjcf_for_mujoco2(SCENE)
     XML.write_text(xml)
 
     # The exported XML must compile, under 4.1, to the very model ghgg builds.

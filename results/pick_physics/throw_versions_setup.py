@@ -22,7 +22,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import re
 import sys
 from pathlib import Path
 
@@ -34,11 +33,11 @@ import numpy as np  # noqa: E402
 from ghgg.scenes import FETCH_PICK_AND_THROW as SCENE  # noqa: E402
 from ghgg.scenes import GripperWeld  # noqa: E402
 from ghgg.sim.batch import FetchBatch  # noqa: E402
-from ghgg.sim.model import build_model, build_spec, fetch_asset_dir  # noqa: E402
+from ghgg.sim.model import build_model  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
-from mujoco_versions_setup import XML_EDITS, _full_precision, compare_models  # noqa: E402 - the same export as before
+from mujoco_versions_setup import compare_models, mjcf_for_mujoco2  # noqa: E402 - the same export as before
 import throw_versions as tv  # noqa: E402 - the plain stepper / numpy policy
 
 OUT = HERE / "throw_versions"
@@ -49,22 +48,7 @@ START_SEED = 0  # results/throw_bins.py's default seed: its object starts for 20
 
 def export() -> None:
     OUT.mkdir(exist_ok=True)
-    spec = build_spec(SCENE)
-    assets = fetch_asset_dir()
-    spec.meshdir = str((assets / ".." / "stls" / "fetch").resolve())
-    spec.texturedir = str((assets / ".." / "textures").resolve())
-    # build_model's identity weld pose (Gymnasium's reset_mocap_welds), written into the MJCF.
-    for eq in spec.equalities:
-        if eq.type == mujoco.mjtEq.mjEQ_WELD:
-            data = np.array(eq.data)
-            data[:10] = (0, 0, 0, 0, 0, 0, 1, 0, 0, 0)
-            eq.data = data
-    xml, n_patched = _full_precision(spec, spec.to_xml())
-    edits = [{"edit": "pos / quat / size / inertial of bodies, geoms, sites, cameras at full float precision",
-              "count": n_patched}]
-    for pattern, replacement, why in XML_EDITS:
-        xml, n = re.subn(pattern, replacement, xml)
-        edits.append({"edit": f"{pattern} -> {replacement!r}", "count": n, "why": why})
+    xml, edits = mjcf_for_mujoco2(SCENE)
     XML.write_text(xml)
 
     # Under 4.1 the XML must compile to ghgg's model; the stepper's --weld mujoco2 must give ghgg's mujoco2 model.
