@@ -1,24 +1,28 @@
-"""Grasping physics on the three pick scenes: a scripted pick-and-place must lift, carry and place the block."""
+"""Grasping physics on the three pick scenes: a scripted pick-and-place must lift, carry and place the block,
+and throw it into the near bins of FetchPickAndThrow under MuJoCo 2.x's weld, where the arm cannot carry it there."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from ghgg.scenes import SCENES
+from ghgg.scenes import SCENES, GripperWeld, Scene
 from ghgg.scripted import OPEN, Phase, PickAndPlace
 from ghgg.sim import FetchBatch
 
 SEEDS = list(range(10))
+MUJOCO2_THROW = SCENES["FetchPickAndThrow"].replace(gripper_weld=GripperWeld.MUJOCO2)
+FIRST_WALL_X = 1.56  # FetchPickAndThrow's wall before the near row of bins
 
 
-def scripted_episodes(name: str, *, grasp: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Run the scripted controller on 10 seeded resets; returns (block path [T+1, N, 3], goals [N, 3], success [N])."""
-    scene = SCENES[name]
+def scripted_episodes(scene: Scene, *, grasp: bool = True, goals: np.ndarray | None = None
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Run the scripted controller on 10 seeded resets (goals drawn, or the given [10, 3]); returns
+    (block path [T+1, N, 3], grip site path [T+1, N, 3], goals [N, 3], success [N])."""
     batch = FetchBatch(scene, len(SEEDS))
-    obs = batch.reset(seed=SEEDS)
+    obs = batch.reset(seed=SEEDS, goals=goals)
     controller = PickAndPlace(scene, len(SEEDS))
-    path = [obs["achieved_goal"]]
+    path, grip = [obs["achieved_goal"]], [obs["observation"][:, 0:3]]
     for _ in range(scene.max_episode_steps):
         action = controller(obs["observation"], obs["desired_goal"])
         if not grasp:
@@ -26,7 +30,8 @@ def scripted_episodes(name: str, *, grasp: bool = True) -> tuple[np.ndarray, np.
         result = batch.step(action)
         obs = result.observation
         path.append(obs["achieved_goal"])
-    return np.array(path), obs["desired_goal"], result.success
+        grip.append(obs["observation"][:, 0:3])
+    return np.array(path), np.array(grip), obs["desired_goal"], result.success
 
 
 def inside_obstacles(scene, points: np.ndarray, tolerance: float = 0.003) -> np.ndarray:
@@ -38,7 +43,7 @@ def inside_obstacles(scene, points: np.ndarray, tolerance: float = 0.003) -> np.
 @pytest.mark.parametrize("name", ["FetchPickNoObstacle", "FetchPickObstacle", "FetchPickAndThrow"])
 def test_scripted_pick_and_place_succeeds(name):
     scene = SCENES[name]
-    path, goals, success = scripted_episodes(name)
+    path, _, goals, success = scripted_episodes(scene)
     assert success.sum() >= 8, f"{success.sum()}/10 placed; final distances " \
                                f"{np.linalg.norm(path[-1] - goals, axis=1).round(3)}"
     lifted = path[..., 2].max(axis=0) - path[0, :, 2]
@@ -59,19 +64,43 @@ def test_scripted_pick_and_place_succeeds(name):
 
 def test_the_block_is_carried_by_the_grasp_not_pushed():
     """Without closing the fingers the same script cannot lift the block: success comes from the grasp."""
-    path, _, success = scripted_episodes("FetchPickNoObstacle", grasp=False)
+    path, _, _, success = scripted_episodes(SCENES["FetchPickNoObstacle"], grasp=False)
     assert success.sum() == 0
     assert np.all(path[..., 2].max(axis=0) - path[0, :, 2] < 0.1), "the block rose without a grasp"
 
 
-def test_scripted_phases_run_in_order():
-    scene = SCENES["FetchPickObstacle"]
+def test_scripted_throw_fills_the_near_bins_under_the_mujoco2_weld():
+    """Under MuJoCo 2.x's stiff weld the arm stops short of the first wall: the script throws the block in."""
+    scene = MUJOCO2_THROW
+    points = np.asarray(scene.goal.points)
+    near = points[points[:, 0] < 1.7]
+    goals = near[np.arange(len(SEEDS)) % len(near)]
+    path, grip, goals, success = scripted_episodes(scene, goals=goals)
+    assert success.sum() >= 8, f"{success.sum()}/10 thrown into their bins; final blocks {path[-1].round(3)}"
+    # Let go before the first wall: the grip site never gets over it (nor could it, under this weld).
+    assert grip[..., 0].max() < FIRST_WALL_X + 0.005, f"grip site out to x {grip[..., 0].max():.3f}"
+    assert not inside_obstacles(scene, path).any(), "the block passed into an obstacle"
+    placed = path[-1, success]
+    assert np.all(np.abs(placed[:, 2] - (0.40 + scene.object_half_size)) < 0.005)
+
+
+CARRY_PHASES = [Phase.RAISE, Phase.ABOVE, Phase.DESCEND, Phase.CLOSE, Phase.LIFT, Phase.CARRY, Phase.LOWER,
+                Phase.RELEASE]
+THROW_PHASES = CARRY_PHASES[:5] + [Phase.WINDUP, Phase.SWING, Phase.THROWN]
+
+
+@pytest.mark.parametrize("scene, seed, goal, phases", [
+    (SCENES["FetchPickObstacle"], 2, None, CARRY_PHASES),
+    (MUJOCO2_THROW, 0, (1.6375, 0.6625, 0.4), THROW_PHASES),
+], ids=["carry", "throw"])
+def test_scripted_phases_run_in_order(scene, seed, goal, phases):
+    assert set(CARRY_PHASES) | set(THROW_PHASES) == set(Phase), "a phase on neither path"
     controller = PickAndPlace(scene, 1)
     batch = FetchBatch(scene, 1)
-    obs = batch.reset(seed=[2])
+    obs = batch.reset(seed=[seed], goals=None if goal is None else np.array([goal]))
     seen = [int(controller.phase[0])]
     for _ in range(scene.max_episode_steps):
         obs = batch.step(controller(obs["observation"], obs["desired_goal"])).observation
         if controller.phase[0] != seen[-1]:
             seen.append(int(controller.phase[0]))
-    assert seen == [int(p) for p in Phase]
+    assert seen == [int(p) for p in phases]

@@ -10,9 +10,17 @@ starts again.
 
 `PickAndPlace` moves the open gripper over the block, descends, closes, lifts to a carrying height, carries the
 block over the obstacles to the goal (or as far towards it as the arm reaches), lowers it and, for a goal on a
-surface, lets go: on FetchPickAndThrow the far row of bins lies beyond the arm's reach, and the block is dropped
-into them from the reach limit. Each env follows its own phase (batched, no Python per
-env); actions are proportional to the position error and saturate at 5 cm of error (a full action).
+surface, lets go: with this MuJoCo's weld the far row of bins of FetchPickAndThrow lies just beyond the reach, and
+the block is dropped into them from the reach limit. A goal on a surface farther from the shoulder than the arm
+reaches at any height, plus the success threshold, gets a throw instead. That is every bin of FetchPickAndThrow
+under MuJoCo 2.x's stiff weld (`GripperWeld.MUJOCO2`). After the lift the gripper winds up in front of the
+shoulder at 0.65 m, swings out and up at full speed towards the goal and opens the fingers a step after the grip
+site passes THROW_LEAD short of the goal's x (or where the arm stalls). This is the throw that
+`results/pick_physics/throw_reach.md` found best for the near row under MUJOCO2 (100 % of its held-out starts).
+Under MUJOCO2 no throw reaches the far row, and this one drops the block short of it.
+
+Each env follows its own phase (batched, no Python per env); actions are proportional to the position error
+and saturate at 5 cm of error (a full action).
 """
 
 from __future__ import annotations
@@ -21,7 +29,7 @@ import enum
 
 import numpy as np
 
-from ghgg.scenes import Scene
+from ghgg.scenes import SHOULDER_XY, Scene, gripper_reach, shoulder_distance
 
 GAIN = 20.0  # action per metre of error: a full action (5 cm per step) at 5 cm of error
 OPEN, CLOSED = 1.0, -1.0  # finger commands
@@ -36,9 +44,23 @@ class Phase(enum.IntEnum):
     CARRY = 5  # over to the goal at the carrying height
     LOWER = 6  # down to the goal, still holding
     RELEASE = 7  # fingers open over a goal that lies on a surface (a goal in the air is held)
+    WINDUP = 8  # after LIFT, for a goal beyond reach: to the swing start, still holding
+    SWING = 9  # out and up at full speed towards the goal
+    THROWN = 10  # fingers open; the gripper backs off, clear of the flying block
 
 
+# The phase after each phase (after LIFT, WINDUP instead of CARRY for a throw); RELEASE and THROWN are last.
+NEXT = np.array([Phase.ABOVE, Phase.DESCEND, Phase.CLOSE, Phase.LIFT, Phase.CARRY, Phase.LOWER, Phase.RELEASE,
+                 Phase.RELEASE, Phase.SWING, Phase.THROWN, Phase.THROWN], dtype=np.int64)
 CLOSE_STEPS = 6
+
+# The throw of results/pick_physics/throw_reach.md that filled the near bins of FetchPickAndThrow under the
+# mujoco2 weld: the swing starts 43 cm in front of the shoulder (x 1.15), at 0.65 m (started at the goal's y
+# instead, it missed every throw to the outer bins), and goes out and up at full speed. The fingers open one step
+# after the grip site passes 30 cm short of the goal's x: at x 1.37-1.38 for the near bins (landing mid-bin, at
+# 1.62-1.63), while the arm still moves fast. A step later (x 1.39) it has slowed, and the block falls short onto
+# the first wall. The swing goes on for a step while the fingers open.
+WINDUP_X, THROW_Z, THROW_LEAD, FOLLOW_STEPS = 0.43, 0.65, 0.30, 1
 
 
 class Push:
@@ -92,10 +114,11 @@ class Push:
 
 
 class PickAndPlace:
-    """Pick the block and place it at the goal, over every obstacle.
+    """Pick the block and place it at the goal, over every obstacle; throw it where the goal lies beyond reach.
 
     Args:
-      scene: the scene (its obstacles set the carrying height: 5 cm of clearance above the highest one).
+      scene: the scene (its obstacles set the carrying height: 5 cm of clearance above the highest one; its
+        gripper weld and success threshold decide which goals need a throw).
       num_envs: N.
     """
 
@@ -103,8 +126,15 @@ class PickAndPlace:
         tops = [box.high[2] for box in scene.obstacles] + [box.high[2] for box in scene.tables]
         self.carry_z = max(tops) + scene.object_half_size + 0.05
         self.rest_z = max(box.high[2] for box in scene.tables) + scene.object_half_size
+        # Beyond reach as ghgg.scene_check decides it (distance from the shoulder axis > reach + threshold), but
+        # at the best height, not the goal's: a block let go over a goal on a surface may be held at any height.
+        # With the default weld that leaves the far bins of FetchPickAndThrow (8-11 cm beyond the reach at their
+        # height) to the carry, whose drop from the reach limit fills them; the throw was tuned for MUJOCO2.
+        best_reach = max(gripper_reach(z, scene.gripper_weld) for z in np.linspace(self.rest_z, 1.4, 100))
+        self.throw_beyond = best_reach + scene.distance_threshold
+        self.windup = np.array([SHOULDER_XY[0] + WINDUP_X, SHOULDER_XY[1], THROW_Z])
         self.phase = np.full(num_envs, Phase.RAISE, dtype=np.int64)
-        self.timer = np.zeros(num_envs, dtype=np.int64)
+        self.timer = np.zeros(num_envs, dtype=np.int64)  # steps in the current phase
         self.previous_grip = np.full((num_envs, 3), np.nan)
 
     def __call__(self, obs: np.ndarray, goal: np.ndarray) -> np.ndarray:
@@ -123,31 +153,49 @@ class PickAndPlace:
         close = phase == Phase.CLOSE
         target[close] = block[close]
         # Closed while rising: the fingers start at the block, and opening them there flicks it away.
-        fingers[(phase >= Phase.CLOSE) | raise_] = CLOSED
+        holding = (phase >= Phase.CLOSE) & (phase != Phase.RELEASE) & (phase != Phase.THROWN)
+        fingers[holding | raise_] = CLOSED
         lift = phase == Phase.LIFT
         target[lift, 2] = self.carry_z
         carry = phase == Phase.CARRY
         target[carry, :2], target[carry, 2] = goal[carry, :2], self.carry_z
-        lower = phase >= Phase.LOWER
+        lower = (phase == Phase.LOWER) | (phase == Phase.RELEASE)
         target[lower] = goal[lower]
         target[lower, 2] = np.maximum(goal[lower, 2], self.rest_z)
-        release = phase == Phase.RELEASE
-        fingers[release] = OPEN
+        windup = phase == Phase.WINDUP
+        target[windup] = self.windup
+        # A target a full action (5 cm) ahead on the largest axis: full speed towards the goal in x-y, and up.
+        swing = np.concatenate([goal[:, :2] - grip[:, :2], np.zeros((len(grip), 1))], axis=1)
+        swing /= np.maximum(np.abs(swing).max(axis=1, keepdims=True), 1e-9)
+        swing[:, 2] = 1.0
+        swinging = (phase == Phase.SWING) | ((phase == Phase.THROWN) & (self.timer < FOLLOW_STEPS))
+        target[swinging] = grip[swinging] + swing[swinging] / GAIN
+        back_off = (phase == Phase.THROWN) & (self.timer >= FOLLOW_STEPS)
+        target[back_off] = grip[back_off] + np.array([-0.5, 0.0, 0.5]) / GAIN
 
         error = target - grip
         near_xy = np.linalg.norm(error[:, :2], axis=1) < 0.01
         near_z = np.abs(error[:, 2]) < 0.01
+        moved = np.linalg.norm(grip - self.previous_grip, axis=1)
         # The arm's reach ends before the far bins of FetchPickAndThrow: stopped there counts as arrived.
-        stalled = np.linalg.norm(grip - self.previous_grip, axis=1) < 0.002
+        stalled = moved < 0.002
         self.previous_grip = grip.copy()
-        self.timer[close] += 1
         on_surface = goal[:, 2] <= self.rest_z
+        throw = on_surface & (shoulder_distance(goal) > self.throw_beyond)
+        # The swing starts from rest: at the swing start, or where the arm stops short of it (it does under
+        # MUJOCO2 from some grasps). A stall counts only after a few steps: the arm starts each move slowly.
+        stopped = stalled & (self.timer >= 3)
+        let_go = (grip[:, 0] >= goal[:, 0] - THROW_LEAD) | stopped
         advance = ((raise_ & near_z) | (above & near_xy) | (descend & near_xy & near_z)
-                   | (close & (self.timer >= CLOSE_STEPS)) | (lift & near_z) | (carry & (near_xy | stalled))
-                   | ((phase == Phase.LOWER) & ((near_xy & near_z) | stalled) & on_surface))
-        self.phase = np.where(advance, np.minimum(phase + 1, Phase.RELEASE), phase)
+                   | (close & (self.timer >= CLOSE_STEPS - 1)) | (lift & near_z) | (carry & (near_xy | stalled))
+                   | ((phase == Phase.LOWER) & ((near_xy & near_z) | stalled) & on_surface)
+                   | (windup & stopped) | ((phase == Phase.SWING) & let_go))
+        following = np.where(lift & throw, Phase.WINDUP, NEXT[phase])
+        self.phase = np.where(advance, following, phase)
+        self.timer = np.where(advance, 0, self.timer + 1)
 
         action = np.empty((len(grip), 4))
         action[:, :3] = np.clip(error * GAIN, -1.0, 1.0)
         action[:, 3] = fingers
         return action
+
