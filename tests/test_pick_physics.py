@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ghgg.scenes import SCENES, GripperWeld, Scene
+from ghgg.scenes import SCENES, GripperWeld, Scene, shoulder_distance
 from ghgg.scripted import OPEN, Phase, PickAndPlace
 from ghgg.sim import FetchBatch
 
@@ -15,14 +15,12 @@ MUJOCO2_THROW = SCENES["FetchPickAndThrow"].replace(gripper_weld=GripperWeld.MUJ
 FIRST_WALL_X = 1.56  # FetchPickAndThrow's wall before the near row of bins
 
 
-def scripted_episodes(scene: Scene, *, grasp: bool = True, goals: np.ndarray | None = None
-                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Run the scripted controller on 10 seeded resets (goals drawn, or the given [10, 3]); returns
-    (block path [T+1, N, 3], grip site path [T+1, N, 3], goals [N, 3], success [N])."""
+def scripted_episodes(scene: Scene, *, grasp: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Run the scripted controller on 10 seeded resets; returns (block path [T+1, N, 3], goals [N, 3], success [N])."""
     batch = FetchBatch(scene, len(SEEDS))
-    obs = batch.reset(seed=SEEDS, goals=goals)
+    obs = batch.reset(seed=SEEDS)
     controller = PickAndPlace(scene, len(SEEDS))
-    path, grip = [obs["achieved_goal"]], [obs["observation"][:, 0:3]]
+    path = [obs["achieved_goal"]]
     for _ in range(scene.max_episode_steps):
         action = controller(obs["observation"], obs["desired_goal"])
         if not grasp:
@@ -30,8 +28,7 @@ def scripted_episodes(scene: Scene, *, grasp: bool = True, goals: np.ndarray | N
         result = batch.step(action)
         obs = result.observation
         path.append(obs["achieved_goal"])
-        grip.append(obs["observation"][:, 0:3])
-    return np.array(path), np.array(grip), obs["desired_goal"], result.success
+    return np.array(path), obs["desired_goal"], result.success
 
 
 def inside_obstacles(scene, points: np.ndarray, tolerance: float = 0.003) -> np.ndarray:
@@ -43,7 +40,7 @@ def inside_obstacles(scene, points: np.ndarray, tolerance: float = 0.003) -> np.
 @pytest.mark.parametrize("name", ["FetchPickNoObstacle", "FetchPickObstacle", "FetchPickAndThrow"])
 def test_scripted_pick_and_place_succeeds(name):
     scene = SCENES[name]
-    path, _, goals, success = scripted_episodes(scene)
+    path, goals, success = scripted_episodes(scene)
     assert success.sum() >= 8, f"{success.sum()}/10 placed; final distances " \
                                f"{np.linalg.norm(path[-1] - goals, axis=1).round(3)}"
     lifted = path[..., 2].max(axis=0) - path[0, :, 2]
@@ -64,7 +61,7 @@ def test_scripted_pick_and_place_succeeds(name):
 
 def test_the_block_is_carried_by_the_grasp_not_pushed():
     """Without closing the fingers the same script cannot lift the block: success comes from the grasp."""
-    path, _, _, success = scripted_episodes(SCENES["FetchPickNoObstacle"], grasp=False)
+    path, _, success = scripted_episodes(SCENES["FetchPickNoObstacle"], grasp=False)
     assert success.sum() == 0
     assert np.all(path[..., 2].max(axis=0) - path[0, :, 2] < 0.1), "the block rose without a grasp"
 
@@ -75,13 +72,30 @@ def test_scripted_throw_fills_the_near_bins_under_the_mujoco2_weld():
     points = np.asarray(scene.goal.points)
     near = points[points[:, 0] < 1.7]
     goals = near[np.arange(len(SEEDS)) % len(near)]
-    path, grip, goals, success = scripted_episodes(scene, goals=goals)
+    batch = FetchBatch(scene, len(SEEDS))
+    obs = batch.reset(seed=SEEDS, goals=goals)
+    controller = PickAndPlace(scene, len(SEEDS))
+    path, let_go_x = [obs["achieved_goal"]], np.full(len(SEEDS), np.nan)
+    for _ in range(scene.max_episode_steps):
+        result = batch.step(controller(obs["observation"], obs["desired_goal"]))
+        obs = result.observation
+        path.append(obs["achieved_goal"])
+        opened = (controller.phase == Phase.THROWN) & np.isnan(let_go_x)
+        let_go_x[opened] = obs["observation"][opened, 0]
+    path, success = np.array(path), result.success
     assert success.sum() >= 8, f"{success.sum()}/10 thrown into their bins; final blocks {path[-1].round(3)}"
-    # Let go before the first wall: the grip site never gets over it (nor could it, under this weld).
-    assert grip[..., 0].max() < FIRST_WALL_X + 0.005, f"grip site out to x {grip[..., 0].max():.3f}"
+    # Thrown, not carried: every success let go well before the first wall (the arm stops at x 1.50-1.55).
+    assert np.all(let_go_x[success] < FIRST_WALL_X - 0.1), f"let go at x {let_go_x.round(3)}"
     assert not inside_obstacles(scene, path).any(), "the block passed into an obstacle"
     placed = path[-1, success]
     assert np.all(np.abs(placed[:, 2] - (0.40 + scene.object_half_size)) < 0.005)
+
+
+def test_with_the_default_weld_no_bin_of_fetch_pick_and_throw_gets_a_throw():
+    """This MuJoCo's tipping gripper drops the block into the far bins from its reach limit (the carry)."""
+    scene = SCENES["FetchPickAndThrow"]
+    farthest = shoulder_distance(np.asarray(scene.goal.points)).max()
+    assert PickAndPlace(scene, 1).throw_beyond > farthest > PickAndPlace(MUJOCO2_THROW, 1).throw_beyond
 
 
 CARRY_PHASES = [Phase.RAISE, Phase.ABOVE, Phase.DESCEND, Phase.CLOSE, Phase.LIFT, Phase.CARRY, Phase.LOWER,

@@ -15,9 +15,10 @@ the block is dropped into them from the reach limit. A goal on a surface farther
 reaches at any height, plus the success threshold, gets a throw instead. That is every bin of FetchPickAndThrow
 under MuJoCo 2.x's stiff weld (`GripperWeld.MUJOCO2`). After the lift the gripper winds up in front of the
 shoulder at 0.65 m, swings out and up at full speed towards the goal and opens the fingers a step after the grip
-site passes THROW_LEAD short of the goal's x (or where the arm stalls). This is the throw that
-`results/pick_physics/throw_reach.md` found best for the near row under MUJOCO2 (100 % of its held-out starts).
-Under MUJOCO2 no throw reaches the far row, and this one drops the block short of it.
+site passes THROW_LEAD short of the goal's x (or where the arm stalls). It is adapted from the throw that
+`results/pick_physics/throw_reach.md` found best for the near row under MUJOCO2, and tuned for goals ahead of the
+robot (+x), as FetchPickAndThrow's bins are: the wind-up point is fixed and the release depends on x alone.
+Under MUJOCO2 no scripted throw reached the far row; this one drops the block short of it.
 
 Each env follows its own phase (batched, no Python per env); actions are proportional to the position error
 and saturate at 5 cm of error (a full action).
@@ -54,12 +55,13 @@ NEXT = np.array([Phase.ABOVE, Phase.DESCEND, Phase.CLOSE, Phase.LIFT, Phase.CARR
                  Phase.RELEASE, Phase.SWING, Phase.THROWN, Phase.THROWN], dtype=np.int64)
 CLOSE_STEPS = 6
 
-# The throw of results/pick_physics/throw_reach.md that filled the near bins of FetchPickAndThrow under the
-# mujoco2 weld: the swing starts 43 cm in front of the shoulder (x 1.15), at 0.65 m (started at the goal's y
-# instead, it missed every throw to the outer bins), and goes out and up at full speed. The fingers open one step
-# after the grip site passes 30 cm short of the goal's x: at x 1.37-1.38 for the near bins (landing mid-bin, at
-# 1.62-1.63), while the arm still moves fast. A step later (x 1.39) it has slowed, and the block falls short onto
-# the first wall. The swing goes on for a step while the fingers open.
+# Adapted from the throw of results/pick_physics/throw_reach.md that filled the near bins of FetchPickAndThrow
+# under the mujoco2 weld: the swing starts 43 cm in front of the shoulder (x 1.15), at 0.65 m (started at the
+# goal's y instead, it missed every throw to the outer bins), and goes out and up at full speed. The fingers open
+# one step after the grip site passes 30 cm short of the goal's x: at grip x 1.37-1.38 for the near bins (the
+# block lands mid-bin, at 1.62-1.63), while the arm still moves fast. The release is knife-edged: with a lead of
+# 0.2775 (opening a step later, the arm already slowing) 2 of 40 throws land, against 39 of 40. The swing goes on
+# for a step while the fingers open.
 WINDUP_X, THROW_Z, THROW_LEAD, FOLLOW_STEPS = 0.43, 0.65, 0.30, 1
 
 
