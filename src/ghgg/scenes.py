@@ -85,7 +85,7 @@ class GripperWeld(enum.Enum):
     weight on all six rows, which holds the Fetch gripper's orientation about 16 times as stiffly (under random
     actions it tilts by up to 2–3° instead of 10–20°; ``results/pick_physics/mujoco_versions.md``). It changes
     nothing in how G-HGG learns FetchPickNoObstacle (``results/pick_noobstacle/mujoco2_weld/``). With this
-    MuJoCo's weld, though, the gripper tips over by 50–60° when the arm stretches out and reaches about 0.2 m
+    MuJoCo's weld, though, the gripper tips over by up to about 60° when the arm stretches out and reaches about 0.2 m
     farther (`gripper_reach`); on FetchPickAndThrow that decides which bins can be reached without a throw
     (``results/pick_physics/throw_versions.md``).
     """
