@@ -1,6 +1,7 @@
 """Pictures of the scripted pick-and-place (ghgg.scripted.PickAndPlace) on the three pick scenes, seed 0:
 the block's and the gripper's paths over the scene's top, front and side views, and scripted.json with every
-seed's outcome. The same controller is the CI test tests/test_pick_physics.py.
+seed's outcome; also its throw into the near bins of FetchPickAndThrow under MuJoCo 2.x's gripper weld (the goals
+cycling over the near row). The same controller is the CI test tests/test_pick_physics.py.
 
     .venv/bin/python results/pick_physics/draw.py
 """
@@ -13,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ghgg.plots import _save, draw_path, scene_figure
-from ghgg.scenes import SCENES
+from ghgg.scenes import SCENES, GripperWeld, Scene
 from ghgg.scripted import PickAndPlace
 from ghgg.sim import FetchBatch
 
@@ -21,11 +22,10 @@ HERE = Path(__file__).parent
 SEEDS = list(range(10))
 
 
-def run(name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def run(scene: Scene, goals: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(block path [T+1, N, 3], gripper path [T+1, N, 3], goals [N, 3], success [N]) of the 10 seeds."""
-    scene = SCENES[name]
     batch = FetchBatch(scene, len(SEEDS))
-    obs = batch.reset(seed=SEEDS)
+    obs = batch.reset(seed=SEEDS, goals=goals)
     controller = PickAndPlace(scene, len(SEEDS))
     block, grip = [obs["achieved_goal"]], [obs["observation"][:, :3]]
     for _ in range(scene.max_episode_steps):
@@ -36,17 +36,28 @@ def run(name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     return np.array(block), np.array(grip), obs["desired_goal"], result.success
 
 
+def near_bins_throw() -> tuple[Scene, np.ndarray]:
+    """FetchPickAndThrow under MuJoCo 2.x's weld, and goals cycling over its near row of bins."""
+    scene = SCENES["FetchPickAndThrow"].replace(gripper_weld=GripperWeld.MUJOCO2)
+    points = np.asarray(scene.goal.points)
+    near = points[points[:, 0] < 1.7]
+    return scene, near[np.arange(len(SEEDS)) % len(near)]
+
+
 def main() -> None:
     summary = {}
-    for name in ("FetchPickNoObstacle", "FetchPickObstacle", "FetchPickAndThrow"):
-        block, grip, goals, success = run(name)
+    cases = [(name, SCENES[name], None, "scripted pick-and-place", "placed")
+             for name in ("FetchPickNoObstacle", "FetchPickObstacle", "FetchPickAndThrow")]
+    cases.append(("FetchPickAndThrow_mujoco2_weld", *near_bins_throw(), "scripted throw, MuJoCo 2.x's weld", "thrown in"))
+    for name, scene, goals, what, done in cases:
+        block, grip, goals, success = run(scene, goals)
         distance = np.linalg.norm(block[-1] - goals, axis=1)
         summary[name] = {"seeds": SEEDS, "success": success.astype(int).tolist(),
                          "final_distance_m": distance.round(4).tolist(),
                          "block_max_lift_m": (block[..., 2].max(axis=0) - block[0, :, 2]).round(3).tolist()}
-        figure, axes, handles = scene_figure(SCENES[name], title=f"{name}: scripted pick-and-place, seed 0 "
-                                                                 f"({'placed' if success[0] else 'missed'}; "
-                                                                 f"{success.sum()}/10 seeds placed)")
+        figure, axes, handles = scene_figure(scene, title=f"{scene.name}: {what}, seed 0 "
+                                                          f"({done if success[0] else 'missed'}; "
+                                                          f"{success.sum()}/10 seeds {done})")
         for view in ("top", "front", "side"):
             handles_view = draw_path(axes[view], grip[:, 0], view=view, color="#555555", label="gripper",
                                      linewidth=1.2, linestyle=(0, (3, 2)))
