@@ -54,23 +54,62 @@ GAIN = 20.0  # scripted controllers: action per metre of error (as ghgg.scripted
 OPEN, CLOSED = 1.0, -1.0
 
 
+STATE_FIELDS = ("qpos", "qvel", "ctrl", "act", "mocap_pos", "mocap_quat", "qacc_warmstart", "qfrc_applied",
+                "xfrc_applied")
+
+
+def use_weld(m: mujoco.MjModel, weld: str) -> None:
+    """As ghgg's GripperWeld.MUJOCO2 for weld "mujoco2": the translational weight on all six weld rows."""
+    if weld == "mujoco2":
+        for i in range(m.neq):
+            if m.eq_type[i] == mujoco.mjtEq.mjEQ_WELD:
+                for body in (m.eq_obj1id[i], m.eq_obj2id[i]):
+                    m.body_invweight0[body, 1] = m.body_invweight0[body, 0]
+
+
+def sensor_range(m: mujoco.MjModel, name: str, count: int = 1) -> range:
+    """The sensordata entries of ghgg's sensors ghgg:<name>:0 .. :<count - 1>."""
+    first = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, f"ghgg:{name}:0")
+    last = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, f"ghgg:{name}:{count - 1}")
+    return range(int(m.sensor_adr[first]), int(m.sensor_adr[last] + m.sensor_dim[last]))
+
+
+def restore(m: mujoco.MjModel, d: mujoco.MjData, resets: dict, i: int, object_qadr: int, perturb: float) -> None:
+    """Reset state i of resets.npz, the block start moved by `perturb` metres in x (the chaos reference)."""
+    mujoco.mj_resetData(m, d)
+    d.time = float(resets["time"][i])
+    for field in STATE_FIELDS:
+        getattr(d, field)[:] = resets[field][i]
+    d.qpos[object_qadr] += perturb
+    mujoco.mj_forward(m, d)
+
+
+def env_step(m: mujoco.MjModel, d: mujoco.MjData, action: np.ndarray, link_pos: slice, link_quat: slice,
+             act_qadr: np.ndarray) -> None:
+    """ghgg.sim.batch.FetchBatch.step for one env: mocap = gripper_link pose + 0.05 a[:3], fingers = qpos + a[3]."""
+    sd = d.sensordata
+    a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
+    d.mocap_pos[0] = sd[link_pos] + a[:3] * ACTION_SCALE
+    quat = (sd[link_quat] + GRIPPER_ROTATION)[None]  # (1, 4), normalised as FetchBatch does
+    quat /= np.sqrt(np.einsum("ij,ij->i", quat, quat))[:, None]
+    d.mocap_quat[0] = quat[0]
+    d.ctrl[:] = d.qpos[act_qadr] + a[3]
+    mujoco.mj_step(m, d, nstep=N_SUBSTEPS)
+    mujoco.mj_forward(m, d)
+
+
 class Env:
     """One Fetch env on the exported model, stepped as ghgg's FetchBatch steps it."""
 
     def __init__(self, xml: Path = XML, weld: str = "native"):
         self.m = mujoco.MjModel.from_xml_path(str(xml))
         m = self.m
-        if weld == "mujoco2":  # as ghgg's GripperWeld.MUJOCO2: the translational weight on all six weld rows
-            for i in range(m.neq):
-                if m.eq_type[i] == mujoco.mjtEq.mjEQ_WELD:
-                    for body in (m.eq_obj1id[i], m.eq_obj2id[i]):
-                        m.body_invweight0[body, 1] = m.body_invweight0[body, 0]
+        use_weld(m, weld)
         self.d = mujoco.MjData(m)
 
         def sensor(name: str, count: int = 1) -> slice:
-            first = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, f"ghgg:{name}:0")
-            last = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, f"ghgg:{name}:{count - 1}")
-            return slice(int(m.sensor_adr[first]), int(m.sensor_adr[last] + m.sensor_dim[last]))
+            entries = sensor_range(m, name, count)
+            return slice(entries.start, entries.stop)
 
         self.s_grip = sensor("grip_pos")
         self.s_block = sensor("object_pos")
@@ -82,25 +121,10 @@ class Env:
         self.obj_qadr = int(m.jnt_qposadr[obj])
 
     def reset(self, resets: dict, i: int, perturb: float = 0.0) -> None:
-        m, d = self.m, self.d
-        mujoco.mj_resetData(m, d)
-        d.time = float(resets["time"][i])
-        for field in ("qpos", "qvel", "ctrl", "act", "mocap_pos", "mocap_quat", "qacc_warmstart", "qfrc_applied",
-                      "xfrc_applied"):
-            getattr(d, field)[:] = resets[field][i]
-        d.qpos[self.obj_qadr] += perturb  # chaos reference: the block start moved by `perturb` metres in x
-        mujoco.mj_forward(m, d)
+        restore(self.m, self.d, resets, i, self.obj_qadr, perturb)
 
     def step(self, action: np.ndarray) -> None:
-        d, sd = self.d, self.d.sensordata
-        a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
-        d.mocap_pos[0] = sd[self.s_link_pos] + a[:3] * ACTION_SCALE
-        quat = (sd[self.s_link_quat] + GRIPPER_ROTATION)[None]  # (1, 4), normalised as FetchBatch does
-        quat /= np.sqrt(np.einsum("ij,ij->i", quat, quat))[:, None]
-        d.mocap_quat[0] = quat[0]
-        d.ctrl[:] = d.qpos[self.act_qadr] + a[3]
-        mujoco.mj_step(self.m, d, nstep=N_SUBSTEPS)
-        mujoco.mj_forward(self.m, d)
+        env_step(self.m, self.d, action, self.s_link_pos, self.s_link_quat, self.act_qadr)
 
     def grip(self) -> np.ndarray:
         return self.d.sensordata[self.s_grip].copy()

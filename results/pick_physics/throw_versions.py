@@ -36,6 +36,7 @@ import hashlib
 import json
 import os
 import platform
+import sys
 import time
 from pathlib import Path
 
@@ -44,13 +45,15 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # one BLAS thread: the same 
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from mujoco_versions import (  # noqa: E402 - the same env step
+    N_SUBSTEPS, STATE_FIELDS, env_step, restore, sensor_range, use_weld,
+)
+
 HERE = Path(__file__).resolve().parent
 DATA = HERE / "throw_versions"
 XML = DATA / "FetchPickAndThrow.xml"
 
-N_SUBSTEPS = 20
-ACTION_SCALE = 0.05
-GRIPPER_ROTATION = np.array([1.0, 0.0, 1.0, 0.0])
 STEPS = 100  # FetchPickAndThrow's max_episode_steps
 DISTANCE_THRESHOLD = 0.06  # FetchPickAndThrow's success radius
 TABLE_TOP_Z = 0.40
@@ -59,8 +62,6 @@ RAISED_BY = 0.025  # as results/throw_bins.py (collect.RAISED_BY): lifted above 
 HELD_WITHIN = 0.03  # ... with the grip site this close to the block's centre: held
 BIN_X = (1.56, 1.725, 1.89)  # the bins' walls (ghgg.scenes._BIN_WALLS): two rows in x ...
 BIN_Y = (0.41, 0.58, 0.75, 0.92, 1.09)  # ... four columns in y; bin k = row * 4 + column, as scene.goal.points
-STATE_FIELDS = ("qpos", "qvel", "ctrl", "act", "mocap_pos", "mocap_quat", "qacc_warmstart", "qfrc_applied",
-                "xfrc_applied")
 _EPS4 = np.finfo(np.float64).eps * 4.0
 
 
@@ -84,17 +85,11 @@ class Env:
     def __init__(self, xml: Path = XML, n: int = 1, weld: str = "native"):
         self.m = mujoco.MjModel.from_xml_path(str(xml))
         m = self.m
-        if weld == "mujoco2":  # as ghgg's GripperWeld.MUJOCO2: the translational weight on all six weld rows
-            for i in range(m.neq):
-                if m.eq_type[i] == mujoco.mjtEq.mjEQ_WELD:
-                    for body in (m.eq_obj1id[i], m.eq_obj2id[i]):
-                        m.body_invweight0[body, 1] = m.body_invweight0[body, 0]
+        use_weld(m, weld)
         self.data = [mujoco.MjData(m) for _ in range(n)]
 
         def sensor(name: str, count: int = 1) -> list[int]:
-            first = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, f"ghgg:{name}:0")
-            last = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, f"ghgg:{name}:{count - 1}")
-            return list(range(int(m.sensor_adr[first]), int(m.sensor_adr[last] + m.sensor_dim[last])))
+            return list(sensor_range(m, name, count))
 
         self.s_link_pos = sensor("gripper_link_pos")
         self.s_link_quat = sensor("gripper_link_quat")
@@ -114,26 +109,13 @@ class Env:
         """Env i gets reset state i; perturb moves every block start in x (the chaos reference)."""
         m = self.m
         for i, d in enumerate(self.data):
-            mujoco.mj_resetData(m, d)
-            d.time = float(resets["time"][i])
-            for field in STATE_FIELDS:
-                getattr(d, field)[:] = resets[field][i]
-            d.qpos[self.obj_qadr] += perturb
-            mujoco.mj_forward(m, d)
+            restore(m, d, resets, i, self.obj_qadr, perturb)
             self.quat0[i] = d.xquat[self.link]
         return self.observe()
 
     def step(self, actions: np.ndarray) -> np.ndarray:
-        a_all = np.clip(np.asarray(actions, dtype=np.float64), -1.0, 1.0)
-        for d, a in zip(self.data, a_all):
-            sd = d.sensordata
-            d.mocap_pos[0] = sd[self.s_link_pos] + a[:3] * ACTION_SCALE
-            quat = (sd[self.s_link_quat] + GRIPPER_ROTATION)[None]  # normalised as FetchBatch does
-            quat /= np.sqrt(np.einsum("ij,ij->i", quat, quat))[:, None]
-            d.mocap_quat[0] = quat[0]
-            d.ctrl[:] = d.qpos[self.act_qadr] + a[3]
-            mujoco.mj_step(self.m, d, nstep=N_SUBSTEPS)
-            mujoco.mj_forward(self.m, d)
+        for d, a in zip(self.data, actions):
+            env_step(self.m, d, a, self.s_link_pos, self.s_link_quat, self.act_qadr)
         return self.observe()
 
     def observe(self) -> np.ndarray:
