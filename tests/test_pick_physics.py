@@ -1,5 +1,6 @@
 """Grasping physics on the three pick scenes: a scripted pick-and-place must lift, carry and place the block,
-and throw it into the near bins of FetchPickAndThrow under MuJoCo 2.x's weld, where the arm cannot carry it there."""
+and throw it into the near bins of FetchPickAndThrow, whose MuJoCo 2.x weld keeps the arm from carrying it there.
+With this MuJoCo's weld (MUJOCO3_THROW) the arm reaches over the bins, and the script carries the block into all eight."""
 
 from __future__ import annotations
 
@@ -11,7 +12,8 @@ from ghgg.scripted import OPEN, Phase, PickAndPlace
 from ghgg.sim import FetchBatch
 
 SEEDS = list(range(10))
-MUJOCO2_THROW = SCENES["FetchPickAndThrow"].replace(gripper_weld=GripperWeld.MUJOCO2)
+THROW = SCENES["FetchPickAndThrow"]
+MUJOCO3_THROW = THROW.replace(gripper_weld=GripperWeld.MUJOCO3)
 FIRST_WALL_X = 1.56  # FetchPickAndThrow's wall before the near row of bins
 
 
@@ -37,9 +39,9 @@ def inside_obstacles(scene, points: np.ndarray, tolerance: float = 0.003) -> np.
     return np.any([box.contains(points, margin=grow) for box in scene.obstacles], axis=0)
 
 
-@pytest.mark.parametrize("name", ["FetchPickNoObstacle", "FetchPickObstacle", "FetchPickAndThrow"])
-def test_scripted_pick_and_place_succeeds(name):
-    scene = SCENES[name]
+@pytest.mark.parametrize("scene", [SCENES["FetchPickNoObstacle"], SCENES["FetchPickObstacle"], MUJOCO3_THROW],
+                         ids=["FetchPickNoObstacle", "FetchPickObstacle", "FetchPickAndThrow-mujoco3"])
+def test_scripted_pick_and_place_succeeds(scene):
     path, goals, success = scripted_episodes(scene)
     assert success.sum() >= 8, f"{success.sum()}/10 placed; final distances " \
                                f"{np.linalg.norm(path[-1] - goals, axis=1).round(3)}"
@@ -47,12 +49,12 @@ def test_scripted_pick_and_place_succeeds(name):
     assert np.all(lifted[success] > 0.15), f"placed without being lifted: {lifted.round(3)}"
     if scene.obstacles:
         assert not inside_obstacles(scene, path).any(), "the block passed into an obstacle"
-    if name == "FetchPickObstacle":
+    if scene.name == "FetchPickObstacle":
         # The wall stands between start and goal: every placed block crossed it above its top.
         wall = scene.obstacles[0]
         crossing = (path[..., 1] > wall.low[1]) & (path[..., 1] < wall.high[1])
         assert np.all(path[..., 2][crossing] > wall.high[2] + scene.object_half_size - 0.003)
-    if name == "FetchPickAndThrow":
+    if scene.name == "FetchPickAndThrow":
         # Placed blocks rest on the second table inside their goal's bin, not on a bin wall.
         placed = path[-1, success]
         assert np.all(np.abs(placed[:, 2] - (0.40 + scene.object_half_size)) < 0.005)
@@ -66,9 +68,10 @@ def test_the_block_is_carried_by_the_grasp_not_pushed():
     assert np.all(path[..., 2].max(axis=0) - path[0, :, 2] < 0.1), "the block rose without a grasp"
 
 
-def test_scripted_throw_fills_the_near_bins_under_the_mujoco2_weld():
-    """Under MuJoCo 2.x's stiff weld the arm stops short of the first wall: the script throws the block in."""
-    scene = MUJOCO2_THROW
+def test_scripted_throw_fills_the_near_bins():
+    """Under MuJoCo 2.x's stiff weld (the scene's) the arm stops short of the first wall: the script throws the block in."""
+    scene = THROW
+    assert scene.gripper_weld is GripperWeld.MUJOCO2
     points = np.asarray(scene.goal.points)
     near = points[points[:, 0] < 1.7]
     goals = near[np.arange(len(SEEDS)) % len(near)]
@@ -91,11 +94,10 @@ def test_scripted_throw_fills_the_near_bins_under_the_mujoco2_weld():
     assert np.all(np.abs(placed[:, 2] - (0.40 + scene.object_half_size)) < 0.005)
 
 
-def test_with_the_default_weld_no_bin_of_fetch_pick_and_throw_gets_a_throw():
+def test_with_this_mujocos_weld_no_bin_of_fetch_pick_and_throw_gets_a_throw():
     """This MuJoCo's tipping gripper drops the block into the far bins from its reach limit (the carry)."""
-    scene = SCENES["FetchPickAndThrow"]
-    farthest = shoulder_distance(np.asarray(scene.goal.points)).max()
-    assert PickAndPlace(scene, 1).throw_beyond > farthest > PickAndPlace(MUJOCO2_THROW, 1).throw_beyond
+    farthest = shoulder_distance(np.asarray(THROW.goal.points)).max()
+    assert PickAndPlace(MUJOCO3_THROW, 1).throw_beyond > farthest > PickAndPlace(THROW, 1).throw_beyond
 
 
 CARRY_PHASES = [Phase.RAISE, Phase.ABOVE, Phase.DESCEND, Phase.CLOSE, Phase.LIFT, Phase.CARRY, Phase.LOWER,
@@ -105,7 +107,7 @@ THROW_PHASES = CARRY_PHASES[:5] + [Phase.WINDUP, Phase.SWING, Phase.THROWN]
 
 @pytest.mark.parametrize("scene, seed, goal, phases", [
     (SCENES["FetchPickObstacle"], 2, None, CARRY_PHASES),
-    (MUJOCO2_THROW, 0, (1.6375, 0.6625, 0.4), THROW_PHASES),
+    (THROW, 0, (1.6375, 0.6625, 0.4), THROW_PHASES),
 ], ids=["carry", "throw"])
 def test_scripted_phases_run_in_order(scene, seed, goal, phases):
     assert set(CARRY_PHASES) | set(THROW_PHASES) == set(Phase), "a phase on neither path"

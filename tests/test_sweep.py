@@ -1,4 +1,5 @@
 import sys
+from dataclasses import replace
 import warnings
 from pathlib import Path
 
@@ -7,6 +8,7 @@ import pytest
 from ghgg.cli import main
 from ghgg.config import TrainConfig, apply_overrides
 from ghgg.rundir import PROGRESS_COLUMNS, csv_line, load_run_config
+from ghgg.scene_check import load_scene
 from ghgg.scenes import SceneError
 from ghgg.sweep import (BackendMissing, completed_iterations, grid_cells, log_path, read_plan, run_cell, run_grids_ray,
                         sweep_commands)
@@ -117,13 +119,16 @@ def test_the_projects_queue_reads_and_every_scene_and_override_in_it_is_valid(pl
 
 def test_the_paper_grid_makes_every_collected_run_of_the_paper_scenes_with_its_own_configuration():
     """results/paper_grid.toml is how a reader makes the results again: each run must come out as it was made."""
-    grid_configs = {}
+    grid_runs = {}  # run name: (config without its scene's name or path, scene)
     for grid in read_plan(PROJECT / "results" / "paper_grid.toml"):
         for scene, method, seed in grid_cells(grid):
             cell = [f"scene={scene}", f"method={method}", f"seed={seed}", f"iterations={grid['iterations']}"]
-            grid_configs[f"{scene}-{method}-s{seed}"] = apply_overrides(TrainConfig(), cell + grid["overrides"])
+            config = apply_overrides(TrainConfig(), cell + grid["overrides"])
+            path = PROJECT / scene if scene.endswith(".toml") else scene
+            grid_runs[f"{Path(scene).stem}-{method}-s{seed}"] = (replace(config, scene=""), load_scene(path))
     collected = [run for folder in ("labyrinth", "pick_noobstacle", "pick_obstacle", "pick_and_throw")
                  for run in sorted((PROJECT / "results" / folder / "runs").iterdir())]
-    assert len(collected) >= 19
+    assert len(collected) >= 20
     for run in collected:
-        assert load_run_config(run)[0] == grid_configs.get(run.name), run
+        config, scene = load_run_config(run)
+        assert (replace(config, scene=""), scene) == grid_runs.get(run.name), run

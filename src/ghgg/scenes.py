@@ -11,7 +11,7 @@ Built-in scenes (see `SCENES`):
 | FetchPushLabyrinth   | blocked | 0.05      | 100   | three walls forming two pockets             | 0.3    | 31x31x11 |
 | FetchPickObstacle    | free    | 0.05      | 100   | one wall across the table                   | 0.3    | 31x31x11 |
 | FetchPickNoObstacle  | free    | 0.05      | 100   | none, goals 30 cm in the air                | 0.3    | 31x31x11 |
-| FetchPickAndThrow    | free    | 0.06      | 100   | 2 x 4 bins on a second table                | 0.9    | 51x51x7  |
+| FetchPickAndThrow    | free    | 0.06      | 100   | 2 x 4 bins on a second table (mujoco2 weld) | 0.9    | 51x51x7  |
 | FetchPush            | blocked | 0.05      | 50    | none (Gymnasium-Robotics FetchPush)         | 0.3    | 31x31x11 |
 | FetchPickAndPlace    | free    | 0.05      | 50    | none (Gymnasium-Robotics FetchPickAndPlace) | 0.3    | 31x31x11 |
 
@@ -87,7 +87,7 @@ class GripperWeld(enum.Enum):
     nothing in how G-HGG learns FetchPickNoObstacle (``results/pick_noobstacle/mujoco2_weld/``). With this
     MuJoCo's weld, though, the gripper tips over by up to about 60° when the arm stretches out and reaches about 0.2 m
     farther (`gripper_reach`); on FetchPickAndThrow that decides which bins can be reached without a throw
-    (``results/pick_physics/throw_versions.md``).
+    (``results/pick_physics/throw_versions.md``), and the built-in FetchPickAndThrow uses MUJOCO2.
     """
 
     MUJOCO3 = "mujoco3"
@@ -537,6 +537,11 @@ FETCH_PICK_AND_THROW = _paper_scene(
     distance_threshold=0.06,
     stop_fraction=0.9,
     graph_shape=(51, 51, 7),
+    # The authors' simulator's weld. With this MuJoCo's, the tipping gripper reaches over the near bins and the
+    # block is carried there, not thrown: agents then fill all eight bins, and score 0.06-0.14 under MuJoCo 2.x
+    # (results/pick_physics/throw_versions.md). Under 2.x's weld every bin lies beyond the reach, and only the
+    # near row can be reached by a throw, as in the authors' runs (results/pick_and_throw/).
+    gripper_weld=GripperWeld.MUJOCO2,
 )
 
 # Gymnasium-Robotics FetchPush-v4 / FetchPickAndPlace-v4: the gripper starts at about (1.34, 0.75, 0.53),
