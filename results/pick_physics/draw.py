@@ -1,7 +1,8 @@
 """Pictures of the scripted pick-and-place (ghgg.scripted.PickAndPlace) on the three pick scenes, seed 0:
 the block's and the gripper's paths over the scene's top, front and side views, and scripted.json with every
-seed's outcome; also its throw into the near bins of FetchPickAndThrow under MuJoCo 2.x's gripper weld (the goals
-cycling over the near row). The same controller is the CI test tests/test_pick_physics.py.
+seed's outcome. On FetchPickAndThrow, whose MuJoCo 2.x gripper weld keeps the arm short of the bins, it throws into
+the near row (the goals cycling over it), and with this MuJoCo's weld it carries the block into all eight bins
+(FetchPickAndThrow_mujoco3_weld). The same controller is the CI test tests/test_pick_physics.py.
 
     .venv/bin/python results/pick_physics/draw.py
 """
@@ -37,8 +38,8 @@ def run(scene: Scene, goals: np.ndarray | None = None) -> tuple[np.ndarray, np.n
 
 
 def near_bins_throw() -> tuple[Scene, np.ndarray]:
-    """FetchPickAndThrow under MuJoCo 2.x's weld, and goals cycling over its near row of bins."""
-    scene = SCENES["FetchPickAndThrow"].replace(gripper_weld=GripperWeld.MUJOCO2)
+    """FetchPickAndThrow (MuJoCo 2.x's weld), and goals cycling over its near row of bins."""
+    scene = SCENES["FetchPickAndThrow"]
     points = np.asarray(scene.goal.points)
     near = points[points[:, 0] < 1.7]
     return scene, near[np.arange(len(SEEDS)) % len(near)]
@@ -47,8 +48,10 @@ def near_bins_throw() -> tuple[Scene, np.ndarray]:
 def main() -> None:
     summary = {}
     cases = [(name, SCENES[name], None, "scripted pick-and-place", "placed")
-             for name in ("FetchPickNoObstacle", "FetchPickObstacle", "FetchPickAndThrow")]
-    cases.append(("FetchPickAndThrow_mujoco2_weld", *near_bins_throw(), "scripted throw, MuJoCo 2.x's weld", "thrown in"))
+             for name in ("FetchPickNoObstacle", "FetchPickObstacle")]
+    cases.append(("FetchPickAndThrow", *near_bins_throw(), "scripted throw", "thrown in"))
+    cases.append(("FetchPickAndThrow_mujoco3_weld", SCENES["FetchPickAndThrow"].replace(gripper_weld=GripperWeld.MUJOCO3),
+                  None, "scripted pick-and-place, this MuJoCo's weld", "placed"))
     for name, scene, goals, what, done in cases:
         block, grip, goals, success = run(scene, goals)
         distance = np.linalg.norm(block[-1] - goals, axis=1)

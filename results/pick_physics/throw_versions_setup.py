@@ -30,12 +30,13 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as throw_versions.py: the 
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ghgg.scenes import FETCH_PICK_AND_THROW as SCENE  # noqa: E402
-from ghgg.scenes import GripperWeld  # noqa: E402
+from ghgg.scenes import FETCH_PICK_AND_THROW, GripperWeld  # noqa: E402
 from ghgg.sim.batch import FetchBatch  # noqa: E402
 from ghgg.sim.model import build_model  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
+# The scene the agents were trained on, with this MuJoCo's weld ("native"; the built-in scene has MuJoCo 2.x's now).
+SCENE = FETCH_PICK_AND_THROW.replace(gripper_weld=GripperWeld.MUJOCO3)
 sys.path.insert(0, str(HERE))
 from mujoco_versions_setup import compare_models, mjcf_for_mujoco2  # noqa: E402 - the same export as before
 import throw_versions as tv  # noqa: E402 - the plain stepper / numpy policy
