@@ -3,10 +3,11 @@
 import numpy as np
 import pytest
 from matplotlib.figure import Figure
+from matplotlib.patches import Circle
 
 from ghgg import plots
 from ghgg.cli import main
-from ghgg.scenes import SCENES
+from ghgg.scenes import SCENES, SHOULDER_XY, GripperWeld, gripper_reach
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
@@ -31,6 +32,28 @@ def test_top_view_shows_the_whole_field():
     (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
     assert x0 < scene.field.low[0] and x1 > scene.field.high[0]
     assert y0 < scene.field.low[1] and y1 > scene.field.high[1]
+
+
+def reach_circles(ax):
+    return [p for p in ax.patches if isinstance(p, Circle) and tuple(p.center) == SHOULDER_XY]
+
+
+@pytest.mark.parametrize("weld", list(GripperWeld))
+def test_top_view_draws_the_arms_reach_of_the_scenes_weld_where_it_crosses_the_view(weld):
+    throw = SCENES["FetchPickAndThrow"].replace(gripper_weld=weld)
+    figure, axes, handles = plots.scene_figure(throw)  # the legend's handles are the top view's
+    [circle] = reach_circles(axes["top"])
+    assert circle.radius == pytest.approx(gripper_reach(0.425, weld))
+    # With 2.x's weld the first bin wall (from x 1.55) lies beyond the reach; with this MuJoCo's, only the far row.
+    wall_corner = np.subtract((1.55, 0.40), SHOULDER_XY)
+    assert (np.linalg.norm(wall_corner) > circle.radius) == (weld is GripperWeld.MUJOCO2)
+    labels = [h.get_label() for h in handles]
+    assert labels[-1].startswith("arm's reach at the table")
+    assert ("mujoco2" in labels[-1]) == (weld is GripperWeld.MUJOCO2)
+    assert not reach_circles(axes["front"]) and not reach_circles(axes["side"])
+    # On the main table alone the reach passes beyond the view: nothing drawn, nothing in the legend.
+    figure, axes, handles = plots.scene_figure(SCENES["FetchPushLabyrinth"])
+    assert not reach_circles(axes["top"]) and not any("reach" in h.get_label() for h in handles)
 
 
 def test_plot_scene_writes_a_png(tmp_path):

@@ -44,7 +44,7 @@ from ghgg.checkpoint import read_arrays
 from ghgg.curriculum import Method
 from ghgg.graph import ObstacleGraph
 from ghgg.rundir import load_run_config
-from ghgg.scenes import PAPER_SCENES, TABLE_TOP_Z, Box, Scene
+from ghgg.scenes import PAPER_SCENES, SHOULDER_XY, TABLE_TOP_Z, Box, Scene, gripper_reach, weld_words
 from ghgg.summary import SMOOTH_WINDOW, curve_groups, load_run, paper_curve
 
 __all__ = [
@@ -76,7 +76,7 @@ COLORS = {
     "obstacle": "#4a5160", "obstacle_edge": "#2b2f38", "margin": "#4a5160",
     "field": "#555555",
     "start": "#2f6fd0", "start_fill": "#bcd3f5", "goal": "#1f9a4a", "goal_fill": "#bfe6c9",
-    "gripper": "#111111",
+    "gripper": "#111111", "reach": "#b03a2e",
     "free": "#8a8f99", "removed": "#e08a8a", "path": "#ef6c00",
 }
 METHOD_COLORS = {"ghgg": "#1f6fc5", "hgg": "#e8740c", "her": "#2e9e44"}
@@ -109,6 +109,14 @@ def _region(ax: Axes, box: Box, view: str, color: str, fill: str, zorder: float,
                 solid_capstyle="butt", zorder=zorder)
 
 
+def _circle_crosses_box(center: Sequence[float], radius: float, low: Sequence[float], high: Sequence[float]) -> bool:
+    """Whether a circle's line passes through an axis-aligned rectangle (part of it inside, part outside)."""
+    c, lo, hi = np.asarray(center, float), np.asarray(low, float), np.asarray(high, float)
+    nearest = np.linalg.norm(np.clip(c, lo, hi) - c)
+    farthest = np.linalg.norm(np.maximum(np.abs(c - lo), np.abs(c - hi)))
+    return nearest < radius < farthest
+
+
 def view_limits(scene: Scene, view: str, pad: float = 0.03) -> tuple[tuple[float, float], tuple[float, float]]:
     """Axis limits that show the tables, field, obstacles, regions and gripper start of a scene in a view.
 
@@ -127,7 +135,9 @@ def view_limits(scene: Scene, view: str, pad: float = 0.03) -> tuple[tuple[float
 def draw_scene(ax: Axes, scene: Scene, *, view: str = "top", legend: bool = True,
                margin: float | None = None, title: str | None = None) -> list[Any]:
     """Draw a scene on `ax`: tables, obstacles, the graph field (dashed), object start region, goal region or
-    points (with the success threshold as circles in the top view) and the gripper start.
+    points (with the success threshold as circles in the top view) and the gripper start; in the top view also
+    the arm's reach at the block's resting height (`ghgg.scenes.gripper_reach`, the scene's weld) where it
+    crosses the view.
 
     Args:
         view: "top" (x right, y up; default), "front" (x, z) or "side" (y, z); equal aspect.
@@ -177,6 +187,11 @@ def draw_scene(ax: Axes, scene: Scene, *, view: str = "top", legend: bool = True
                linewidths=0.6, zorder=7)
 
     (x0, x1), (y0, y1) = view_limits(scene, view)
+    reach = gripper_reach(TABLE_TOP_Z + scene.object_half_size, scene.gripper_weld)
+    show_reach = top and _circle_crosses_box(SHOULDER_XY, reach, (x0, y0), (x1, y1))
+    if show_reach:
+        ax.add_patch(Circle(SHOULDER_XY, reach, fill=False, edgecolor=COLORS["reach"], linestyle=(0, (1, 1.5)),
+                            linewidth=1.3, zorder=8))
     ax.set_xlim(x0, x1)
     ax.set_ylim(y0, y1)
     ax.set_aspect("equal")
@@ -205,6 +220,9 @@ def draw_scene(ax: Axes, scene: Scene, *, view: str = "top", legend: bool = True
                               label=f"goal points (circle: {scene.distance_threshold * 100:g} cm threshold)"))
     handles.append(Line2D([], [], marker="v", color=COLORS["gripper"], linestyle="none", markersize=7,
                           label="gripper start"))
+    if show_reach:
+        handles.append(Line2D([], [], color=COLORS["reach"], linestyle=(0, (1, 1.5)), linewidth=1.3,
+                              label=f"arm's reach at the table{weld_words(scene.gripper_weld)}"))
     if legend:
         ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7, frameon=False)
     return handles
@@ -228,9 +246,10 @@ def scene_figure(scene: Scene, *, width: float = 8.0, margin: float | None = Non
     grid = figure.add_gridspec(2, 2, width_ratios=widths, height_ratios=heights)
     axes = {"top": figure.add_subplot(grid[0, 0]), "legend": figure.add_subplot(grid[0, 1]),
             "front": figure.add_subplot(grid[1, 0]), "side": figure.add_subplot(grid[1, 1])}
-    handles: list[Any] = []
-    for view in ("top", "front", "side"):
-        handles = draw_scene(axes[view], scene, view=view, legend=False, margin=margin)
+    # The top view's handles: every view's, and the arm's reach where it shows.
+    handles = draw_scene(axes["top"], scene, view="top", legend=False, margin=margin)
+    for view in ("front", "side"):
+        draw_scene(axes[view], scene, view=view, legend=False, margin=margin)
     axes["legend"].axis("off")
     if title:
         figure.suptitle(title, fontsize=10)
