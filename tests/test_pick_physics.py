@@ -1,6 +1,6 @@
 """Grasping physics on the three pick scenes: a scripted pick-and-place must lift, carry and place the block,
 and throw it into the near bins of FetchPickAndThrow, whose MuJoCo 2.x weld keeps the arm from carrying it there.
-With this MuJoCo's weld (MUJOCO3_THROW) the arm reaches over the bins, and the script carries the block into all eight."""
+With this MuJoCo's weld (MUJOCO3_THROW) the arm reaches over the bins: the script carries the block into all eight."""
 
 from __future__ import annotations
 
@@ -69,7 +69,7 @@ def test_the_block_is_carried_by_the_grasp_not_pushed():
 
 
 def test_scripted_throw_fills_the_near_bins():
-    """Under MuJoCo 2.x's stiff weld (the scene's) the arm stops short of the first wall: the script throws the block in."""
+    """Under the scene's MuJoCo 2.x weld the arm stops short of the first wall: the script throws the block in."""
     scene = THROW
     assert scene.gripper_weld is GripperWeld.MUJOCO2
     points = np.asarray(scene.goal.points)

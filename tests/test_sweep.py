@@ -1,6 +1,6 @@
 import sys
-from dataclasses import replace
 import warnings
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
