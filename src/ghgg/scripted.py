@@ -13,7 +13,7 @@ block over the obstacles to the goal (or as far towards it as the arm reaches), 
 surface, lets go: with this MuJoCo's weld the far row of bins of FetchPickAndThrow lies just beyond the reach, and
 the block is dropped into them from the reach limit. A goal on a surface farther from the shoulder than the arm
 reaches at any height, plus the success threshold, gets a throw instead. That is every bin of FetchPickAndThrow
-under MuJoCo 2.x's stiff weld (`GripperWeld.MUJOCO2`). After the lift the gripper winds up in front of the
+under MuJoCo 2.x's stiff weld (`GripperWeld.MUJOCO2`, the scene's own). After the lift the gripper winds up in front of the
 shoulder at 0.65 m, swings out and up at full speed towards the goal and opens the fingers a step after the grip
 site passes THROW_LEAD short of the goal's x (or where the arm stalls). It is adapted from the throw that
 `results/pick_physics/throw_reach.md` found best for the near row under MUJOCO2, and tuned for goals ahead of the
@@ -130,7 +130,7 @@ class PickAndPlace:
         self.rest_z = max(box.high[2] for box in scene.tables) + scene.object_half_size
         # Beyond reach as ghgg.scene_check decides it (distance from the shoulder axis > reach + threshold), but
         # at the best height, not the goal's: a block let go over a goal on a surface may be held at any height.
-        # With the default weld that leaves the far bins of FetchPickAndThrow (8-11 cm beyond the reach at their
+        # With this MuJoCo's weld that leaves the far bins of FetchPickAndThrow (8-11 cm beyond the reach at their
         # height) to the carry, whose drop from the reach limit fills them; the throw was tuned for MUJOCO2.
         best_reach = max(gripper_reach(z, scene.gripper_weld) for z in np.linspace(self.rest_z, 1.4, 100))
         self.throw_beyond = best_reach + scene.distance_threshold
