@@ -39,6 +39,7 @@ from matplotlib.colors import Normalize, to_rgb
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch, Rectangle
+from matplotlib.patheffects import withStroke
 
 from ghgg.checkpoint import read_arrays
 from ghgg.curriculum import Method
@@ -189,9 +190,9 @@ def draw_scene(ax: Axes, scene: Scene, *, view: str = "top", legend: bool = True
     (x0, x1), (y0, y1) = view_limits(scene, view)
     reach = gripper_reach(TABLE_TOP_Z + scene.object_half_size, scene.gripper_weld)
     show_reach = top and _circle_crosses_box(SHOULDER_XY, reach, (x0, y0), (x1, y1))
-    if show_reach:
-        ax.add_patch(Circle(SHOULDER_XY, reach, fill=False, edgecolor=COLORS["reach"], linestyle=(0, (1, 1.5)),
-                            linewidth=1.3, zorder=8))
+    if show_reach:  # above everything, also the goals that goals_figure scatters over the scene (zorder 8-10)
+        ax.add_patch(Circle(SHOULDER_XY, reach, fill=False, edgecolor=COLORS["reach"], linestyle=(0, (2, 1.5)),
+                            linewidth=1.4, zorder=11, path_effects=[withStroke(linewidth=3.2, foreground="white")]))
     ax.set_xlim(x0, x1)
     ax.set_ylim(y0, y1)
     ax.set_aspect("equal")
@@ -221,7 +222,7 @@ def draw_scene(ax: Axes, scene: Scene, *, view: str = "top", legend: bool = True
     handles.append(Line2D([], [], marker="v", color=COLORS["gripper"], linestyle="none", markersize=7,
                           label="gripper start"))
     if show_reach:
-        handles.append(Line2D([], [], color=COLORS["reach"], linestyle=(0, (1, 1.5)), linewidth=1.3,
+        handles.append(Line2D([], [], color=COLORS["reach"], linestyle=(0, (2, 1.5)), linewidth=1.4,
                               label=f"arm's reach at the table{weld_words(scene.gripper_weld)}"))
     if legend:
         ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7, frameon=False)
