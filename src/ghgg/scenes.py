@@ -539,8 +539,8 @@ FETCH_PICK_AND_THROW = _paper_scene(
     graph_shape=(51, 51, 7),
     # The authors' simulator's weld. With this MuJoCo's, the tipping gripper reaches over the near bins and the
     # block is carried there, not thrown: agents then fill all eight bins, and score 0.06-0.14 under MuJoCo 2.x
-    # (results/pick_physics/throw_versions.md). Under 2.x's weld every bin lies beyond the reach, and only the
-    # near row can be reached by a throw, as in the authors' runs (results/pick_and_throw/).
+    # (results/pick_physics/throw_versions.md). Under 2.x's weld every bin lies beyond the reach and needs a
+    # throw, as in the authors' runs (results/pick_and_throw/).
     gripper_weld=GripperWeld.MUJOCO2,
 )
 

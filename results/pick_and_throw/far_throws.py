@@ -1,0 +1,63 @@
+"""How a FetchPickAndThrow agent's blocks get into the far row of bins: over the middle wall in free flight, or by
+a skip off a wall top (results/pick_physics/throw_reach.md found no scripted free-flight throw that gets there).
+
+    python results/pick_and_throw/far_throws.py runs/pick_and_throw/FetchPickAndThrow-ghgg-s0 [--episodes-per-bin 20]
+
+Runs the run's deterministic policy on 20 episodes per far bin (object starts drawn as in results/throw_bins.py,
+seed 0) and prints one JSON object: per episode the goal, success, final block position, the block's highest point,
+its height where it crosses the middle wall's near face (x = 1.715; clearing the wall needs a centre above 0.525),
+and whether it rested on a wall top at some step (centre within 6 mm of 0.525 over the first or middle wall); and
+the counts over all episodes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ghgg.rollout import RolloutMode, rollout
+from ghgg.rundir import load_agent
+from ghgg.sim.batch import FetchBatch
+
+FIRST_WALL_X, MIDDLE_WALL_X, WALL_HALF_X = 1.56, 1.725, 0.01
+ON_WALL_TOP_Z = 0.50 + 0.025  # the block's centre when it rests on a wall's top (walls 0.40-0.50, cube half 0.025)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("run_dir", type=Path)
+    parser.add_argument("--episodes-per-bin", type=int, default=20)
+    args = parser.parse_args()
+    config, scene, state, iteration = load_agent(args.run_dir)
+    if scene.name != "FetchPickAndThrow":
+        parser.error(f"{args.run_dir} is a {scene.name} run: expected FetchPickAndThrow")
+    points = np.asarray(scene.goal.points, float)
+    goals = np.repeat(points[points[:, 0] > MIDDLE_WALL_X], args.episodes_per_bin, axis=0)
+    rng = np.random.default_rng(0)
+    with FetchBatch(scene, len(goals), nthread=1) as env:
+        episodes = rollout(env, state, scene.sample_object_starts(rng, len(goals)), goals, rng,
+                           mode=RolloutMode.DETERMINISTIC)
+    records = []
+    for path, goal, success in zip(episodes.achieved_goal, goals, episodes.success):
+        face = MIDDLE_WALL_X - WALL_HALF_X
+        crossing = np.flatnonzero((path[:-1, 0] < face) & (path[1:, 0] >= face))
+        on_top = [bool(np.any((np.abs(path[:, 0] - x) < 2 * WALL_HALF_X)
+                              & (np.abs(path[:, 2] - ON_WALL_TOP_Z) < 0.006))) for x in (FIRST_WALL_X, MIDDLE_WALL_X)]
+        records.append({"goal": goal.round(4).tolist(), "success": bool(success),
+                        "final_block": path[-1].round(3).tolist(), "z_max": round(float(path[:, 2].max()), 3),
+                        "z_at_middle_wall": round(float(path[crossing[0], 2]), 3) if len(crossing) else None,
+                        "rested_on_first_wall_top": on_top[0], "rested_on_middle_wall_top": on_top[1]})
+    beyond = [r for r in records if r["final_block"][0] > MIDDLE_WALL_X + WALL_HALF_X]
+    free = [r for r in beyond if not (r["rested_on_first_wall_top"] or r["rested_on_middle_wall_top"])]
+    print(json.dumps({
+        "run": args.run_dir.name, "iteration": iteration, "episodes": len(records),
+        "successes": sum(r["success"] for r in records),
+        "ended_beyond_the_middle_wall": len(beyond), "of_those_never_on_a_wall_top": len(free),
+        "successes_never_on_a_wall_top": sum(r["success"] for r in free), "episodes_detail": records}, indent=1))
+
+
+if __name__ == "__main__":
+    main()
