@@ -22,35 +22,33 @@ from ghgg.rollout import RolloutMode, rollout
 from ghgg.rundir import load_agent
 from ghgg.sim.batch import FetchBatch
 
-FIRST_WALL_X, MIDDLE_WALL_X, WALL_HALF_X = 1.56, 1.725, 0.01
-ON_WALL_TOP_Z = 0.50 + 0.025  # the block's centre when it rests on a wall's top (walls 0.40-0.50, cube half 0.025)
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("run_dir", type=Path)
     parser.add_argument("--episodes-per-bin", type=int, default=20)
     args = parser.parse_args()
-    config, scene, state, iteration = load_agent(args.run_dir)
+    _, scene, state, iteration = load_agent(args.run_dir)
     if scene.name != "FetchPickAndThrow":
         parser.error(f"{args.run_dir} is a {scene.name} run: expected FetchPickAndThrow")
+    first_wall, middle_wall = scene.obstacles[:2]  # the walls across the bins before the near and the far row
+    on_wall_top_z = middle_wall.high[2] + scene.object_half_size  # the block's centre resting on a wall's top
     points = np.asarray(scene.goal.points, float)
-    goals = np.repeat(points[points[:, 0] > MIDDLE_WALL_X], args.episodes_per_bin, axis=0)
+    goals = np.repeat(points[points[:, 0] > middle_wall.center[0]], args.episodes_per_bin, axis=0)
     rng = np.random.default_rng(0)
     with FetchBatch(scene, len(goals), nthread=1) as env:
         episodes = rollout(env, state, scene.sample_object_starts(rng, len(goals)), goals, rng,
                            mode=RolloutMode.DETERMINISTIC)
     records = []
     for path, goal, success in zip(episodes.achieved_goal, goals, episodes.success):
-        face = MIDDLE_WALL_X - WALL_HALF_X
+        face = middle_wall.low[0]
         crossing = np.flatnonzero((path[:-1, 0] < face) & (path[1:, 0] >= face))
-        on_top = [bool(np.any((np.abs(path[:, 0] - x) < 2 * WALL_HALF_X)
-                              & (np.abs(path[:, 2] - ON_WALL_TOP_Z) < 0.006))) for x in (FIRST_WALL_X, MIDDLE_WALL_X)]
+        on_top = [bool(np.any((np.abs(path[:, 0] - wall.center[0]) < 2 * wall.half_size[0])
+                              & (np.abs(path[:, 2] - on_wall_top_z) < 0.006))) for wall in (first_wall, middle_wall)]
         records.append({"goal": goal.round(4).tolist(), "success": bool(success),
                         "final_block": path[-1].round(3).tolist(), "z_max": round(float(path[:, 2].max()), 3),
                         "z_at_middle_wall": round(float(path[crossing[0], 2]), 3) if len(crossing) else None,
                         "rested_on_first_wall_top": on_top[0], "rested_on_middle_wall_top": on_top[1]})
-    beyond = [r for r in records if r["final_block"][0] > MIDDLE_WALL_X + WALL_HALF_X]
+    beyond = [r for r in records if r["final_block"][0] > middle_wall.high[0]]
     free = [r for r in beyond if not (r["rested_on_first_wall_top"] or r["rested_on_middle_wall_top"])]
     print(json.dumps({
         "run": args.run_dir.name, "iteration": iteration, "episodes": len(records),
