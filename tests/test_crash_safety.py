@@ -15,6 +15,7 @@ import os
 import shutil
 import sys
 import types
+import warnings
 
 import numpy as np
 import pytest
@@ -386,7 +387,7 @@ def test_the_manifest_records_versions_and_a_resume_under_others_warns(two_itera
     run_dir = two_iterations
     manifest = json.loads((run_dir / "checkpoint" / "manifest.json").read_text())
     assert manifest["versions"] == library_versions()
-    assert set(manifest["versions"]) == {"python", "jax", "jaxlib", "mujoco", "numpy"}
+    assert set(manifest["versions"]) == {"python", "jax", "jaxlib", "mujoco", "numpy", "cpu"}
     manifest["versions"]["numpy"] = "0.0.1"
     (run_dir / "checkpoint" / "manifest.json").write_text(json.dumps(manifest))
     with pytest.warns(VersionWarning, match=r"numpy 0.0.1 -> .*may no longer be bit-for-bit"):
@@ -395,6 +396,25 @@ def test_the_manifest_records_versions_and_a_resume_under_others_warns(two_itera
     err = capsys.readouterr().err
     assert "ghgg train: warning:" in err and "numpy 0.0.1 ->" in err and "Traceback" not in err
     assert len(metric_rows(run_dir)) == 3  # and it went on
+
+
+def test_a_resume_on_another_processor_warns(two_iterations):
+    manifest_path = two_iterations / "checkpoint" / "manifest.json"
+    manifest = json.loads(manifest_path.read_text())
+    manifest["versions"]["cpu"] = "GenuineIntel, 6, 85, Intel Xeon [sse4_2 avx avx2 fma avx512f]"
+    manifest_path.write_text(json.dumps(manifest))
+    with pytest.warns(VersionWarning, match=r"cpu GenuineIntel.* -> .*may no longer be bit-for-bit"):
+        Trainer.resume(two_iterations).close()
+
+
+def test_a_checkpoint_without_a_recorded_processor_resumes_without_warning(two_iterations):
+    manifest_path = two_iterations / "checkpoint" / "manifest.json"
+    manifest = json.loads(manifest_path.read_text())
+    del manifest["versions"]["cpu"]  # as written before ghgg recorded it
+    manifest_path.write_text(json.dumps(manifest))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", VersionWarning)
+        Trainer.resume(two_iterations).close()
 
 
 class FakeSummaryWriter:

@@ -40,16 +40,40 @@ class VersionWarning(GhggWarning):
 
 
 VERSIONED = ("jax", "jaxlib", "mujoco", "numpy")  # the libraries whose version can change a run's numbers
+# XLA compiles for the host processor, so the same code and seed on another CPU model may round differently (seen
+# from the first updates on between two machines whose libraries were the same).
+CPU_FIELDS = ("vendor_id", "cpu family", "model", "model name")
+CPU_SIMD_FLAGS = ("sse4_2", "avx", "avx2", "fma", "avx512f", "avx512_bf16", "amx_tile")
+
+
+def cpu_identity() -> str:
+    """The processor as XLA sees it: vendor, family, model and the SIMD extensions it may use (Linux's
+    /proc/cpuinfo), or `platform.processor()` where that file is missing."""
+    try:
+        text = Path("/proc/cpuinfo").read_text()
+    except OSError:
+        return platform.processor() or platform.machine()
+    fields: dict[str, str] = {}
+    for line in text.splitlines():
+        key, _, value = line.partition(":")
+        key = key.strip()
+        if key in CPU_FIELDS + ("flags",) and key not in fields:
+            fields[key] = value.strip()
+    flags = set(fields.pop("flags", "").split())
+    described = ", ".join(fields[key] for key in CPU_FIELDS if fields.get(key))
+    simd = " ".join(flag for flag in CPU_SIMD_FLAGS if flag in flags)
+    return f"{described or platform.machine()} [{simd}]"
 
 
 def library_versions() -> dict[str, str]:
-    """Python's and the numerically relevant libraries' versions, recorded in every manifest."""
+    """Python's and the numerically relevant libraries' versions and the processor, recorded in every manifest."""
     versions = {"python": platform.python_version()}
     for name in VERSIONED:
         try:
             versions[name] = importlib.metadata.version(name)
         except importlib.metadata.PackageNotFoundError:
             versions[name] = "not installed"
+    versions["cpu"] = cpu_identity()
     return versions
 
 
