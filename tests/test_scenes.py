@@ -149,17 +149,20 @@ def test_gripper_weld_is_a_toml_key_this_mujocos_weld_by_default(tmp_path):
         load_scene(path)
 
 
-def test_arm_joint_limits_is_a_toml_key_on_by_default(tmp_path):
+@pytest.mark.parametrize("key, described", [("arm_joint_limits", "arm joints unlimited"),
+                                             ("forward_after_step", "positions observed one substep old")])
+def test_the_switches_for_the_authors_simulator_are_toml_keys_on_by_default(tmp_path, key, described):
     path = tmp_path / "wall.toml"
     path.write_text(WALL_TOML)
-    assert load_scene(path).arm_joint_limits is True
-    path.write_text("arm_joint_limits = false\n" + WALL_TOML)
+    assert getattr(load_scene(path), key) is True
+    assert described not in describe_scene(load_scene(path))
+    path.write_text(f"{key} = false\n" + WALL_TOML)
     scene = load_scene(path)
-    assert scene.arm_joint_limits is False
+    assert getattr(scene, key) is False
     assert scene_from_dict(scene_to_dict(scene)) == scene
-    assert "arm joints unlimited" in describe_scene(scene)
-    path.write_text('arm_joint_limits = "no"\n' + WALL_TOML)
-    with pytest.raises(SceneError, match=r"wall.toml: arm_joint_limits: expected true or false, found 'no'"):
+    assert described in describe_scene(scene)
+    path.write_text(f'{key} = "no"\n' + WALL_TOML)
+    with pytest.raises(SceneError, match=rf"wall.toml: {key}: expected true or false, found 'no'"):
         load_scene(path)
 
 

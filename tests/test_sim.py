@@ -373,6 +373,56 @@ def test_without_arm_joint_limits_the_torso_stays_at_its_start_and_the_fingers_k
     assert torso_rise[True] > 0.004 and abs(torso_rise[False]) < 1e-4, torso_rise
 
 
+def _mujoco_py_step(model: mujoco.MjModel, data: mujoco.MjData, action: np.ndarray, substeps: int) -> None:
+    """The authors' Fetch step under mujoco-py: mocap anchored on the gripper_link pose MjData holds, finger
+    ctrl = qpos + command, then `substeps` mj_steps and no forward pass."""
+    body = model.body(GRIPPER_BODY).id
+    data.mocap_pos[0] = data.xpos[body] + 0.05 * action[:3]
+    quat = data.xquat[body] + np.array([1.0, 0.0, 1.0, 0.0])
+    data.mocap_quat[0] = quat / np.linalg.norm(quat)
+    fingers = [model.jnt_qposadr[model.actuator_trnid[i, 0]] for i in range(model.nu)]
+    data.ctrl[:] = data.qpos[fingers] + action[3]
+    mujoco.mj_step(model, data, nstep=substeps)
+
+
+def test_without_a_forward_pass_after_each_step_positions_are_seen_as_mujoco_py_left_them():
+    """forward_after_step = false: the grip site, the object and the next mocap anchor one substep old, as in
+    the authors' simulator (replayed here with plain mj_steps); the fingers' joint positions current."""
+    scene = SCENES["FetchPickNoObstacle"].replace(forward_after_step=False)
+    batch = FetchBatch(scene, 1, nthread=1)
+    batch.reset(seed=2)
+    model, data = batch.model, batch.get_data(0)
+    grip, cube = model.site(GRIP_SITE).id, model.site(OBJECT_SITE).id
+    fingers = [model.joint(f"robot0:{side}_gripper_finger_joint").qposadr[0] for side in "rl"]  # obs order
+    rng = np.random.default_rng(0)
+    lag = []
+    for _ in range(15):  # the anchors' lag compounds: a mismatch would grow to millimetres
+        action = rng.uniform(-1.0, 1.0, 4)
+        obs = batch.step(action[None]).observation["observation"][0]
+        _mujoco_py_step(model, data, action, scene.n_substeps)
+        np.testing.assert_allclose(obs[0:3], data.site_xpos[grip], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(obs[3:6], data.site_xpos[cube], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(obs[9:11], data.qpos[fingers], rtol=0, atol=1e-9)
+        current = mujoco.MjData(model)
+        mujoco.mj_setState(model, current, batch.get_states()[0], mujoco.mjtState.mjSTATE_INTEGRATION)
+        mujoco.mj_forward(model, current)
+        lag.append(np.linalg.norm(current.site_xpos[grip] - obs[0:3]))
+    assert max(lag) > 1e-4  # the gripper moves up to 2.5 mm in a substep: the lag is seen
+
+
+def test_a_forward_pass_after_each_step_is_the_default_and_a_blocked_gripper_always_has_one():
+    """Default: positions observed after the last substep. A blocked gripper's step ends with a forward pass
+    (its fingers reset), so forward_after_step = false changes nothing there."""
+    assert SCENES["FetchPickNoObstacle"].forward_after_step is True
+    observations = []
+    for forward in (True, False):
+        batch = FetchBatch(FETCH_PUSH_LABYRINTH.replace(forward_after_step=forward), 2, nthread=1)
+        batch.reset(seed=1)
+        rng = np.random.default_rng(1)
+        observations.append([batch.step(rng.uniform(-1, 1, (2, 4))).observation["observation"] for _ in range(10)])
+    np.testing.assert_array_equal(observations[0], observations[1])
+
+
 @pytest.mark.parametrize("name", ["FetchPush", "FetchPickAndPlace"])
 def test_blocked_gripper_keeps_fingers_closed(name):
     batch = FetchBatch(name, 2)

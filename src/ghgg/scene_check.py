@@ -203,7 +203,8 @@ def describe_scene(scene: Scene) -> str:
     lines = [f"scene {scene.name}: gripper {scene.gripper.value}, {scene.max_episode_steps} steps per episode, "
              f"success within {scene.distance_threshold:g} m, cube half-size {scene.object_half_size:g} m, "
              f"gripper weld {scene.gripper_weld.value}"
-             + ("" if scene.arm_joint_limits else ", arm joints unlimited"),
+             + ("" if scene.arm_joint_limits else ", arm joints unlimited")
+             + ("" if scene.forward_after_step else ", positions observed one substep old (mujoco-py)"),
              f"  (G-)HGG        stop fraction {scene.stop_fraction:g}, G-HGG lattice {_shape(scene.graph_shape)}",
              f"  gripper start  {fmt(scene.gripper_start)}"]
     lines += [f"  tables[{i}]      {box(b)}" for i, b in enumerate(scene.tables)]

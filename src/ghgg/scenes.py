@@ -33,6 +33,8 @@ A user scene is a TOML file, loaded with `ghgg.scene_check.load_scene("path.toml
     gripper_weld = "mujoco3"               # or "mujoco2", MuJoCo 2.x's stiffer weld (optional; default "mujoco3")
     arm_joint_limits = true                # false: the arm's joints unlimited, as MuJoCo 2.0 read the authors'
                                            # robot.xml (optional; default true)
+    forward_after_step = true              # false: observe positions one substep old, as mujoco-py's MjSim.step
+                                           # left them (optional; default true)
     gripper_start = [1.30, 0.95, 0.50]
     tables = [{ center = [1.3, 0.75, 0.2], half_size = [0.25, 0.35, 0.2] }]
     obstacles = [{ center = [1.3, 0.75, 0.475], half_size = [0.25, 0.04, 0.075] }]
@@ -192,6 +194,12 @@ class Scene:
             the same ranges without ``limited``, which MuJoCo 2.0 read as unlimited: False builds that. The
             fingers keep their limits either way. The torso's start (0) lies below its range (0.0386), so with
             limits it rises about 1 cm in an episode; without, it stays put.
+        forward_after_step: whether a step ends with a forward pass, so that the positions it observes (grip site,
+            object, object rotation) and the gripper_link pose the next action's mocap is anchored on describe
+            the state after its last substep. The authors' mujoco-py ``MjSim.step`` ended without one, leaving the
+            positions its last substep had computed before integrating, one substep (2 ms) old: False does that.
+            Joint positions and velocities stay current either way, as mujoco-py read them from qpos and qvel. A
+            blocked gripper's step ends with a forward pass anyway (Gymnasium's `_step_callback`), in both.
     """
 
     name: str
@@ -214,6 +222,7 @@ class Scene:
     graph_shape: tuple[int, int, int] = (31, 31, 11)
     gripper_weld: GripperWeld = GripperWeld.MUJOCO3
     arm_joint_limits: bool = True
+    forward_after_step: bool = True
 
     def __post_init__(self) -> None:
         validate_scene(self)
@@ -458,8 +467,9 @@ def validate_scene(scene: Scene) -> None:
     if not (isinstance(shape, tuple) and len(shape) == 3
             and all(isinstance(n, int) and not isinstance(n, bool) and n >= 2 for n in shape)):
         raise SceneError(f"graph_shape: expected 3 integers >= 2 (lattice points n_x, n_y, n_z), found {shape!r}")
-    if not isinstance(scene.arm_joint_limits, bool):
-        raise SceneError(f"arm_joint_limits: expected true or false, found {scene.arm_joint_limits!r}")
+    for name in ("arm_joint_limits", "forward_after_step"):
+        if not isinstance(getattr(scene, name), bool):
+            raise SceneError(f"{name}: expected true or false, found {getattr(scene, name)!r}")
 
     field_box = scene.field
     outside = ~field_box.contains(goal.support(), margin=1e-9)

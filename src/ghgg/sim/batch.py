@@ -25,7 +25,8 @@ Observation (shape [25], float64; every velocity times the env step time `scene.
 | 11:14 | object rotation: Euler angles of its site frame, Gymnasium's ``rotations.mat2euler`` convention |
 
 Observations describe the state after the last substep (positions and velocities recomputed there, as after
-Gymnasium's ``mj_forward``), not the state one substep earlier that ``mj_step`` leaves in MjData.
+Gymnasium's ``mj_forward``), not the state one substep earlier that ``mj_step`` leaves in MjData. A scene with
+``forward_after_step = false`` observes the positions one substep old instead, as the authors' mujoco-py did.
 """
 
 from __future__ import annotations
@@ -56,6 +57,8 @@ ACTION_DIM = 4
 INITIAL_QPOS = {"robot0:slide0": 0.405, "robot0:slide1": 0.48, "robot0:slide2": 0.0}
 # Gymnasium-Robotics' fixed end-effector rotation, added to the body quaternion (then normalised).
 GRIPPER_ROTATION = np.array([1.0, 0.0, 1.0, 0.0])
+# The position sensors whose values mujoco-py's MjSim.step left one substep old (`Scene.forward_after_step`).
+LAGGING_SENSORS = ("grip_pos", "object_pos", "object_axes", "gripper_link_pos", "gripper_link_quat")
 SETUP_STEPS = 10  # env steps that drive the gripper to scene.gripper_start at construction (`_env_setup`)
 MAX_OBJECT_DRAWS = 1000  # rejection-sampling limit for object_min_gripper_distance
 _EPS4 = np.finfo(np.float64).eps * 4.0  # as gymnasium_robotics.utils.rotations
@@ -177,6 +180,11 @@ class FetchBatch:
         self._obj_dadr = int(m.jnt_dofadr[obj_joint])
         self._actuator_qadr = finger_actuator_joint_qpos_adr(m)  # (nu,)
         self._free_gripper = self.scene.gripper is GripperMode.FREE
+        # Without a forward pass after a step (mujoco-py), these positions are read as the last substep left them.
+        self._lagging_columns = np.concatenate([np.arange(self._slices[name].start, self._slices[name].stop)
+                                                for name in LAGGING_SENSORS])
+        self._lags = self._free_gripper and not self.scene.forward_after_step
+        self._lagging_values: np.ndarray | None = None  # (N, columns) once a step has left them lagging
         self._step_time = self.scene.step_time
         self._initial_state = self._settle()  # (nstate,)
 
@@ -303,6 +311,7 @@ class FetchBatch:
         self._qpos[ids, self._obj_qadr:self._obj_qadr + 3] = starts
         self._goals[ids] = goals
         self._batch.forward(np.sort(ids), stage=_STAGE_VEL)  # mujoco.batch wants sorted ids
+        self._catch_up_lagging(ids)
         self._needs_reset[ids] = False
         return self.observe()
 
@@ -335,7 +344,7 @@ class FetchBatch:
             raise RuntimeError(f"envs {np.flatnonzero(self._needs_reset).tolist()} were never reset; call "
                                "reset() before step()")
         a = np.clip(a, -1.0, 1.0)
-        sd, s = self._sensordata, self._slices
+        sd, s = self._seen_sensordata(), self._slices
         # mocap_set_action after reset_mocap2body_xpos: the welded body's pose plus the deltas.
         np.add(sd[:, s["gripper_link_pos"]], a[:, :3] * self.scene.action_scale, out=self._mocap_pos[:, 0])
         quat = sd[:, s["gripper_link_quat"]] + GRIPPER_ROTATION  # (N, 4)
@@ -347,7 +356,15 @@ class FetchBatch:
         else:
             self._ctrl[:] = 0.0  # Gymnasium's block_gripper zeroes the finger command
         engine_start = time.perf_counter()
-        self._batch.step(nstep=self.scene.n_substeps, stage=_STAGE_VEL)
+        if self._lags:
+            # Positions as the last substep computed them before integrating: those of the state one substep back.
+            if self.scene.n_substeps > 1:
+                self._batch.step(nstep=self.scene.n_substeps - 1, stage=_STAGE_VEL)
+            lagging = self._sensordata[:, self._lagging_columns]  # a copy
+            self._batch.step(nstep=1, stage=_STAGE_VEL)
+            self._lagging_values = lagging
+        else:
+            self._batch.step(nstep=self.scene.n_substeps, stage=_STAGE_VEL)
         if not self._free_gripper:
             # Gymnasium's block_gripper (_step_callback): the finger joints are put back to 0 after every step.
             # The closed-position command alone is not enough: a block pressed between the fingers pries them
@@ -368,13 +385,27 @@ class FetchBatch:
         Returns:
           {"observation": (N, 25), "achieved_goal": (N, 3), "desired_goal": (N, 3)}, float64, new arrays.
         """
-        sd = self._sensordata
+        sd = self._seen_sensordata()
         obs = np.take(sd, self._gather_index, axis=1)  # (N, 25): positions and raw velocities, see the table
         obs *= self._gather_scale  # velocities x step time (Gymnasium scales each velocity before subtracting)
         obs[:, 6:9] -= obs[:, 0:3]  # object - gripper position
         obs[:, 14:17] -= obs[:, 20:23]  # object - gripper linear velocity (both already x dt)
         obs[:, 11:14] = euler_from_axes(sd[:, self._slices["object_axes"]])
         return {"observation": obs, "achieved_goal": obs[:, 3:6].copy(), "desired_goal": self._goals.copy()}
+
+    def _seen_sensordata(self) -> np.ndarray:
+        """sensordata as a step observes it: with the positions one substep old where the scene says so."""
+        if self._lagging_values is None:
+            return self._sensordata
+        sd = self._sensordata.copy()
+        sd[:, self._lagging_columns] = self._lagging_values
+        return sd
+
+    def _catch_up_lagging(self, ids: np.ndarray) -> None:
+        """After a forward pass of envs ids (a reset, a teleport) their positions are seen as they are, as
+        mujoco-py's ``MjSim.forward`` left them."""
+        if self._lagging_values is not None:
+            self._lagging_values[ids] = self._sensordata[np.ix_(ids, self._lagging_columns)]
 
     def get_states(self) -> np.ndarray:
         """(N, nstate) copy of each env's ``mjSTATE_INTEGRATION`` row, in ``mj_getState`` order.
@@ -429,6 +460,7 @@ class FetchBatch:
             [p, np.tile([1.0, 0.0, 0.0, 0.0], (len(ids), 1))], axis=1)
         self._qvel[ids, self._obj_dadr:self._obj_dadr + 6] = 0.0
         self._batch.forward(np.sort(ids), stage=_STAGE_VEL)  # mujoco.batch wants sorted ids
+        self._catch_up_lagging(ids)
         return self.observe()
 
     def object_robot_penetration(self) -> np.ndarray:
