@@ -53,12 +53,18 @@ EARLIER_OTHER_HASH = "b8b92383d04f333d7928bcc0c22d0534efa46bc86f5f1be2d1cb0f7422
 
 def test_configs_turn_into_the_same_plain_data_and_hash_as_before_the_enums():
     earlier = apply_overrides(TrainConfig(), ["curriculum.out_of_field=extend"])  # the default then
-    assert config_to_dict(earlier) == EARLIER_DEFAULT
+    added_later = {"graph_neighbourhood": 1}  # fields added since, at the value runs had before
+    assert config_to_dict(earlier) == {**EARLIER_DEFAULT,
+                                       "curriculum": {**EARLIER_DEFAULT["curriculum"], **added_later}}
     assert config_hash(earlier) == EARLIER_DEFAULT_HASH
     other = apply_overrides(TrainConfig(), ["method=hgg", "rollout_batch=1", "curriculum.out_of_field=authors",
                                             "curriculum.graph_shape=11x11x5", "curriculum.stop_fraction=0.6"])
     assert config_hash(other) == EARLIER_OTHER_HASH
     assert config_from_dict(TrainConfig, EARLIER_DEFAULT) == earlier
+    wider = apply_overrides(earlier, ["curriculum.graph_neighbourhood=3"])
+    assert wider.curriculum.graph_neighbourhood == 3 and config_hash(wider) != EARLIER_DEFAULT_HASH
+    with pytest.raises(ValueError, match=r"curriculum.graph_neighbourhood: expected an integer >= 1, found 0"):
+        apply_overrides(earlier, ["curriculum.graph_neighbourhood=0"])
 
 
 def test_method_and_out_of_field_are_parsed_once_into_their_enums():

@@ -24,8 +24,13 @@ SMALL_SHAPE = (9, 8, 5)
 SMALL_MARGIN = 0.01
 
 
-def brute_force_graph(scene, shape, margin):
-    """Lattice positions, free mask and dense all-pairs distances, built without ghgg.graph."""
+def brute_force_graph(scene, shape, margin, reach=1, check_segments=True):
+    """Lattice positions, free mask and dense all-pairs distances, built without ghgg.graph.
+
+    Points up to `reach` steps apart per axis are joined, those more than one step apart only if no point of
+    the segment between them (sampled every 0.05 % of its length, at most 0.1 mm here) lies within 0.1 mm of a
+    grown obstacle: a segment that only touches one counts as meeting it, as in ghgg.graph.
+    """
     axes = [np.linspace(lo, hi, n) for lo, hi, n in zip(scene.field.low, scene.field.high, shape)]
     index = np.array(list(itertools.product(*(range(n) for n in shape))))          # [n_lattice, 3]
     positions = np.array([[axes[a][i[a]] for a in range(3)] for i in index])
@@ -34,9 +39,16 @@ def brute_force_graph(scene, shape, margin):
     n = len(fp)
     weights = np.full((n, n), np.inf)
     np.fill_diagonal(weights, 0.0)
+    along = np.linspace(0.0, 1.0, 2001)[:, None]
     for a, b in itertools.combinations(range(n), 2):
-        if np.max(np.abs(fi[a] - fi[b])) <= 1:
-            weights[a, b] = weights[b, a] = np.linalg.norm(fp[a] - fp[b])
+        steps = np.max(np.abs(fi[a] - fi[b]))
+        if steps > reach:
+            continue
+        if steps > 1 and check_segments:
+            segment = fp[a] + along * (fp[b] - fp[a])
+            if any(box.contains(segment, margin + 1e-4).any() for box in scene.obstacles):
+                continue
+        weights[a, b] = weights[b, a] = np.linalg.norm(fp[a] - fp[b])
     return positions, free, fp, scipy.sparse.csgraph.floyd_warshall(weights, directed=False)
 
 
@@ -151,6 +163,31 @@ def test_obstacle_free_distance_lies_between_euclidean_and_the_26_neighbourhood_
     assert (distances[off] / euclidean[off]).max() > 1.12  # the bound is nearly reached on this lattice
 
 
+@pytest.mark.parametrize("reach", [2, 3])
+def test_wider_neighbourhoods_match_brute_force_and_do_not_jump_the_obstacles(reach):
+    positions, free, free_positions, table = brute_force_graph(SMALL, SMALL_SHAPE, SMALL_MARGIN, reach)
+    graph = ObstacleGraph(SMALL, shape=SMALL_SHAPE, margin=SMALL_MARGIN, neighbourhood=reach, dtype=np.float64)
+    np.testing.assert_allclose(graph.vertex_positions, free_positions, atol=1e-12)
+    np.testing.assert_allclose(graph.all_pairs(), table, atol=1e-9)
+    # Untested edges of `reach` steps would cross the wall at x = 1.305: some pairs would come nearer.
+    _, _, _, unchecked = brute_force_graph(SMALL, SMALL_SHAPE, SMALL_MARGIN, reach, check_segments=False)
+    assert (table > unchecked + 1e-6).any()
+    authors = ObstacleGraph(SMALL, shape=SMALL_SHAPE, margin=SMALL_MARGIN, dtype=np.float64).all_pairs()
+    assert np.all(table <= authors + 1e-12)
+
+
+@pytest.mark.parametrize("reach, worst", [(1, 1.1281), (2, 1.0494), (3, 1.0248)])
+def test_wider_neighbourhoods_come_closer_to_the_straight_line(reach, worst):
+    # A cubic lattice of 25 points per axis, no obstacle; from a corner to every point farther than 12 steps.
+    scene = SCENES["FetchPickNoObstacle"].replace(field=Box((1.30, 0.75, 0.60), (0.60, 0.60, 0.60)))
+    graph = ObstacleGraph(scene, shape=(25, 25, 25), neighbourhood=reach, dtype=np.float64)
+    points = graph.vertex_positions
+    ratio = graph.distance(points, points[:1])[:, 0] / np.linalg.norm(points - points[0], axis=1).clip(1e-12)
+    far = np.linalg.norm(points - points[0], axis=1) > 0.6
+    assert ratio[far].min() >= 1 - 1e-12
+    assert worst - 0.002 < ratio[far].max() <= worst
+
+
 def test_labyrinth_keeps_the_authors_point_count_and_goes_around_the_walls():
     graph = ObstacleGraph(LABYRINTH)
     assert graph.shape == LABYRINTH.graph_shape == (31, 31, 11)
@@ -253,6 +290,9 @@ def test_bad_arguments_raise_graph_errors():
         ObstacleGraph(SMALL, shape=SMALL_SHAPE, out_of_field="clip")
     with pytest.raises(GraphError, match="integers >= 2"):
         ObstacleGraph(SMALL, shape=(9, 1, 5))
+    for reach in (0, 1.5, True):
+        with pytest.raises(GraphError, match="neighbourhood: expected an integer >= 1"):
+            ObstacleGraph(SMALL, shape=SMALL_SHAPE, neighbourhood=reach)
     with pytest.raises(GraphError, match="max_vertices"):
         ObstacleGraph(SMALL, shape=SMALL_SHAPE).all_pairs(max_vertices=10)
 

@@ -66,6 +66,9 @@ class CurriculumConfig:
     # graph value outside the field or on a blocked lattice point: AUTHORS (9999, their code) or EXTEND (finite; it
     # lets a block falling off the table beside a wall's end look past the wall, see ghgg.graph)
     out_of_field: OutOfField = OutOfField.AUTHORS
+    # most lattice steps per axis a graph edge spans: 1 is the authors' 26-neighbourhood; 2 or 3 bring slanted paths
+    # within 4.9 / 2.5 % of the straight line (ghgg.graph), at 3.5 / 9 times the edges
+    graph_neighbourhood: int = 1
 
     def __post_init__(self) -> None:
         for name in ("start_distance_weight", "min_object_motion"):
@@ -73,7 +76,7 @@ class CurriculumConfig:
                 raise ValueError(f"curriculum.{name}: expected >= 0, found {getattr(self, name)}")
         if self.lipschitz <= 0:
             raise ValueError(f"curriculum.lipschitz: expected > 0, found {self.lipschitz}")
-        for name in ("pool_size", "max_dis_samples", "stop_check_targets"):
+        for name in ("pool_size", "max_dis_samples", "stop_check_targets", "graph_neighbourhood"):
             if getattr(self, name) < 1:
                 raise ValueError(f"curriculum.{name}: expected an integer >= 1, found {getattr(self, name)}")
         if self.stop_fraction is not None and not 0.0 <= self.stop_fraction <= 1.0:
@@ -264,6 +267,6 @@ def make_metric(scene: Scene, method: Method, config: CurriculumConfig) -> Metri
     if method is Method.HGG:
         return EuclideanMetric()
     graph = ObstacleGraph(scene, shape=config.graph_shape or scene.graph_shape, margin=config.graph_margin,
-                          out_of_field=config.out_of_field)
+                          out_of_field=config.out_of_field, neighbourhood=config.graph_neighbourhood)
     graph.prepare_targets()
     return graph

@@ -11,6 +11,12 @@ The graph is the authors' one:
    length. As in the authors' code, an edge between two free points is not tested against the obstacles;
    the margin and the density criterion keep such edges from crossing an obstacle's interior.
 
+Not the authors': ``neighbourhood=r > 1`` also joins points up to ``r`` steps apart per axis (the offsets whose
+steps have no common divisor; the others repeat a shorter edge), each such edge kept only if its segment misses
+every obstacle grown by the margin. A 26-neighbourhood path is as long as the straight line only along the
+lattice's axes and diagonals, and up to 12.8 % longer in between (at about (7, 9, 22) steps on a cubic lattice);
+``r = 2`` brings the worst case down to 4.9 %, ``r = 3`` to 2.5 %.
+
 What differs from the authors' code is *which* shortest-path distances are computed. They build the dense
 all-pairs table (10,571 points: 0.9 GB float64, recomputed at every start). Here only Dijkstra rows from the
 lattice vertices that target goals map to are computed (``scipy.sparse.csgraph.dijkstra(indices=...)``):
@@ -188,6 +194,8 @@ class ObstacleGraph:
             ``round(extent / spacing) + 1`` per axis and the actual spacing is ``extent / (n - 1)``.
         margin: metres added to every obstacle half-size when removing lattice points (:data:`GRAPH_MARGIN`).
         out_of_field: ``"authors"`` (default) or ``"extend"``; see the module docstring.
+        neighbourhood: the most lattice steps per axis an edge spans; 1 (default) is the authors'
+            26-neighbourhood, 2 or more also joins farther points whose segment misses the grown obstacles.
         cache_dir: directory for the ``.npz`` row cache (created if missing); ``None`` keeps rows in memory only.
         dtype: dtype of the cached rows and of :meth:`distance`'s result (float32 default; float64 for exact
             comparisons).
@@ -201,10 +209,14 @@ class ObstacleGraph:
 
     def __init__(self, scene: Scene, *, shape: tuple[int, int, int] | None = None,
                  spacing: float | tuple[float, float, float] | None = None, margin: float = GRAPH_MARGIN,
-                 out_of_field: str | OutOfField = "authors", cache_dir: str | os.PathLike | None = None,
-                 dtype: Any = np.float32) -> None:
+                 out_of_field: str | OutOfField = "authors", neighbourhood: int = 1,
+                 cache_dir: str | os.PathLike | None = None, dtype: Any = np.float32) -> None:
         if not (isinstance(margin, (int, float)) and math.isfinite(margin) and margin >= 0):
             raise GraphError(f"margin: expected a number of metres >= 0, found {margin!r}")
+        if isinstance(neighbourhood, bool) or not isinstance(neighbourhood, (int, np.integer)) or neighbourhood < 1:
+            raise GraphError(f"neighbourhood: expected an integer >= 1 (lattice steps per axis), "
+                             f"found {neighbourhood!r}")
+        self.neighbourhood = int(neighbourhood)
         try:
             self.out_of_field = OutOfField(out_of_field)
         except ValueError:
@@ -278,16 +290,23 @@ class ObstacleGraph:
     # ------------------------------------------------------------------------------------------ construction
 
     def _build_edges(self, blocked: np.ndarray) -> scipy.sparse.csr_matrix:
-        """26-neighbourhood between free points: 13 offsets with a positive first non-zero step, both ways."""
+        """Edges between free points for every offset with a positive first non-zero step, both ways."""
         vertex = self._vertex_of_lattice.reshape(self.shape)
+        positions = self.lattice_positions                                         # [nx, ny, nz, 3]
+        grown = [(box.low - self.margin, box.high + self.margin) for box in self.scene.obstacles]
         sources, targets, weights = [], [], []
-        for offset in ((dx, dy, dz) for dx in (-1, 0, 1) for dy in (-1, 0, 1) for dz in (-1, 0, 1)):
-            if next((d for d in offset if d != 0), 0) <= 0:
-                continue
+        for offset in _edge_offsets(self.neighbourhood):
             # Slices: a lattice point p and its neighbour p + offset, both inside the lattice.
             here = tuple(slice(max(0, -d), n - max(0, d)) for d, n in zip(offset, self.shape))
             there = tuple(slice(max(0, d), n - max(0, -d)) for d, n in zip(offset, self.shape))
             both = ~blocked[here] & ~blocked[there]
+            if max(map(abs, offset)) > 1 and grown:  # longer edges could jump an obstacle: test their segments
+                start = positions[here][both]                                      # [E, 3]
+                step = np.asarray(offset) * self.spacing
+                clear = np.ones(len(start), bool)
+                for low, high in grown:
+                    clear &= ~_segment_hits_box(start, step, low, high)
+                both[both] = clear
             sources.append(vertex[here][both])
             targets.append(vertex[there][both])
             weights.append(np.full(sources[-1].size, float(np.linalg.norm(np.asarray(offset) * self.spacing))))
@@ -304,6 +323,8 @@ class ObstacleGraph:
             "margin": self.margin,
             "dtype": self.dtype.name,
         }
+        if self.neighbourhood != 1:  # keyed only when not the authors', so earlier caches stay valid
+            geometry["neighbourhood"] = self.neighbourhood
         return hashlib.sha256(json.dumps(geometry, sort_keys=True).encode()).hexdigest()
 
     # ----------------------------------------------------------------------------------------------- mapping
@@ -523,6 +544,7 @@ class ObstacleGraph:
             "spacing": [float(s) for s in self.spacing],
             "margin": self.margin,
             "out_of_field": self.out_of_field.value,
+            "neighbourhood": self.neighbourhood,
             "n_lattice": self.n_lattice,
             "n_free": self.n_free,
             "n_edges": int(self.n_edges),
@@ -566,6 +588,33 @@ class ObstacleGraph:
             return
         self._rows, self._row_vertices = rows, vertices
         self._row_of_vertex[vertices] = np.arange(vertices.size, dtype=np.int32)
+
+
+def _edge_offsets(reach: int) -> list[tuple[int, int, int]]:
+    """Lattice offsets of at most `reach` steps per axis, one of each ± pair, none a multiple of a shorter one."""
+    steps = range(-reach, reach + 1)
+    return [(dx, dy, dz) for dx in steps for dy in steps for dz in steps
+            if next((d for d in (dx, dy, dz) if d != 0), 0) > 0 and math.gcd(dx, dy, dz) == 1]
+
+
+def _segment_hits_box(start: np.ndarray, step: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
+    """Whether each segment start[e] + t·step, t ∈ [0, 1], meets the closed box [low, high] (slab test): [E] bool.
+
+    The box is grown by the boundary tolerance, so a segment that only touches a face, edge or corner meets it.
+    """
+    low, high = low - _EPS, high + _EPS
+    t_enter = np.zeros(len(start))
+    t_leave = np.ones(len(start))
+    for axis in range(3):
+        if step[axis] == 0:
+            outside = (start[:, axis] < low[axis]) | (start[:, axis] > high[axis])
+            t_leave[outside] = -1.0
+            continue
+        t_low = (low[axis] - start[:, axis]) / step[axis]
+        t_high = (high[axis] - start[:, axis]) / step[axis]
+        np.maximum(t_enter, np.minimum(t_low, t_high), out=t_enter)
+        np.minimum(t_leave, np.maximum(t_low, t_high), out=t_leave)
+    return t_enter <= t_leave
 
 
 def _as_points(points: Any, name: str) -> np.ndarray:

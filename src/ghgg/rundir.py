@@ -58,9 +58,17 @@ class RunDirectoryError(RuntimeError):
     """The run directory cannot be used as asked (it exists, or it is not a run)."""
 
 
+# Config fields added after run directories were made, with the value runs had before: left out of the hash at
+# that value, so those run directories keep resuming.
+_ADDED_LATER = {("curriculum", "graph_neighbourhood"): 1}
+
+
 def config_hash(config: TrainConfig) -> str:
     """Identity of a run's configuration; `iterations` may grow on resume, so it is left out."""
     raw = {k: v for k, v in config_to_dict(config).items() if k != "iterations"}
+    for (section, name), earlier in _ADDED_LATER.items():
+        if raw[section][name] == earlier:
+            del raw[section][name]
     return hashlib.sha256(json.dumps(raw, sort_keys=True).encode()).hexdigest()
 
 
