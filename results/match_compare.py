@@ -6,8 +6,9 @@ same pool of achieved trajectories and the same critic.
 Reads the run's newest complete checkpoint (the agent and the trajectory pool; nothing unpickled, a running run's
 directory can be read), draws target tasks from the scene, and matches them, with and without the value term,
 under: the Euclidean distance (HGG); the scene's graph (G-HGG) with each off-field rule; the same field in layers 4
-times closer; the field of the authors' earlier DistanceMesh (all with the authors' 26 neighbours); and the scene's
-graph and the one with 4 times closer layers, with edges up to 3 lattice steps (`curriculum.graph_neighbourhood=3`). Prints one JSON line per matching: the goals'
+times closer; the field of the authors' earlier DistanceMesh (all on the scene's lattice with the authors' 26
+neighbours, whatever the run used); and the scene's graph and the one with 4 times closer layers, with edges up to 3
+lattice steps (`curriculum.graph_neighbourhood=3`). Prints one JSON line per matching: the goals'
 heights and the share of them at raised points, the mean distance and value terms of the chosen points, the pool's
 share of trajectories that raise the block, and how much cheaper the best raised point is than the best one at
 rest, for the mean target.
@@ -72,8 +73,9 @@ def main() -> None:
     start_distance = np.linalg.norm(trajectories[:, None, 0] - object_starts[None], axis=-1)  # [P, K]
 
     fine = (*scene.graph_shape[:2], 4 * (scene.graph_shape[2] - 1) + 1)  # the same field in layers 4 times closer
-    authors = {"graph_neighbourhood": 1}  # the authors' 26 neighbours, whatever the run used
-    wide = {"out_of_field": OutOfField.AUTHORS, "graph_neighbourhood": 3}
+    # The scene's lattice and the authors' 26 neighbours, whatever the run used.
+    authors = {"graph_shape": None, "graph_neighbourhood": 1}
+    wide = {"graph_shape": None, "out_of_field": OutOfField.AUTHORS, "graph_neighbourhood": 3}
     variants = [("euclidean", Method.HGG, {}, scene),
                 ("graph", Method.GHGG, {**authors, "out_of_field": OutOfField.EXTEND}, scene),
                 ("graph_authors_field", Method.GHGG, {**authors, "out_of_field": OutOfField.AUTHORS}, scene),
