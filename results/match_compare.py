@@ -8,7 +8,8 @@ directory can be read), draws target tasks from the scene, and matches them, wit
 under: the Euclidean distance (HGG); the scene's graph (G-HGG) with each off-field rule; the same field in layers 4
 times closer; the field of the authors' earlier DistanceMesh (all on the scene's lattice with the authors' 26
 neighbours, whatever the run used); and the scene's graph and the one with 4 times closer layers, with edges up to 3
-lattice steps (`curriculum.graph_neighbourhood=3`). Prints one JSON line per matching: the goals'
+lattice steps (`curriculum.graph_neighbourhood=3`); and the Euclidean distance between the lattice points that points
+and targets round to, on both lattices. Prints one JSON line per matching: the goals'
 heights and the share of them at raised points, the mean distance and value terms of the chosen points, the pool's
 share of trajectories that raise the block, and how much cheaper the best raised point is than the best one at
 rest, for the mean target.
@@ -25,8 +26,8 @@ import numpy as np
 
 from ghgg import agent
 from ghgg.checkpoint import read_arrays
-from ghgg.curriculum import GoalCurriculum, Method, make_metric, match_goals, trajectory_values
-from ghgg.graph import OutOfField
+from ghgg.curriculum import EuclideanMetric, GoalCurriculum, Method, make_metric, match_goals, trajectory_values
+from ghgg.graph import ObstacleGraph, OutOfField
 from ghgg.rundir import load_agent, newest_checkpoint
 from ghgg.scenes import Box, Scene
 
@@ -41,6 +42,20 @@ def authors_mesh_scene(scene: Scene) -> Scene:
     top = scene.field.center[1] + scene.field.half_size[2]
     high = np.array([scene.field.high[0], scene.field.high[1], top])
     return scene.replace(field=Box(center=tuple((low + high) / 2), half_size=tuple((high - low) / 2)))
+
+
+class LatticeRoundedEuclidean:
+    """The Euclidean distance between the lattice points that points and targets round to, as the graph maps them:
+    what G-HGG's graph would be without obstacles and with exact paths. Within one lattice cell every point then
+    costs the same, and the value term alone picks among them."""
+
+    def __init__(self, scene: Scene, shape: tuple[int, int, int]) -> None:
+        self.graph = ObstacleGraph(scene, shape=shape)
+        self.positions = self.graph.vertex_positions.astype(np.float32)
+
+    def distance(self, points: np.ndarray, targets: np.ndarray) -> np.ndarray:
+        rounded = self.positions[self.graph.nearest_vertex(points)]
+        return EuclideanMetric().distance(rounded, self.positions[self.graph.nearest_vertex(targets)])
 
 
 def main() -> None:
@@ -84,10 +99,13 @@ def main() -> None:
                  authors_mesh_scene(scene)),
                 ("graph_neighbourhood3", Method.GHGG, wide, scene),
                 (f"graph_{'x'.join(map(str, fine))}_neighbourhood3", Method.GHGG, {**wide, "graph_shape": fine}, scene)]
+    rounded = {"euclidean_rounded": LatticeRoundedEuclidean(scene, scene.graph_shape),
+               f"euclidean_rounded_{'x'.join(map(str, fine))}": LatticeRoundedEuclidean(scene, fine)}
+    variants += [(name, Method.HGG, {}, scene) for name in rounded]
     for name, method, changes, metric_scene in variants:
         curriculum_config = dataclasses.replace(config.curriculum, **changes)
-        curriculum = GoalCurriculum(scene, method, curriculum_config, obs_dim=obs_dim, gamma=gamma,
-                                    metric=make_metric(metric_scene, method, curriculum_config))
+        metric = rounded[name] if name in rounded else make_metric(metric_scene, method, curriculum_config)
+        curriculum = GoalCurriculum(scene, method, curriculum_config, obs_dim=obs_dim, gamma=gamma, metric=metric)
         max_dis = curriculum.estimate_max_dis(np.random.default_rng(args.seed))
         point_distance = curriculum.metric.distance(trajectories, target_goals)  # [P, T+1, K]
         for with_value in (True, False):
