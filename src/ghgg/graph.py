@@ -300,16 +300,16 @@ class ObstacleGraph:
             here = tuple(slice(max(0, -d), n - max(0, d)) for d, n in zip(offset, self.shape))
             there = tuple(slice(max(0, d), n - max(0, -d)) for d, n in zip(offset, self.shape))
             both = ~blocked[here] & ~blocked[there]
+            step = np.asarray(offset) * self.spacing                               # [3] metres
             if max(map(abs, offset)) > 1 and grown:  # longer edges could jump an obstacle: test their segments
                 start = positions[here][both]                                      # [E, 3]
-                step = np.asarray(offset) * self.spacing
                 clear = np.ones(len(start), bool)
                 for low, high in grown:
                     clear &= ~_segment_hits_box(start, step, low, high)
                 both[both] = clear
             sources.append(vertex[here][both])
             targets.append(vertex[there][both])
-            weights.append(np.full(sources[-1].size, float(np.linalg.norm(np.asarray(offset) * self.spacing))))
+            weights.append(np.full(sources[-1].size, float(np.linalg.norm(step))))
         u, v, w = np.concatenate(sources), np.concatenate(targets), np.concatenate(weights)
         return scipy.sparse.csr_matrix((np.concatenate([w, w]), (np.concatenate([u, v]), np.concatenate([v, u]))),
                                        shape=(self.n_free, self.n_free))
