@@ -17,7 +17,9 @@ fraction of that iteration's episodes (from the run's replay chunks) in which th
 above the table, raised above the walls, fell off the table, reached the goal pocket from the start pocket by the
 corridor, and reached it without passing the corridor (through or over the middle wall, which the physics must
 not allow). A run's replay keeps only its last 200 iterations, so rows already in the two CSVs for runs or chunks
-that are gone are kept: collect during a run to cover all of it.
+that are gone are kept: collect during a run to cover all of it. For scenes whose goals lie in the air it writes
+OUT/goal_heights.csv: per run and iteration, the median and 90th percentile of the exploration goals' heights and
+the share of them more than 2 cm above the block's resting height (goals that ask for a lift), kept the same way.
 """
 
 from __future__ import annotations
@@ -51,6 +53,7 @@ TABLE_TOP, BLOCK_HALF = TABLE_TOP_Z, LABYRINTH.object_half_size
 WALL_TOP = max(float(wall.high[2]) for wall in LABYRINTH.obstacles)
 RAISED_BY = 0.025  # a block centre this far above its resting height counts as raised (more than tilting)
 RAISED_Z = TABLE_TOP + BLOCK_HALF + RAISED_BY
+GOAL_RAISED_BY = 0.02  # an exploration goal this far above the block's resting height asks for a lift (m)
 
 
 def block_paths(run_dir: Path) -> list[dict[str, float]]:
@@ -105,6 +108,24 @@ def goal_regions(run_dir: Path) -> list[dict[str, float]]:
     return rows
 
 
+def goals_in_the_air(scene) -> bool:
+    return scene.goal.region().high[2] > TABLE_TOP + scene.object_half_size + RAISED_BY
+
+
+def goal_heights(run_dir: Path) -> list[dict[str, float]]:
+    rest_height = load_run_config(run_dir)[1].object_start.center[2]
+    rows = []
+    for path in sorted((run_dir / "goals").glob("*.npz")):
+        with np.load(path) as data:
+            heights = data["exploration_goals"][:, 2]
+            stopped = bool(data["stopped"])
+        rows.append({"run": run_dir.name, "iteration": int(path.stem), "stopped": int(stopped),
+                     "median": round(float(np.median(heights)), 4),
+                     "p90": round(float(np.quantile(heights, 0.9)), 4),
+                     "raised": round(float(np.mean(heights > rest_height + GOAL_RAISED_BY)), 4)})
+    return rows
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("runs", type=Path, nargs="+", help="sweep roots or run directories")
@@ -138,8 +159,7 @@ def main() -> None:
         [run_dir] = by_name[name]  # names are unique, checked above
         plot_goals(run_dir, args.out / f"goals_{name}.png")
         scene = load_run_config(run_dir)[1]
-        goals_in_the_air = scene.goal.region().high[2] > TABLE_TOP + scene.object_half_size + RAISED_BY
-        if goals_in_the_air or scene.gripper is GripperMode.FREE:  # heights matter where the block can be lifted
+        if goals_in_the_air(scene) or scene.gripper is GripperMode.FREE:  # heights matter where the block can be lifted
             plot_goals(run_dir, args.out / f"goals_{name}_side.png", view="side")
     labyrinth = [r for r in run_dirs if json.loads((r / "config.json").read_text())["scene_definition"]["name"]
                  == "FetchPushLabyrinth"]
@@ -148,6 +168,10 @@ def main() -> None:
         write_rows(args.out / "goal_regions.csv", regions)
         paths = merge_rows(args.out / "block_paths.csv", [row for r in labyrinth for row in block_paths(r)])
         write_rows(args.out / "block_paths.csv", paths)
+    lifting = [r for r in run_dirs if goals_in_the_air(load_run_config(r)[1])]
+    if lifting:
+        heights = merge_rows(args.out / "goal_heights.csv", [row for r in lifting for row in goal_heights(r)])
+        write_rows(args.out / "goal_heights.csv", heights)
     print(json.dumps({"runs": [str(r) for r in run_dirs], "out": str(args.out)}))
 
 

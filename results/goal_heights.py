@@ -4,7 +4,8 @@
 
 Reads the run's goals/ files (one per iteration) and progress.csv. Prints one JSON object per block of `--every`
 iterations: the median and 90th percentile of the exploration goals' heights, the share of them more than 2 cm
-above the block's resting height, and the mean test and exploration success.
+above the block's resting height, and the mean test and exploration success (collect.py's goal_heights.csv has the
+same per iteration).
 """
 
 from __future__ import annotations
@@ -14,10 +15,9 @@ import json
 from pathlib import Path
 
 import numpy as np
+from collect import GOAL_RAISED_BY
 
 from ghgg.rundir import load_run_config, read_progress
-
-RAISED_BY = 0.02  # metres above the block's resting height: a goal counted as raised (match_compare.py's LIFTED)
 
 
 def main() -> None:
@@ -38,7 +38,7 @@ def main() -> None:
             "iterations": [iterations[0], iterations[-1]],
             "goal_height_median": round(float(np.median(heights)), 4),
             "goal_height_p90": round(float(np.quantile(heights, 0.9)), 4),
-            "goals_raised_share": round(float(np.mean(heights > rest_height + RAISED_BY)), 3),
+            "goals_raised_share": round(float(np.mean(heights > rest_height + GOAL_RAISED_BY)), 3),
             "test_success": round(float(np.mean(progress["test_success"][rows])), 3),
             "explore_success": round(float(np.mean(progress["explore_success"][rows])), 3)}))
 

@@ -23,6 +23,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+from collect import GOAL_RAISED_BY as LIFTED  # a point this far above the block's resting height counts as raised
 
 from ghgg import agent
 from ghgg.checkpoint import read_arrays
@@ -30,8 +31,6 @@ from ghgg.curriculum import EuclideanMetric, GoalCurriculum, Method, make_metric
 from ghgg.graph import ObstacleGraph, OutOfField
 from ghgg.rundir import load_agent, newest_checkpoint
 from ghgg.scenes import Box, Scene
-
-LIFTED = 0.02  # metres above the block's resting height: a point counted as raised
 
 
 def authors_mesh_scene(scene: Scene) -> Scene:

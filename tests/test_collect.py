@@ -1,10 +1,12 @@
 """results/collect.py: runs gathered from several places into one results folder, and nothing collected lost."""
 
+import csv
 import json
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 from test_run_plots import make_run
 
 COLLECT = Path(__file__).resolve().parent.parent / "results" / "collect.py"
@@ -45,3 +47,31 @@ def test_two_runs_of_one_name_are_refused_and_named(tmp_path):
     assert refused.returncode != 0
     assert "ghgg-s0" in refused.stderr and "hgg-s0" not in refused.stderr.replace("ghgg-s0", "")
     assert not (tmp_path / "results").exists()
+
+
+def test_goal_heights_of_a_pick_scene_are_written_per_iteration_and_kept_after_the_goals_are_gone(tmp_path):
+    run = make_run(tmp_path / "runs", "FetchPickNoObstacle-ghgg-s0", [0.0, 0.0], scene="FetchPickNoObstacle",
+                   goals=True)
+    make_run(tmp_path / "runs", "FetchPushLabyrinth-ghgg-s0", [0.0, 0.0], goals=True)
+    second = run / "goals" / "000002.npz"
+    with np.load(second) as data:
+        files = dict(data)
+    files["exploration_goals"][:, 2] = 0.425  # the block's resting height
+    files["exploration_goals"][: len(files["exploration_goals"]) // 2, 2] = 0.55  # half the goals ask for a lift
+    np.savez(second, **files)
+    out = tmp_path / "results"
+    assert collect(tmp_path / "runs", out).returncode == 0
+
+    def rows():
+        with open(out / "goal_heights.csv", newline="") as handle:
+            return {(r["run"], int(r["iteration"])): r for r in csv.DictReader(handle)}
+
+    first = rows()
+    assert sorted(first) == [("FetchPickNoObstacle-ghgg-s0", 1), ("FetchPickNoObstacle-ghgg-s0", 2)]  # no Labyrinth
+    assert float(first["FetchPickNoObstacle-ghgg-s0", 1]["raised"]) == 0.0
+    assert float(first["FetchPickNoObstacle-ghgg-s0", 2]["raised"]) == 0.5
+    assert float(first["FetchPickNoObstacle-ghgg-s0", 2]["p90"]) == 0.55
+    for path in (run / "goals").glob("*.npz"):
+        path.unlink()
+    assert collect(tmp_path / "runs", out).returncode == 0
+    assert rows() == first
