@@ -34,7 +34,7 @@ import numpy as np
 
 from ghgg.plots import plot_curves, plot_goals
 from ghgg.rundir import load_run_config
-from ghgg.scenes import SCENES, TABLE_TOP_Z, GripperMode
+from ghgg.scenes import SCENES, TABLE_TOP_Z, GripperMode, Scene
 from ghgg.summary import find_runs, write_summary
 
 LABYRINTH = SCENES["FetchPushLabyrinth"]
@@ -108,7 +108,7 @@ def goal_regions(run_dir: Path) -> list[dict[str, float]]:
     return rows
 
 
-def goals_in_the_air(scene) -> bool:
+def goals_in_the_air(scene: Scene) -> bool:
     return scene.goal.region().high[2] > TABLE_TOP + scene.object_half_size + RAISED_BY
 
 
