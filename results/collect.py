@@ -112,8 +112,8 @@ def goals_in_the_air(scene: Scene) -> bool:
     return scene.goal.region().high[2] > TABLE_TOP + scene.object_half_size + RAISED_BY
 
 
-def goal_heights(run_dir: Path) -> list[dict[str, float]]:
-    rest_height = load_run_config(run_dir)[1].object_start.center[2]
+def goal_heights(run_dir: Path, scene: Scene) -> list[dict[str, float]]:
+    rest_height = scene.object_start.center[2]
     rows = []
     for path in sorted((run_dir / "goals").glob("*.npz")):
         with np.load(path) as data:
@@ -152,25 +152,26 @@ def main() -> None:
         for name in ("config.json", "progress.csv"):
             shutil.copy2(run_dir / name, target / name)
     # Runs collected in an earlier session stay in OUT/runs/ after their checkpoints are gone: count them too.
+    scene_of = {run_dir: load_run_config(run_dir)[1] for run_dir in run_dirs}
     collected = find_runs([args.out / "runs"])
     plot_curves(collected, args.out / "curves.png")
     write_summary(collected, args.out / "summary.json")
     for name in args.goals:
         [run_dir] = by_name[name]  # names are unique, checked above
         plot_goals(run_dir, args.out / f"goals_{name}.png")
-        scene = load_run_config(run_dir)[1]
+        scene = scene_of[run_dir]
         if goals_in_the_air(scene) or scene.gripper is GripperMode.FREE:  # heights matter where the block can be lifted
             plot_goals(run_dir, args.out / f"goals_{name}_side.png", view="side")
-    labyrinth = [r for r in run_dirs if json.loads((r / "config.json").read_text())["scene_definition"]["name"]
-                 == "FetchPushLabyrinth"]
+    labyrinth = [r for r in run_dirs if scene_of[r].name == "FetchPushLabyrinth"]
     if labyrinth:
         regions = merge_rows(args.out / "goal_regions.csv", [row for r in labyrinth for row in goal_regions(r)])
         write_rows(args.out / "goal_regions.csv", regions)
         paths = merge_rows(args.out / "block_paths.csv", [row for r in labyrinth for row in block_paths(r)])
         write_rows(args.out / "block_paths.csv", paths)
-    lifting = [r for r in run_dirs if goals_in_the_air(load_run_config(r)[1])]
+    lifting = [r for r in run_dirs if goals_in_the_air(scene_of[r])]
     if lifting:
-        heights = merge_rows(args.out / "goal_heights.csv", [row for r in lifting for row in goal_heights(r)])
+        heights = merge_rows(args.out / "goal_heights.csv",
+                             [row for r in lifting for row in goal_heights(r, scene_of[r])])
         write_rows(args.out / "goal_heights.csv", heights)
     print(json.dumps({"runs": [str(r) for r in run_dirs], "out": str(args.out)}))
 
