@@ -166,6 +166,25 @@ def test_the_switches_for_the_authors_simulator_are_toml_keys_on_by_default(tmp_
         load_scene(path)
 
 
+def test_finger_start_is_a_toml_key_closed_by_default(tmp_path):
+    path = tmp_path / "wall.toml"
+    path.write_text(WALL_TOML)
+    assert load_scene(path).finger_start == (0.0, 0.0)
+    assert "fingers open" not in describe_scene(load_scene(path))
+    path.write_text("finger_start = [0.0, 0.0271]\n" + WALL_TOML)
+    scene = load_scene(path)
+    assert scene.finger_start == (0.0, 0.0271)
+    assert scene_from_dict(scene_to_dict(scene)) == scene
+    assert "fingers open (0, 0.0271) (right, left)" in describe_scene(scene)
+    for line, message in (("finger_start = [0.0]", r"finger_start: expected 2 numbers \[right, left\]"),
+                          ("finger_start = [0.0, 0.06]", r"finger_start: expected 2 numbers in \[0, 0.05\]"),
+                          ("finger_start = [-0.01, 0.0]", r"finger_start: expected 2 numbers in \[0, 0.05\]"),
+                          ('finger_start = [0.0, "open"]', r"finger_start: expected 2 numbers in \[0, 0.05\]")):
+        path.write_text(line + "\n" + WALL_TOML)
+        with pytest.raises(SceneError, match=f"wall.toml: {message}"):
+            load_scene(path)
+
+
 def test_a_scene_definition_from_an_older_run_directory_gets_the_settings_of_the_built_in_scene_of_its_name(
         tmp_path):
     """Before the Scene carried them, config.json's scene_definition had neither key (they came from the name)."""

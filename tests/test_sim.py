@@ -9,7 +9,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from ghgg.scenes import FETCH_PUSH_LABYRINTH, SCENES, GripperMode, GripperWeld
+from ghgg.scenes import FETCH_PUSH_LABYRINTH, OBJECT_REST_Z, SCENES, GripperMode, GripperWeld
 from ghgg.sim import FetchBatch, build_model, euler_from_axes, sensor_slices
 from ghgg.sim.model import GRIP_SITE, GRIPPER_BODY, OBJECT_SITE
 
@@ -371,6 +371,22 @@ def test_without_arm_joint_limits_the_torso_stays_at_its_start_and_the_fingers_k
             batch.step(np.zeros((1, 4)))
         torso_rise[limits] = batch.get_data(0).qpos[torso] - start
     assert torso_rise[True] > 0.004 and abs(torso_rise[False]) < 1e-4, torso_rise
+
+
+def test_the_fingers_start_where_the_scene_says_and_a_zero_command_keeps_them_there():
+    """finger_start = (0, 0.0271): every reset starts with the left finger open, as the authors' setup leaves it;
+    the observation's finger entries (9:11, right then left) show it, and ctrl = qpos + 0 holds it."""
+    scene = SCENES["FetchPickNoObstacle"].replace(finger_start=(0.0, 0.0271))
+    batch = FetchBatch(scene, 2, nthread=1)
+    far = np.array([[1.45, 0.80, OBJECT_REST_Z]] * 2)  # the cube clear of the fingers
+    for seed in (0, 1):
+        observation = batch.reset(seed=[seed, seed + 10], object_positions=far)
+        np.testing.assert_allclose(observation["observation"][:, 9:11], [[0.0, 0.0271]] * 2, atol=1e-9)
+        for _ in range(5):
+            observation = batch.step(np.zeros((2, 4))).observation
+        np.testing.assert_allclose(observation["observation"][:, 9:11], [[0.0, 0.0271]] * 2, atol=1e-3)
+    closed = FetchBatch(SCENES["FetchPickNoObstacle"], 1, nthread=1).reset(seed=0, object_positions=far[:1])
+    np.testing.assert_allclose(closed["observation"][0, 9:11], [0.0, 0.0], atol=5e-4)
 
 
 def _mujoco_py_step(model: mujoco.MjModel, data: mujoco.MjData, action: np.ndarray, substeps: int) -> None:

@@ -35,6 +35,8 @@ A user scene is a TOML file, loaded with `ghgg.scene_check.load_scene("path.toml
                                            # robot.xml (optional; default true)
     forward_after_step = true              # false: observe positions one substep old, as mujoco-py's MjSim.step
                                            # left them (optional; default true)
+    finger_start = [0.0, 0.0]              # the fingers' joint positions (right, left; 0 closed, 0.05 open) at
+                                           # every reset (optional; default closed)
     gripper_start = [1.30, 0.95, 0.50]
     tables = [{ center = [1.3, 0.75, 0.2], half_size = [0.25, 0.35, 0.2] }]
     obstacles = [{ center = [1.3, 0.75, 0.475], half_size = [0.25, 0.04, 0.075] }]
@@ -68,6 +70,7 @@ Vec3 = tuple[float, float, float]
 TABLE_TOP_Z = 0.40
 OBJECT_HALF_SIZE = 0.025
 OBJECT_REST_Z = TABLE_TOP_Z + OBJECT_HALF_SIZE  # 0.425: centre of the cube resting on the table
+FINGER_MAX_OPENING = 0.05  # m: the Fetch finger joints' range is [0, 0.05]
 
 
 class SceneError(ValueError):
@@ -200,6 +203,10 @@ class Scene:
             positions its last substep had computed before integrating, one substep (2 ms) old: False does that.
             Joint positions and velocities stay current either way, as mujoco-py read them from qpos and qvel. A
             blocked gripper's step ends with a forward pass anyway (Gymnasium's `_step_callback`), in both.
+        finger_start: the finger joints' positions (right, left; m, 0 closed to 0.05 open) that every episode
+            starts from. The authors' `_env_setup` drags the gripper along the table while pressing it down, and
+            the table's friction pulls the left finger open: 2.7 cm at the end of it under MuJoCo 2.3.7 on the
+            pick scenes' start (results/start_states/). A blocked gripper's fingers are closed after every step.
     """
 
     name: str
@@ -223,6 +230,7 @@ class Scene:
     gripper_weld: GripperWeld = GripperWeld.MUJOCO3
     arm_joint_limits: bool = True
     forward_after_step: bool = True
+    finger_start: tuple[float, float] = (0.0, 0.0)
 
     def __post_init__(self) -> None:
         validate_scene(self)
@@ -470,6 +478,11 @@ def validate_scene(scene: Scene) -> None:
     for name in ("arm_joint_limits", "forward_after_step"):
         if not isinstance(getattr(scene, name), bool):
             raise SceneError(f"{name}: expected true or false, found {getattr(scene, name)!r}")
+    fingers = scene.finger_start
+    if not (isinstance(fingers, tuple) and len(fingers) == 2
+            and all(_is_number(q) and 0.0 <= q <= FINGER_MAX_OPENING for q in fingers)):
+        raise SceneError(f"finger_start: expected 2 numbers in [0, {FINGER_MAX_OPENING}] (the right and left "
+                         f"finger's opening, m), found {fingers!r}")
 
     field_box = scene.field
     outside = ~field_box.contains(goal.support(), margin=1e-9)
@@ -675,6 +688,11 @@ def scene_from_dict(raw: dict[str, Any], where: str | None = None) -> Scene:
                     raise SceneError(f"{name}: expected one of {options}, found {raw[name]!r}")
                 values[name] = kind(raw[name])
         values["gripper_start"] = _vec3(raw["gripper_start"], "gripper_start")
+        if "finger_start" in raw:
+            fingers = raw["finger_start"]
+            if not (isinstance(fingers, list) and len(fingers) == 2):
+                raise SceneError(f"finger_start: expected 2 numbers [right, left], found {fingers!r}")
+            values["finger_start"] = tuple(fingers)  # validate_scene checks the numbers
         if "graph_shape" in raw:
             shape = raw["graph_shape"]
             if not (isinstance(shape, list) and len(shape) == 3):
@@ -707,4 +725,5 @@ def scene_to_dict(scene: Scene) -> dict[str, Any]:
         raw[name] = getattr(scene, name).value
     raw["gripper_start"] = list(scene.gripper_start)
     raw["graph_shape"] = list(scene.graph_shape)
+    raw["finger_start"] = list(scene.finger_start)
     return raw

@@ -42,7 +42,7 @@ import numpy as np
 
 from ghgg.scene_check import load_scene
 from ghgg.scenes import GripperMode, Scene, SceneError
-from ghgg.sim.model import (GRIP_SITE, GRIPPER_BODY, build_model, finger_actuator_joint_qpos_adr,
+from ghgg.sim.model import (FINGER_JOINTS, GRIP_SITE, GRIPPER_BODY, build_model, finger_actuator_joint_qpos_adr,
                             id_of, sensor_slices)
 
 try:
@@ -232,8 +232,10 @@ class FetchBatch:
         finally:
             m.opt.disableflags = flags
         mujoco.mj_forward(m, d)
-        # The reset state: the settled robot; object at the start centre at rest; warmstart and controls zeroed as
-        # mj_resetData leaves them (a step overwrites the controls before they act).
+        # The reset state: the settled robot, its fingers at scene.finger_start; object at the start centre at rest;
+        # warmstart and controls zeroed as mj_resetData leaves them (a step overwrites the controls before they act).
+        for joint, opening in zip(FINGER_JOINTS, self.scene.finger_start):
+            d.qpos[m.jnt_qposadr[id_of(m, mujoco.mjtObj.mjOBJ_JOINT, joint)]] = opening
         d.qpos[self._obj_qadr:self._obj_qadr + 7] = (*self.scene.object_start.center, 1.0, 0.0, 0.0, 0.0)
         d.qvel[self._obj_dadr:self._obj_dadr + 6] = 0.0
         d.qacc_warmstart[:] = 0.0
