@@ -514,6 +514,13 @@ AUTHORS_START = {
 }
 
 
+# The fingers' opening (right, left) that the authors' `_env_setup` leaves on the pick scenes whose gripper starts
+# at the table's far side: it drags the fingertips 2 cm along the table while pressing them down, and friction
+# pulls the left finger open (MuJoCo 2.3.2 and 2.3.7 alike; results/start_states/authors_setup.py). On
+# FetchPickAndThrow the arm comes straight in and the finger opens by less than 1 mm: closed here.
+AUTHORS_FINGER_START = (0.0, 0.0271)
+
+
 def _paper_scene(name: str, **fields: Any) -> Scene:
     """The four paper scenes share the table and the start noise U(-0.06, 0.06) around the authors' gripper.
 
@@ -550,11 +557,13 @@ FETCH_PICK_OBSTACLE = _paper_scene(
     "FetchPickObstacle",
     obstacles=(Box((1.30, 0.75, 0.475), (0.25, 0.04, 0.075)),),
     goal=GoalDistribution(box=Box((1.30, 0.55, 0.40), (0.20, 0.10, 0.0))),
+    finger_start=AUTHORS_FINGER_START,
 )
 
 FETCH_PICK_NO_OBSTACLE = _paper_scene(
     "FetchPickNoObstacle",
     goal=GoalDistribution(box=Box((1.30, 0.55, 0.70), (0.20, 0.10, 0.0))),
+    finger_start=AUTHORS_FINGER_START,
 )
 
 _BIN_WALLS = tuple(Box((x, 0.75, 0.45), (0.01, 0.35, 0.05)) for x in (1.56, 1.725, 1.89)) + tuple(
