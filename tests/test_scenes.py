@@ -166,10 +166,12 @@ def test_the_switches_for_the_authors_simulator_are_toml_keys_on_by_default(tmp_
         load_scene(path)
 
 
-def test_finger_start_is_a_toml_key_closed_by_default(tmp_path):
+def test_finger_start_is_a_toml_key_left_as_the_setup_leaves_the_fingers_by_default(tmp_path):
     path = tmp_path / "wall.toml"
     path.write_text(WALL_TOML)
-    assert load_scene(path).finger_start == (0.0, 0.0)
+    assert load_scene(path).finger_start is None
+    assert "finger_start" not in scene_to_dict(load_scene(path))
+    assert scene_from_dict(scene_to_dict(load_scene(path))) == load_scene(path)
     assert "fingers open" not in describe_scene(load_scene(path))
     path.write_text("finger_start = [0.0, 0.0271]\n" + WALL_TOML)
     scene = load_scene(path)

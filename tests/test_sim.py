@@ -378,7 +378,7 @@ def test_the_fingers_start_where_the_scene_says_and_a_zero_command_keeps_them_th
     the observation's finger entries (9:11, right then left) show it, and ctrl = qpos + 0 holds it."""
     scene = SCENES["FetchPickNoObstacle"]
     assert scene.finger_start == SCENES["FetchPickObstacle"].finger_start == (0.0, 0.0271)  # the authors' start
-    assert SCENES["FetchPickAndThrow"].finger_start == (0.0, 0.0)
+    assert SCENES["FetchPickAndThrow"].finger_start is None
     batch = FetchBatch(scene, 2, nthread=1)
     far = np.array([[1.45, 0.80, OBJECT_REST_Z]] * 2)  # the cube clear of the fingers
     for seed in (0, 1):
@@ -387,7 +387,7 @@ def test_the_fingers_start_where_the_scene_says_and_a_zero_command_keeps_them_th
         for _ in range(5):
             observation = batch.step(np.zeros((2, 4))).observation
         np.testing.assert_allclose(observation["observation"][:, 9:11], [[0.0, 0.0271]] * 2, atol=1e-3)
-    closed = FetchBatch(scene.replace(finger_start=(0.0, 0.0)), 1, nthread=1).reset(seed=0, object_positions=far[:1])
+    closed = FetchBatch(scene.replace(finger_start=None), 1, nthread=1).reset(seed=0, object_positions=far[:1])
     np.testing.assert_allclose(closed["observation"][0, 9:11], [0.0, 0.0], atol=5e-4)
 
 

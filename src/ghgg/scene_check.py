@@ -207,7 +207,7 @@ def describe_scene(scene: Scene) -> str:
              + ("" if scene.forward_after_step else ", positions observed one substep old (mujoco-py)"),
              f"  (G-)HGG        stop fraction {scene.stop_fraction:g}, G-HGG lattice {_shape(scene.graph_shape)}",
              f"  gripper start  {fmt(scene.gripper_start)}"
-             + ("" if scene.finger_start == (0.0, 0.0) else f", fingers open {fmt(scene.finger_start)} (right, left)")]
+             + ("" if scene.finger_start is None else f", fingers open {fmt(scene.finger_start)} (right, left)")]
     lines += [f"  tables[{i}]      {box(b)}" for i, b in enumerate(scene.tables)]
     lines += [f"  obstacles[{i}]   {box(b)}" for i, b in enumerate(scene.obstacles)]
     lines += [f"  field          {box(scene.field)}",

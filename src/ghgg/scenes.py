@@ -35,8 +35,8 @@ A user scene is a TOML file, loaded with `ghgg.scene_check.load_scene("path.toml
                                            # robot.xml (optional; default true)
     forward_after_step = true              # false: observe positions one substep old, as mujoco-py's MjSim.step
                                            # left them (optional; default true)
-    finger_start = [0.0, 0.0]              # the fingers' joint positions (right, left; 0 closed, 0.05 open) at
-                                           # every reset (optional; default closed)
+    finger_start = [0.0, 0.0271]           # the fingers' openings (right, left; 0 closed, 0.05 open) at every
+                                           # reset (optional; default: closed, as the setup leaves them)
     gripper_start = [1.30, 0.95, 0.50]
     tables = [{ center = [1.3, 0.75, 0.2], half_size = [0.25, 0.35, 0.2] }]
     obstacles = [{ center = [1.3, 0.75, 0.475], half_size = [0.25, 0.04, 0.075] }]
@@ -204,9 +204,10 @@ class Scene:
             Joint positions and velocities stay current either way, as mujoco-py read them from qpos and qvel. A
             blocked gripper's step ends with a forward pass anyway (Gymnasium's `_step_callback`), in both.
         finger_start: the finger joints' positions (right, left; m, 0 closed to 0.05 open) that every episode
-            starts from. The authors' `_env_setup` drags the gripper along the table while pressing it down, and
-            the table's friction pulls the left finger open: 2.7 cm at the end of it under MuJoCo 2.3.7 on the
-            pick scenes' start (results/start_states/). A blocked gripper's fingers are closed after every step.
+            starts from, or None to keep them as the gripper's setup leaves them (closed, within 0.2 mm). The
+            authors' `_env_setup` drags the gripper along the table while pressing it down, and the table's
+            friction pulls the left finger open: 2.7 cm at the end of it under MuJoCo 2.3.7 on the pick scenes'
+            start (results/start_states/). A blocked gripper's fingers are closed after every step.
     """
 
     name: str
@@ -230,7 +231,7 @@ class Scene:
     gripper_weld: GripperWeld = GripperWeld.MUJOCO3
     arm_joint_limits: bool = True
     forward_after_step: bool = True
-    finger_start: tuple[float, float] = (0.0, 0.0)
+    finger_start: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         validate_scene(self)
@@ -479,7 +480,7 @@ def validate_scene(scene: Scene) -> None:
         if not isinstance(getattr(scene, name), bool):
             raise SceneError(f"{name}: expected true or false, found {getattr(scene, name)!r}")
     fingers = scene.finger_start
-    if not (isinstance(fingers, tuple) and len(fingers) == 2
+    if fingers is not None and not (isinstance(fingers, tuple) and len(fingers) == 2
             and all(_is_number(q) and 0.0 <= q <= FINGER_MAX_OPENING for q in fingers)):
         raise SceneError(f"finger_start: expected 2 numbers in [0, {FINGER_MAX_OPENING}] (the right and left "
                          f"finger's opening, m), found {fingers!r}")
@@ -734,5 +735,8 @@ def scene_to_dict(scene: Scene) -> dict[str, Any]:
         raw[name] = getattr(scene, name).value
     raw["gripper_start"] = list(scene.gripper_start)
     raw["graph_shape"] = list(scene.graph_shape)
-    raw["finger_start"] = list(scene.finger_start)
+    if scene.finger_start is None:
+        del raw["finger_start"]  # TOML has no null; a missing key reads back as None
+    else:
+        raw["finger_start"] = list(scene.finger_start)
     return raw

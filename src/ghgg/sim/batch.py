@@ -232,9 +232,10 @@ class FetchBatch:
         finally:
             m.opt.disableflags = flags
         mujoco.mj_forward(m, d)
-        # The reset state: the settled robot, its fingers at scene.finger_start; object at the start centre at rest;
-        # warmstart and controls zeroed as mj_resetData leaves them (a step overwrites the controls before they act).
-        for joint, opening in zip(FINGER_JOINTS, self.scene.finger_start):
+        # The reset state: the settled robot, its fingers at scene.finger_start if given; object at the start centre
+        # at rest; warmstart and controls zeroed as mj_resetData leaves them (a step overwrites the controls before
+        # they act).
+        for joint, opening in zip(FINGER_JOINTS, self.scene.finger_start or ()):
             d.qpos[m.jnt_qposadr[id_of(m, mujoco.mjtObj.mjOBJ_JOINT, joint)]] = opening
         d.qpos[self._obj_qadr:self._obj_qadr + 7] = (*self.scene.object_start.center, 1.0, 0.0, 0.0, 0.0)
         d.qvel[self._obj_dadr:self._obj_dadr + 6] = 0.0
