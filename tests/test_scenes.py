@@ -126,12 +126,17 @@ def test_stop_fraction_and_graph_shape_are_toml_keys_with_defaults_and_checks(tm
     path.write_text("stop_fraction = 0.6\ngraph_shape = [41, 41, 11]\n" + WALL_TOML)
     scene = load_scene(path)
     assert (scene.stop_fraction, scene.graph_shape) == (0.6, (41, 41, 11))
-    for line, message in (("stop_fraction = 1.5", r"stop_fraction: expected a number in \[0, 1\]"),
-                          ("graph_shape = [31, 31]", r"graph_shape: expected 3 integers \[n_x, n_y, n_z\]"),
-                          ("graph_shape = [31, 1, 11]", r"graph_shape: expected 3 integers >= 2"),
-                          ("graph_shape = [31, 31.5, 11]", r"graph_shape: expected 3 integers >= 2")):
+    _assert_refused(path, (("stop_fraction = 1.5", r"stop_fraction: expected a number in \[0, 1\]"),
+                           ("graph_shape = [31, 31]", r"graph_shape: expected 3 integers \[n_x, n_y, n_z\]"),
+                           ("graph_shape = [31, 1, 11]", r"graph_shape: expected 3 integers >= 2"),
+                           ("graph_shape = [31, 31.5, 11]", r"graph_shape: expected 3 integers >= 2")))
+
+
+def _assert_refused(path, lines_and_messages):
+    """Each TOML line, put before WALL_TOML in `path`, makes load_scene fail with its message."""
+    for line, message in lines_and_messages:
         path.write_text(line + "\n" + WALL_TOML)
-        with pytest.raises(SceneError, match=f"wall.toml: {message}"):
+        with pytest.raises(SceneError, match=f"{path.name}: {message}"):
             load_scene(path)
 
 
@@ -169,22 +174,20 @@ def test_the_switches_for_the_authors_simulator_are_toml_keys_on_by_default(tmp_
 def test_finger_start_is_a_toml_key_left_as_the_setup_leaves_the_fingers_by_default(tmp_path):
     path = tmp_path / "wall.toml"
     path.write_text(WALL_TOML)
-    assert load_scene(path).finger_start is None
-    assert "finger_start" not in scene_to_dict(load_scene(path))
-    assert scene_from_dict(scene_to_dict(load_scene(path))) == load_scene(path)
-    assert "fingers open" not in describe_scene(load_scene(path))
+    closed = load_scene(path)
+    assert closed.finger_start is None
+    assert "finger_start" not in scene_to_dict(closed)
+    assert scene_from_dict(scene_to_dict(closed)) == closed
+    assert "fingers open" not in describe_scene(closed)
     path.write_text("finger_start = [0.0, 0.0271]\n" + WALL_TOML)
     scene = load_scene(path)
     assert scene.finger_start == (0.0, 0.0271)
     assert scene_from_dict(scene_to_dict(scene)) == scene
     assert "fingers open (0, 0.0271) (right, left)" in describe_scene(scene)
-    for line, message in (("finger_start = [0.0]", r"finger_start: expected 2 numbers \[right, left\]"),
-                          ("finger_start = [0.0, 0.06]", r"finger_start: expected 2 numbers in \[0, 0.05\]"),
-                          ("finger_start = [-0.01, 0.0]", r"finger_start: expected 2 numbers in \[0, 0.05\]"),
-                          ('finger_start = [0.0, "open"]', r"finger_start: expected 2 numbers in \[0, 0.05\]")):
-        path.write_text(line + "\n" + WALL_TOML)
-        with pytest.raises(SceneError, match=f"wall.toml: {message}"):
-            load_scene(path)
+    _assert_refused(path, (("finger_start = [0.0]", r"finger_start: expected 2 numbers \[right, left\]"),
+                           ("finger_start = [0.0, 0.06]", r"finger_start: expected 2 numbers in \[0, 0.05\]"),
+                           ("finger_start = [-0.01, 0.0]", r"finger_start: expected 2 numbers in \[0, 0.05\]"),
+                           ('finger_start = [0.0, "open"]', r"finger_start: expected 2 numbers in \[0, 0.05\]")))
 
 
 def test_a_scene_definition_from_an_older_run_directory_gets_the_settings_of_the_built_in_scene_of_its_name(

@@ -698,16 +698,12 @@ def scene_from_dict(raw: dict[str, Any], where: str | None = None) -> Scene:
                     raise SceneError(f"{name}: expected one of {options}, found {raw[name]!r}")
                 values[name] = kind(raw[name])
         values["gripper_start"] = _vec3(raw["gripper_start"], "gripper_start")
-        if "finger_start" in raw:
-            fingers = raw["finger_start"]
-            if not (isinstance(fingers, list) and len(fingers) == 2):
-                raise SceneError(f"finger_start: expected 2 numbers [right, left], found {fingers!r}")
-            values["finger_start"] = tuple(fingers)  # validate_scene checks the numbers
-        if "graph_shape" in raw:
-            shape = raw["graph_shape"]
-            if not (isinstance(shape, list) and len(shape) == 3):
-                raise SceneError(f"graph_shape: expected 3 integers [n_x, n_y, n_z], found {shape!r}")
-            values["graph_shape"] = tuple(shape)  # validate_scene checks the integers
+        for key, length, form in (("finger_start", 2, "2 numbers [right, left]"),
+                                  ("graph_shape", 3, "3 integers [n_x, n_y, n_z]")):
+            if key in raw:  # validate_scene checks the entries
+                if not (isinstance(raw[key], list) and len(raw[key]) == length):
+                    raise SceneError(f"{key}: expected {form}, found {raw[key]!r}")
+                values[key] = tuple(raw[key])
         return Scene(**values)
     except SceneError as error:
         if where is None:
