@@ -119,16 +119,17 @@ def test_the_projects_queue_reads_and_every_scene_and_override_in_it_is_valid(pl
 
 def test_the_paper_grid_makes_every_collected_run_of_the_paper_scenes_with_its_own_configuration():
     """results/paper_grid.toml is how a reader makes the results again: each run must come out as it was made."""
-    grid_runs = {}  # run name: (config without its scene's name or path, scene)
+    grid_runs = {}  # run name: [(config without its scene's name or path, scene)], one per grid that makes it
     for grid in read_plan(PROJECT / "results" / "paper_grid.toml"):
         for scene, method, seed in grid_cells(grid):
             cell = [f"scene={scene}", f"method={method}", f"seed={seed}", f"iterations={grid['iterations']}"]
             config = apply_overrides(TrainConfig(), cell + grid["overrides"])
             path = PROJECT / scene if scene.endswith(".toml") else scene
-            grid_runs[f"{Path(scene).stem}-{method}-s{seed}"] = (replace(config, scene=""), load_scene(path))
-    collected = [run for folder in ("labyrinth", "pick_noobstacle", "pick_obstacle", "pick_and_throw")
-                 for run in sorted((PROJECT / "results" / folder / "runs").iterdir())]
-    assert len(collected) >= 20
+            made = (replace(config, scene=""), load_scene(path))
+            grid_runs.setdefault(f"{Path(scene).stem}-{method}-s{seed}", []).append(made)
+    folders = ("labyrinth", "pick_noobstacle", "pick_noobstacle/finger_start", "pick_obstacle", "pick_and_throw")
+    collected = [run for folder in folders for run in sorted((PROJECT / "results" / folder / "runs").iterdir())]
+    assert len(collected) >= 25
     for run in collected:
         config, scene = load_run_config(run)
-        assert (replace(config, scene=""), scene) == grid_runs.get(run.name), run
+        assert (replace(config, scene=""), scene) in grid_runs.get(run.name, []), run
