@@ -127,7 +127,8 @@ def test_the_paper_grid_makes_every_collected_run_of_the_paper_scenes_with_its_o
             path = PROJECT / scene if scene.endswith(".toml") else scene
             made = (replace(config, scene=""), load_scene(path))
             grid_runs.setdefault(f"{Path(scene).stem}-{method}-s{seed}", []).append(made)
-    folders = ("labyrinth", "pick_noobstacle", "pick_noobstacle/finger_start", "pick_obstacle", "pick_and_throw")
+    folders = ("labyrinth", "pick_noobstacle", "pick_noobstacle/finger_start", "pick_obstacle",
+               "pick_obstacle/finger_start", "pick_and_throw")
     collected = [run for folder in folders for run in sorted((PROJECT / "results" / folder / "runs").iterdir())]
     assert len(collected) >= 25
     for run in collected:
