@@ -14,7 +14,7 @@ smoothed as the medians are):
 A judgement that more iterations could still change is "pending" (a run still going, or runs shorter than the
 paper's band needs).
 
-    ghgg report results/{labyrinth,pick_noobstacle/finger_start,pick_obstacle,pick_and_throw}/summary.json \
+    ghgg report results/{labyrinth,pick_noobstacle/finger_start,pick_obstacle/finger_start,pick_and_throw}/summary.json \
         --out results/README.md
 
 With --readme, the part of that file between the `RESULTS_START` and `RESULTS_END` markers is replaced by the table.
