@@ -8,6 +8,7 @@ touched (moved more than 1 cm), lifted (its centre more than 2.5 cm above its re
 held (lifted with the grip site within 3 cm of it), still held at the last step, and succeeded; the median
 distance from the block to the exploration goal at the last step; and where the failed episodes left the block:
 untouched, pushed along the table, in the air, or off the table (fractions of the failed episodes).
+`hold_table.py` turns these files into a README's table.
 """
 
 from __future__ import annotations
