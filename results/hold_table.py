@@ -37,15 +37,20 @@ def percent(value: float | None) -> str:
     return "–" if value is None else f"{100 * value:.0f} %"
 
 
+def read_rows(path: Path) -> list[dict]:
+    rows = [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    if not rows:
+        raise SystemExit(f"{path} holds no rows: is it a pick_diagnose.py output?")
+    return rows
+
+
 def table(paths: list[Path], bins: list[tuple[int, int]] = BINS) -> str:
-    ends_names = ["untouched", "pushed", "in_air", "off_table"]
+    runs = {path: read_rows(path) for path in paths}
+    ends_names = list(next(iter(runs.values()))[0]["failed_ends"])  # as pick_diagnose.py names them
     last_bin = f"{bins[-1][0]}–{bins[-1][1]}"
     header = ["run", *(f"{a}–{b}" for a, b in bins), *(f"failed {last_bin}: {name}" for name in ends_names)]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    for path in paths:
-        rows = [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
-        if not rows:
-            raise SystemExit(f"{path} holds no rows: is it a pick_diagnose.py output?")
+    for path, rows in runs.items():
         ends = failed_ends(rows, *bins[-1])
         cells = [path.stem.removeprefix("pick_diagnose_"), *map(percent, bin_means(rows, "held", bins)),
                  *(percent(ends.get(name)) for name in ends_names)]

@@ -20,7 +20,8 @@ def row(iteration, held, pushed=None):
 
 def test_holds_are_averaged_per_bin_and_failed_ends_over_the_last_bin(tmp_path):
     path = tmp_path / "pick_diagnose_ghgg_s0.jsonl"
-    # 1-10: 0.1 and 0.3 -> 20 %; 151-200: 0.8 and 1.0 -> 90 %; the iteration with no failed episode is skipped.
+    # 1-10: 0.1 and 0.3 -> 20 %; 151-200: 0.8, 1.0 and 1.0 -> 93 %; the failed ends average 151 and 200 only,
+    # since 199 had no failed episode.
     path.write_text("\n".join([row(1, 0.1), row(10, 0.3), row(151, 0.8, pushed=0.2), row(200, 1.0, pushed=0.6),
                                row(199, 1.0)]) + "\n")
     done = run(path)
