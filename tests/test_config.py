@@ -53,9 +53,10 @@ EARLIER_OTHER_HASH = "b8b92383d04f333d7928bcc0c22d0534efa46bc86f5f1be2d1cb0f7422
 
 def test_configs_turn_into_the_same_plain_data_and_hash_as_before_the_enums():
     earlier = apply_overrides(TrainConfig(), ["curriculum.out_of_field=extend"])  # the default then
-    added_later = {"graph_neighbourhood": 1}  # fields added since, at the value runs had before
-    assert config_to_dict(earlier) == {**EARLIER_DEFAULT,
-                                       "curriculum": {**EARLIER_DEFAULT["curriculum"], **added_later}}
+    # fields added since, at the value runs had before
+    added_later = {"curriculum": {"graph_neighbourhood": 1}, "agent": {"return_steps": 1, "return_lambda": 0.7}}
+    assert config_to_dict(earlier) == {**EARLIER_DEFAULT, **{section: {**EARLIER_DEFAULT[section], **fields}
+                                                             for section, fields in added_later.items()}}
     assert config_hash(earlier) == EARLIER_DEFAULT_HASH
     other = apply_overrides(TrainConfig(), ["method=hgg", "rollout_batch=1", "curriculum.out_of_field=authors",
                                             "curriculum.graph_shape=11x11x5", "curriculum.stop_fraction=0.6"])

@@ -84,6 +84,10 @@ class AgentConfig:
     batch_size: int = 256  # transitions per gradient update (used by the caller when sampling)
     norm_clip: float = 5.0  # normalised inputs are clipped to [-norm_clip, norm_clip]
     norm_std_floor: float = 0.01  # normaliser std is at least this (baselines' eps)
+    # N: the critic target is the λ-weighted mean of the 1..N-step relabelled returns (MHER(λ)); 1 is the one-step
+    # target of the authors. The replay samples the later steps (EpisodeReplay.sample's return_steps).
+    return_steps: int = 1
+    return_lambda: float = 0.7  # λ: the n-step return's weight is λ^(n-1); read only when return_steps > 1
 
     def __post_init__(self) -> None:
         if isinstance(self.target_clip, str) and self.target_clip in {c.value for c in TargetClip}:
@@ -97,7 +101,7 @@ class AgentConfig:
             found = getattr(self, name)
             return ValueError(f"AgentConfig.{name}: expected {allowed}, found {found!r}. Fix: {fix}.")
 
-        for name in ("hidden_size", "hidden_layers", "batch_size"):
+        for name in ("hidden_size", "hidden_layers", "batch_size", "return_steps"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
                 raise bad(name, "an integer >= 1", f"pass e.g. {name}={getattr(AgentConfig, name)}")
@@ -111,6 +115,8 @@ class AgentConfig:
             raise bad("polyak", "a float in [0, 1]", "pass e.g. polyak=0.95 (1.0 freezes the targets)")
         if not isinstance(self.target_clip, TargetClip):
             raise bad("target_clip", f"one of {[c.value for c in TargetClip]}", "pass target_clip=next_value")
+        if not 0.0 <= self.return_lambda <= 1.0:
+            raise bad("return_lambda", "a float in [0, 1]", "pass e.g. return_lambda=0.7")
         if not np.isfinite(self.action_l2) or self.action_l2 < 0:
             raise bad("action_l2", "a finite float >= 0", "pass e.g. action_l2=1.0 (0 disables it)")
 
@@ -339,18 +345,45 @@ def critic_loss(
 
     Returns (loss [], mean Q(o, g, a) on the batch actions []).
     """
-    hp = state.hparams
     obs_n, goal_n = _norm_inputs(state, batch["obs"], batch["goal"])
-    next_obs_n, _ = _norm_inputs(state, batch["next_obs"], batch["goal"])
-    next_action = actor_apply(state.target_actor_params, next_obs_n, goal_n)
-    q_next = critic_apply(state.target_critic_params, next_obs_n, goal_n, next_action)
-    q_min = -1.0 / (1.0 - hp.gamma)
-    reward = jnp.asarray(batch["reward"], jnp.float32)
-    y_next_value = reward + hp.gamma * jnp.clip(q_next, q_min, 0.0)
-    y_sum = jnp.clip(reward + hp.gamma * q_next, q_min, 0.0)
-    y = jax.lax.stop_gradient(jnp.where(hp.clip_sum > 0.5, y_sum, y_next_value))
+    if "return_weights" in batch:
+        y = _lambda_return_target(state, batch, goal_n)
+    else:
+        hp = state.hparams
+        next_obs_n, _ = _norm_inputs(state, batch["next_obs"], batch["goal"])
+        next_action = actor_apply(state.target_actor_params, next_obs_n, goal_n)
+        q_next = critic_apply(state.target_critic_params, next_obs_n, goal_n, next_action)
+        q_min = -1.0 / (1.0 - hp.gamma)
+        reward = jnp.asarray(batch["reward"], jnp.float32)
+        y_next_value = reward + hp.gamma * jnp.clip(q_next, q_min, 0.0)
+        y_sum = jnp.clip(reward + hp.gamma * q_next, q_min, 0.0)
+        y = jax.lax.stop_gradient(jnp.where(hp.clip_sum > 0.5, y_sum, y_next_value))
     q = critic_apply(critic_params, obs_n, goal_n, jnp.asarray(batch["action"], jnp.float32))
     return jnp.mean(jnp.square(q - y)), jnp.mean(q)
+
+
+def _lambda_return_target(state: AgentState, batch: dict[str, jax.Array], goal_n: jax.Array) -> jax.Array:
+    """MHER(λ)'s critic target: the λ-weighted mean over n = 1..N of the n-step relabelled returns
+    y_n = r_t + γ r_{t+1} + ... + γ^(n-1) r_{t+n-1} + γ^n clip(Q_targ(o_{t+n}, g, pi_targ(o_{t+n}, g))),
+    with reward [B, N], next_obs [B, N, O] and return_weights [B, N] (rows summing to 1) from
+    ``EpisodeReplay.sample(..., return_steps=N)``. The target clip is applied as for the one-step target. -> [B].
+    """
+    hp = state.hparams
+    reward = jnp.asarray(batch["reward"], jnp.float32)  # [B, N]
+    n_steps = reward.shape[1]
+    next_obs = jnp.asarray(batch["next_obs"], jnp.float32)  # [B, N, O]
+    goal_rep = jnp.repeat(jnp.asarray(batch["goal"], jnp.float32), n_steps, axis=0)  # [B*N, G]
+    next_obs_n, goal_rep_n = _norm_inputs(state, next_obs.reshape(-1, next_obs.shape[-1]), goal_rep)
+    next_action = actor_apply(state.target_actor_params, next_obs_n, goal_rep_n)
+    q_next = critic_apply(state.target_critic_params, next_obs_n, goal_rep_n, next_action).reshape(reward.shape)
+    discounts = hp.gamma ** jnp.arange(n_steps, dtype=jnp.float32)  # γ^0 .. γ^(N-1)
+    returns = jnp.cumsum(reward * discounts, axis=1)  # [B, N]: the rewards of the 1..N-step returns
+    bootstrap = hp.gamma * discounts  # γ^1 .. γ^N
+    q_min = -1.0 / (1.0 - hp.gamma)
+    y_next_value = returns + bootstrap * jnp.clip(q_next, q_min, 0.0)
+    y_sum = jnp.clip(returns + bootstrap * q_next, q_min, 0.0)
+    y_n = jnp.where(hp.clip_sum > 0.5, y_sum, y_next_value)  # [B, N]
+    return jax.lax.stop_gradient(jnp.sum(jnp.asarray(batch["return_weights"], jnp.float32) * y_n, axis=1))
 
 
 def actor_loss(actor_params: MLPParams, state: AgentState, batch: dict[str, jax.Array]) -> jax.Array:
@@ -398,19 +431,25 @@ def update_targets(state: AgentState) -> AgentState:
 
 def _check_batch(batch: dict[str, Any], state: AgentState, lead: tuple[str, ...], fn: str) -> None:
     """Validate keys and shapes of a batch dict; lead names the leading axes, e.g. ("U", "B")."""
-    if not isinstance(batch, dict) or set(batch) != set(BATCH_KEYS):
+    multi_step = isinstance(batch, dict) and "return_weights" in batch
+    keys = (*BATCH_KEYS, "return_weights") if multi_step else BATCH_KEYS
+    if not isinstance(batch, dict) or set(batch) != set(keys):
         found = sorted(batch) if isinstance(batch, dict) else type(batch).__name__
-        raise ValueError(f"{fn}: expected a dict with keys {list(BATCH_KEYS)}, found {found}.")
+        raise ValueError(f"{fn}: expected a dict with keys {list(BATCH_KEYS)} (and return_weights for a "
+                         f"multi-step target), found {found}.")
     O = state.obs_normalizer.mean.shape[0]  # noqa: E741,N806
     G = state.goal_normalizer.mean.shape[0]  # noqa: N806
     A = state.actor_params[-1]["b"].shape[0]  # noqa: N806
-    lead_shape = np.shape(batch["reward"])
-    if len(lead_shape) != len(lead):
+    reward_shape = np.shape(batch["reward"])
+    if len(reward_shape) != len(lead) + multi_step:
         raise ValueError(
-            f"{fn}: expected batch['reward'] of shape {list(lead)}, found {lead_shape}. "
-            f"Fix: pass one reward per transition (no trailing axis)."
+            f"{fn}: expected batch['reward'] of shape {list(lead)}{' + [N]' if multi_step else ''}, found "
+            f"{reward_shape}. Fix: pass one reward per transition{' and step' if multi_step else ' (no trailing axis)'}."
         )
-    expected = {"obs": (O,), "goal": (G,), "action": (A,), "reward": (), "next_obs": (O,)}
+    lead_shape, steps = reward_shape[:len(lead)], reward_shape[len(lead):]  # steps: (N,) or ()
+    expected = {"obs": (O,), "goal": (G,), "action": (A,), "reward": steps, "next_obs": (*steps, O)}
+    if multi_step:
+        expected["return_weights"] = steps
     for k, tail in expected.items():
         if np.shape(batch[k]) != lead_shape + tail:
             raise ValueError(

@@ -263,21 +263,29 @@ class EpisodeReplay:
         # so u in [0, 1) with side="right" never selects a zero-energy episode (numpy's choice does the same).
         return cdf / cdf[-1]
 
-    def sample(self, rng: np.random.Generator, n_batches: int, batch_size: int) -> dict[str, np.ndarray]:
+    def sample(self, rng: np.random.Generator, n_batches: int, batch_size: int, *, return_steps: int = 1,
+               return_lambda: float = 1.0) -> dict[str, np.ndarray]:
         """Draw n_batches x batch_size transitions, HER-relabelled, episodes by EBP energy (or uniformly).
 
         Args:
-          rng: numpy Generator; consumed in a fixed order (episode, step, relabel coin, future step).
+          rng: numpy Generator; consumed in a fixed order (episode, step, relabel coin, future step), whatever
+            return_steps is.
           n_batches: U, batch_size: B.
+          return_steps: N; above 1 each transition also carries the N - 1 steps after it, for the critic's
+            λ-return over its 1..N-step relabelled returns (MHER(λ), `agent.critic_loss`).
+          return_lambda: λ, the weight of the n-step return is λ^(n-1) (normalised over the steps that exist).
 
         Returns:
           dict of float32 arrays: obs [U, B, O], goal [U, B, G], action [U, B, A], reward [U, B],
-          next_obs [U, B, O] -- the layout ``agent.update_many`` takes.
+          next_obs [U, B, O] -- the layout ``agent.update_many`` takes. With return_steps N > 1, reward
+          [U, B, N] holds r_t .. r_{t+N-1}, next_obs [U, B, N, O] o_{t+1} .. o_{t+N}, and return_weights
+          [U, B, N] the λ weights of the 1..N-step returns, 0 for steps past the episode's end (their reward and
+          observation repeat the last step's).
 
         Raises:
-          ValueError: when the buffer is empty or n_batches / batch_size < 1.
+          ValueError: when the buffer is empty or n_batches / batch_size / return_steps < 1.
         """
-        for name, v in (("n_batches", n_batches), ("batch_size", batch_size)):
+        for name, v in (("n_batches", n_batches), ("batch_size", batch_size), ("return_steps", return_steps)):
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
                 raise ValueError(f"EpisodeReplay.sample: expected {name} to be an integer >= 1, found {v!r}.")
         if self._size == 0:
@@ -316,13 +324,34 @@ class EpisodeReplay:
         reward = np.asarray(self.compute_reward(next_ag, goal), dtype=np.float32)  # [n]
 
         shape = (int(n_batches), int(batch_size))
-        return {
+        batch = {
             "obs": obs.reshape(*shape, self.obs_dim),
             "goal": goal.reshape(*shape, self.goal_dim),
             "action": action.reshape(*shape, self.action_dim),
             "reward": reward.reshape(shape),
             "next_obs": next_obs.reshape(*shape, self.obs_dim),
         }
+        if return_steps > 1:
+            batch.update(self._later_steps(ep, t, goal, shape, int(return_steps), float(return_lambda)))
+        return batch
+
+    def _later_steps(self, ep: np.ndarray, t: np.ndarray, goal: np.ndarray, shape: tuple[int, int], n_steps: int,
+                     lam: float) -> dict[str, np.ndarray]:
+        """Rewards [*shape, N], next observations [*shape, N, O] and λ weights [*shape, N] of the steps t .. t+N-1
+        of each sampled transition (episode ep, step t), judged against its (relabelled) goal [n, G]."""
+        T = self.horizon  # noqa: N806
+        offsets = np.arange(n_steps)  # [N]
+        valid = t[:, None] + offsets < T  # [n, N]: step t+k exists
+        steps = np.minimum(t[:, None] + offsets, T - 1)  # [n, N], past the end: the last step again
+        rows = ep[:, None] * (T + 1) + steps + 1  # rows of o_{t+k+1} / ag_{t+k+1}
+        next_obs = np.take(self._obs.reshape(-1, self.obs_dim), rows, axis=0)  # [n, N, O]
+        next_ag = np.take(self._ag.reshape(-1, self.goal_dim), rows, axis=0)  # [n, N, G]
+        reward = np.asarray(self.compute_reward(next_ag, goal[:, None, :]), dtype=np.float32)  # [n, N]
+        weights = np.where(valid, lam ** offsets, 0.0)
+        weights = (weights / weights.sum(axis=1, keepdims=True)).astype(np.float32)
+        return {"reward": reward.reshape(*shape, n_steps),
+                "next_obs": next_obs.reshape(*shape, n_steps, self.obs_dim),
+                "return_weights": weights.reshape(*shape, n_steps)}
 
     def sample_for_normalizer(self, rng: np.random.Generator, n: int) -> dict[str, np.ndarray]:
         """The normaliser's rows from n relabelled transitions, as the authors' learner feeds it (both the

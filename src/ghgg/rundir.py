@@ -60,7 +60,7 @@ class RunDirectoryError(RuntimeError):
 
 # Config fields added after run directories were made, with the value runs had before: left out of the hash at
 # that value, so those run directories keep resuming.
-_ADDED_LATER = {("curriculum", "graph_neighbourhood"): 1}
+_ADDED_LATER = {("curriculum", "graph_neighbourhood"): 1, ("agent", "return_steps"): 1, ("agent", "return_lambda"): 0.7}
 
 
 def config_hash(config: TrainConfig) -> str:

@@ -252,7 +252,8 @@ class Trainer:
         config = self.config
         if self.env_steps < config.warmup_steps or config.updates_per_episode == 0:
             return None
-        batches = self.replay.sample(self.rng, n_episodes * config.updates_per_episode, config.agent.batch_size)
+        batches = self.replay.sample(self.rng, n_episodes * config.updates_per_episode, config.agent.batch_size,
+                                     return_steps=config.agent.return_steps, return_lambda=config.agent.return_lambda)
         self.state, metrics = agent.update_many(self.state, batches, target_update_every=config.target_update_every)
         return {k: float(v) for k, v in metrics.items()}
 
