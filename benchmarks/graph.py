@@ -46,8 +46,8 @@ def child(task: str, scene_name: str) -> dict:
     import numpy as np
     import scipy.sparse.csgraph
 
-    from ghgg.graph import ObstacleGraph
-    from ghgg.scenes import SCENES
+    from ghgg.core.graph import ObstacleGraph
+    from ghgg.envs.scenes import SCENES
 
     scene = SCENES[scene_name]
     baseline = _rss_mib()

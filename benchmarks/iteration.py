@@ -24,9 +24,9 @@ from pathlib import Path
 import jax
 import numpy as np
 
-from ghgg import agent
-from ghgg.config import TrainConfig
-from ghgg.train import Trainer
+from ghgg.core import agent
+from ghgg.training.config import TrainConfig
+from ghgg.runs.recorder import TrainingRun
 
 
 def bare_update_ms(trainer: Trainer, repeats: int = 200) -> float:
@@ -67,7 +67,7 @@ def main() -> None:
     config = TrainConfig(scene="FetchPushLabyrinth", method=args.method, iterations=args.iterations + 1,
                          warmup_steps=0)
     with tempfile.TemporaryDirectory() as tmp:
-        trainer = Trainer.create(config, Path(tmp) / "run")
+        trainer = TrainingRun.create(config, Path(tmp) / "run")
         trainer.run_iteration()  # compiles act / update / value
         engine_start = engine_seconds(trainer)
         rows = [trainer.run_iteration() for _ in range(args.iterations)]

@@ -23,8 +23,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ghgg.checkpoint import read_arrays
-from ghgg.rundir import PROGRESS_COLUMNS, TIMING_COLUMNS, read_progress
+from ghgg.runs.checkpoint import read_arrays
+from ghgg.runs.rundir import PROGRESS_COLUMNS, TIMING_COLUMNS, read_progress
 
 
 def sweep_seconds(root: Path, jobs: int, iterations: int) -> float:

@@ -1,4 +1,4 @@
-"""Throughput of `ghgg.sim.FetchBatch` against the bare physics limit, measured in one run. Prints one JSON object.
+"""Throughput of `ghgg.envs.sim.FetchBatch` against the bare physics limit, measured in one run. Prints one JSON object.
 
     .venv/bin/python benchmarks/sim_throughput.py [--scene FetchPushLabyrinth] [--num-envs 50] [--nthread 2]
 
@@ -33,7 +33,7 @@ import numpy as np
 from mujoco import rollout
 from mujoco.batch import Batch
 
-from ghgg.sim import FetchBatch, FetchGoalEnv
+from ghgg.envs.sim import FetchBatch, FetchGoalEnv
 
 INTEGRATION = int(mujoco.mjtState.mjSTATE_INTEGRATION)
 FULLPHYSICS = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)

@@ -32,10 +32,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ghgg.plots import plot_curves, plot_goals
-from ghgg.rundir import load_run_config
-from ghgg.scenes import SCENES, TABLE_TOP_Z, GripperMode, Scene
-from ghgg.summary import find_runs, write_summary
+from ghgg.analysis.plots import plot_curves, plot_goals
+from ghgg.runs.rundir import load_run_config
+from ghgg.envs.scenes import SCENES, TABLE_TOP_Z, GripperMode, Scene
+from ghgg.analysis.summary import find_runs, write_summary
 
 LABYRINTH = SCENES["FetchPushLabyrinth"]
 MIDDLE_WALL, LEFT_WALL, RIGHT_WALL = LABYRINTH.obstacles  # y = 0.75 for x < 1.31; x = 1.07; x = 1.33

@@ -4,7 +4,7 @@
         --group "before: gripper above the start, clip(r + γQ')" results/labyrinth/gripper_above_start/runs/FetchPushLabyrinth-ghgg-s* \
         --group "authors' start and critic target" results/labyrinth/runs/FetchPushLabyrinth-ghgg-s*
 
-Each group is drawn as its median over seeds with the 25-75 % band (both smoothed as in `ghgg.summary`), with
+Each group is drawn as its median over seeds with the 25-75 % band (both smoothed as in `ghgg.analysis.summary`), with
 the paper's median and band; the JSON printed gives per group the seeds, the first iterations at 0.5 / 0.8 / 0.9
 of the smoothed median, and the smoothed median at iterations 100, 150, 200, 250, 300.
 """
@@ -20,8 +20,8 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from ghgg.plots import METHOD_LABELS  # noqa: E402
-from ghgg.summary import (SMOOTH_WINDOW, THRESHOLDS, CurveGroup, first_reaching, load_run,  # noqa: E402
+from ghgg.analysis.plots import METHOD_LABELS  # noqa: E402
+from ghgg.analysis.summary import (SMOOTH_WINDOW, THRESHOLDS, CurveGroup, first_reaching, load_run,  # noqa: E402
                           moving_average, paper_curve)
 
 COLORS = ["#9e9e9e", "#1f77b4", "#d62728", "#2ca02c"]

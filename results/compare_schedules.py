@@ -21,9 +21,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from compare_groups import finish  # noqa: E402
 
-from ghgg.plots import METHOD_LABELS  # noqa: E402
-from ghgg.summary import THRESHOLDS, first_reaching, load_run, moving_average, paper_curve  # noqa: E402
-from ghgg.train import load_run_config  # noqa: E402
+from ghgg.analysis.plots import METHOD_LABELS  # noqa: E402
+from ghgg.analysis.summary import THRESHOLDS, first_reaching, load_run, moving_average, paper_curve  # noqa: E402
+from ghgg.runs.rundir import load_run_config  # noqa: E402
 
 # Blues for the default schedule, reds for the authors' one; a shade per run.
 SHADES = {50: ["#08519c", "#4292c6", "#9ecae1"], 1: ["#d62728", "#fb6a4a", "#fcae91"]}

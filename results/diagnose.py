@@ -20,9 +20,9 @@ from pathlib import Path
 import numpy as np
 from collect import RAISED_Z, REGIONS, TABLE_TOP
 
-from ghgg.curriculum import CurriculumConfig
-from ghgg.replay import energy
-from ghgg.train import read_progress
+from ghgg.core.curriculum import CurriculumConfig
+from ghgg.core.replay import energy
+from ghgg.runs.rundir import read_progress
 
 MOVED = CurriculumConfig().min_object_motion
 

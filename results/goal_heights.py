@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 from collect import GOAL_RAISED_BY
 
-from ghgg.rundir import load_run_config, read_progress
+from ghgg.runs.rundir import load_run_config, read_progress
 
 
 def main() -> None:

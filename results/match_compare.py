@@ -25,12 +25,13 @@ from pathlib import Path
 import numpy as np
 from collect import GOAL_RAISED_BY as LIFTED  # a point this far above the block's resting height counts as raised
 
-from ghgg import agent
-from ghgg.checkpoint import read_arrays
-from ghgg.curriculum import EuclideanMetric, GoalCurriculum, Method, make_metric, match_goals, trajectory_values
-from ghgg.graph import ObstacleGraph, OutOfField
-from ghgg.rundir import load_agent, newest_checkpoint
-from ghgg.scenes import Box, Scene
+from ghgg.core import agent
+from ghgg.runs.checkpoint import read_arrays
+from ghgg.core.curriculum import EuclideanMetric, GoalCurriculum, Method, make_metric, match_goals, trajectory_values
+from ghgg.core.graph import ObstacleGraph, OutOfField
+from ghgg.runs.loading import load_agent
+from ghgg.runs.rundir import newest_checkpoint
+from ghgg.envs.scenes import Box, Scene
 
 
 def authors_mesh_scene(scene: Scene) -> Scene:

@@ -20,9 +20,9 @@ from pathlib import Path
 import numpy as np
 from collect import RAISED_BY  # a block centre this far above its resting height counts as lifted
 
-from ghgg.curriculum import CurriculumConfig
-from ghgg.rundir import load_run_config, read_progress
-from ghgg.scenes import TABLE_TOP_Z
+from ghgg.core.curriculum import CurriculumConfig
+from ghgg.runs.rundir import load_run_config, read_progress
+from ghgg.envs.scenes import TABLE_TOP_Z
 
 MOVED = CurriculumConfig().min_object_motion
 HELD_WITHIN = 0.03  # grip site this close to the block's centre while it is lifted: held, not thrown

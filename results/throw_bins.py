@@ -7,7 +7,7 @@ Prints one JSON object: the checkpoint's iteration and, for each of the 8 goal p
 that many episodes (object starts drawn as in training), the median final block position, the median of the
 grip site's largest x in an episode, and the median x of the block where it was last held (grip site within
 3 cm of it while lifted). The far bins' centres lie beyond the arm's reach (about 1.07 m from the shoulder in
-x-y, `ghgg.scenes`), so a block can get there only by being let go early: thrown or dropped over the wall.
+x-y, `ghgg.envs.scenes`), so a block can get there only by being let go early: thrown or dropped over the wall.
 """
 
 from __future__ import annotations
@@ -19,10 +19,10 @@ from pathlib import Path
 import numpy as np
 from pick_diagnose import held_steps
 
-from ghgg.rollout import RolloutMode, rollout
-from ghgg.rundir import load_agent
-from ghgg.scenes import TABLE_TOP_Z
-from ghgg.sim.batch import FetchBatch
+from ghgg.training.rollout import RolloutMode, rollout
+from ghgg.runs.loading import load_agent
+from ghgg.envs.scenes import TABLE_TOP_Z
+from ghgg.envs.sim.batch import FetchBatch
 
 
 def main() -> None:

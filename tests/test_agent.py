@@ -1,4 +1,4 @@
-"""Reference tests for ghgg.agent: DDPG losses and updates, the fused scan, normalisers, config checks."""
+"""Reference tests for ghgg.core.agent: DDPG losses and updates, the fused scan, normalisers, config checks."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from ghgg.agent import (
+from ghgg.core.agent import (
     AgentConfig,
     AgentState,
     TargetClip,
@@ -177,6 +177,39 @@ def test_critic_target_sum_option_clips_reward_plus_value(state):
     # Far below -50: y = -50.
     loss, _ = critic_loss(state.critic_params, with_critic_bias(summed, -1000.0, target=True), batch)
     np.testing.assert_allclose(loss, np.mean((q + 50.0) ** 2), rtol=1e-5)
+
+
+def test_lambda_return_target_is_the_weighted_mean_of_the_n_step_returns(state):
+    rng = np.random.default_rng(4)
+    B, N = 32, 3  # noqa: N806
+    batch = make_batch(rng, B)
+    batch["reward"] = -(rng.random((B, N)) < 0.5).astype(np.float32)
+    batch["next_obs"] = rng.normal(size=(B, N, O)).astype(np.float32)
+    weights = rng.random((B, N)).astype(np.float32)
+    weights[:4, 2] = 0.0  # transitions whose episode ends after two steps
+    batch["return_weights"] = weights / weights.sum(axis=1, keepdims=True)
+    obs_n = normalize(state.obs_normalizer, batch["obs"], 5.0)
+    goal_n = normalize(state.goal_normalizer, batch["goal"], 5.0)
+    q = np.asarray(critic_apply(state.critic_params, obs_n, goal_n, batch["action"]))
+    expected_y = np.zeros(B)
+    for n in range(1, N + 1):
+        next_n = normalize(state.obs_normalizer, batch["next_obs"][:, n - 1], 5.0)
+        q_next = np.asarray(critic_apply(state.target_critic_params, next_n, goal_n,
+                                         actor_apply(state.target_actor_params, next_n, goal_n)))
+        rewards = sum(0.98**i * batch["reward"][:, i] for i in range(n))
+        expected_y += batch["return_weights"][:, n - 1] * (rewards + 0.98**n * np.clip(q_next, -50.0, 0.0))
+    loss, _ = critic_loss(state.critic_params, state, batch)
+    np.testing.assert_allclose(loss, np.mean((q - expected_y) ** 2), rtol=1e-4)
+    # All the weight on the first step is the one-step target of the authors.
+    one_step = {**batch, "return_weights": np.tile(np.float32([1, 0, 0]), (B, 1))}
+    plain = {**batch, "reward": batch["reward"][:, 0], "next_obs": batch["next_obs"][:, 0]}
+    plain.pop("return_weights")
+    np.testing.assert_allclose(critic_loss(state.critic_params, state, one_step)[0],
+                               critic_loss(state.critic_params, state, plain)[0], rtol=1e-6)
+    stacked = {k: np.stack([v, v]) for k, v in batch.items()}  # [U, B, ...] through update_many's checks
+    assert np.isfinite(update_many(state, stacked, target_update_every=1)[1]["critic_loss"])
+    with pytest.raises(ValueError, match=r"batch\['reward'\] of shape \['U', 'B'\] \+ \[N\]"):
+        update_many(state, {**stacked, "reward": stacked["reward"][..., 0]}, target_update_every=1)
 
 
 def test_actor_loss_includes_action_l2_on_tanh_output(state):

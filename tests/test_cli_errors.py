@@ -77,7 +77,7 @@ def test_an_unexpected_error_is_one_line_unless_debugging(monkeypatch, capsys):
 
 
 def test_ghggs_warnings_are_one_prefixed_line_and_other_libraries_keep_theirs(monkeypatch, capsys):
-    from ghgg.checkpoint import GhggWarning
+    from ghgg.runs.checkpoint import GhggWarning
 
     def warns(args):
         warnings.warn("a checkpoint\n  of another version", GhggWarning)

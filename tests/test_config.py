@@ -1,17 +1,19 @@
-"""ghgg.config: closed sets of choices are enums in the config and plain strings on the command line and on disk."""
+"""ghgg.training.config: closed sets of choices are enums in the config and plain strings on the command line and on disk."""
 
 from __future__ import annotations
+
+import dataclasses
 
 import json
 
 import pytest
 
-from ghgg.agent import AgentConfig, TargetClip
-from ghgg.config import TrainConfig, apply_overrides, config_from_dict, config_to_dict
-from ghgg.curriculum import CurriculumConfig, Method
-from ghgg.graph import OutOfField
-from ghgg.replay import Prioritization, ReplayConfig
-from ghgg.rundir import config_hash
+from ghgg.core.agent import AgentConfig, TargetClip
+from ghgg.core.curriculum import CurriculumConfig, Method
+from ghgg.core.graph import OutOfField
+from ghgg.core.replay import Prioritization, ReplayConfig
+from ghgg.runs.rundir import config_hash
+from ghgg.training.config import PRESETS, TrainConfig, apply_overrides, config_from_dict, config_to_dict
 
 
 def test_enum_fields_parse_from_strings_and_write_back_as_strings():
@@ -55,13 +57,14 @@ def test_configs_turn_into_the_same_plain_data_and_hash_as_before_the_enums():
     earlier = apply_overrides(TrainConfig(), ["curriculum.out_of_field=extend"])  # the default then
     # fields added since, at the value runs had before
     added_later = {"curriculum": {"graph_neighbourhood": 1}, "agent": {"return_steps": 1, "return_lambda": 0.7}}
-    assert config_to_dict(earlier) == {**EARLIER_DEFAULT, **{section: {**EARLIER_DEFAULT[section], **fields}
-                                                             for section, fields in added_later.items()}}
+    assert config_to_dict(earlier) == {**EARLIER_DEFAULT, "preset": "paper", "iterations": 300,  # 400 before
+                                       **{section: {**EARLIER_DEFAULT[section], **fields}
+                                          for section, fields in added_later.items()}}
     assert config_hash(earlier) == EARLIER_DEFAULT_HASH
     other = apply_overrides(TrainConfig(), ["method=hgg", "rollout_batch=1", "curriculum.out_of_field=authors",
                                             "curriculum.graph_shape=11x11x5", "curriculum.stop_fraction=0.6"])
     assert config_hash(other) == EARLIER_OTHER_HASH
-    assert config_from_dict(TrainConfig, EARLIER_DEFAULT) == earlier
+    assert config_from_dict(TrainConfig, EARLIER_DEFAULT) == dataclasses.replace(earlier, iterations=400)
     wider = apply_overrides(earlier, ["curriculum.graph_neighbourhood=3"])
     assert wider.curriculum.graph_neighbourhood == 3 and config_hash(wider) != EARLIER_DEFAULT_HASH
     with pytest.raises(ValueError, match=r"curriculum.graph_neighbourhood: expected an integer >= 1, found 0"):
@@ -100,3 +103,17 @@ def test_every_enum_field_takes_its_string_in_python_too():
         AgentConfig(target_clip="clip")
     with pytest.raises(ValueError, match="prioritization"):
         ReplayConfig(prioritization="random")
+
+
+def test_presets_resolve_as_documented_and_paper_is_the_default():
+    assert PRESETS["paper"] == () and TrainConfig().preset == "paper"
+    plus = apply_overrides(TrainConfig(), ["preset=plus"])
+    assert plus.preset == "plus"
+    assert plus == apply_overrides(TrainConfig(), [*PRESETS["plus"], "preset=plus"])
+    assert apply_overrides(plus, ["preset=paper"]) == TrainConfig()  # paper undoes plus
+    assert apply_overrides(TrainConfig(), ["preset=plus", "agent.return_steps=2"]).agent.return_steps == 2
+    assert config_hash(apply_overrides(TrainConfig(), ["preset=paper"])) == config_hash(TrainConfig())
+    with pytest.raises(ValueError, match=r"override 'preset=fast': expected one of the presets \['paper', 'plus'\]"):
+        apply_overrides(TrainConfig(), ["preset=fast"])
+    with pytest.raises(ValueError, match="preset: expected one of"):
+        TrainConfig(preset="fast")

@@ -20,16 +20,18 @@ import warnings
 import numpy as np
 import pytest
 
-from ghgg import train
-from ghgg.agent import AgentConfig, TargetClip
-from ghgg.checkpoint import CheckpointError, GhggWarning, VersionWarning, library_versions, read_arrays
 from ghgg.cli import main
-from ghgg.config import TrainConfig
-from ghgg.curriculum import CurriculumConfig, Method
-from ghgg.replay import ReplayConfig
-from ghgg.rundir import CONFIG_FORMAT, TIMING_COLUMNS, RunDirectoryError, load_agent, load_run_config
-from ghgg.scenes import SCENES
-from ghgg.train import Trainer, TrainingDiverged
+from ghgg.core.agent import AgentConfig, TargetClip
+from ghgg.core.curriculum import CurriculumConfig, Method
+from ghgg.core.replay import ReplayConfig
+from ghgg.envs.scenes import SCENES
+from ghgg.runs.checkpoint import CheckpointError, GhggWarning, VersionWarning, library_versions, read_arrays
+from ghgg.runs.loading import load_agent
+from ghgg.runs.recorder import Recorder, TrainingRun
+from ghgg.runs.rundir import CONFIG_FORMAT, TIMING_COLUMNS, RunDirectoryError, load_run_config
+from ghgg.training import loop as train
+from ghgg.training.config import TrainConfig
+from ghgg.training.loop import TrainingDiverged
 
 # Seconds-long runs: 10-step episodes, 2 per iteration, updates from the first iteration on, a replay buffer of
 # 3 episodes (wraps, and old replay files are deleted, from iteration 3 on), G-HGG with its obstacle graph.
@@ -79,21 +81,21 @@ def file_operations(kill_at=None):
 def kill_in_save(monkeypatch, iteration, kill_at=None):
     """Arm `file_operations` during the end-of-iteration save (goals, replay, best, checkpoint, row) of one
     iteration."""
-    real_write = Trainer._write_iteration
+    real_record = Recorder.record
     logs = []
 
-    def write(self, row, *args):
-        if row["iteration"] != iteration:
-            return real_write(self, row, *args)
+    def record(self, trainer, made):
+        if made.row["iteration"] != iteration:
+            return real_record(self, trainer, made)
         with file_operations(kill_at) as log:
             logs.append(log)
-            return real_write(self, row, *args)
+            return real_record(self, trainer, made)
 
-    monkeypatch.setattr(Trainer, "_write_iteration", write)
+    monkeypatch.setattr(Recorder, "record", record)
     try:
         yield logs
     finally:
-        monkeypatch.setattr(Trainer, "_write_iteration", real_write)
+        monkeypatch.setattr(Recorder, "record", real_record)
 
 
 def metric_rows(run_dir):
@@ -129,7 +131,7 @@ def assert_same_state(found, expected, what):
 def reference(tmp_path_factory):
     """The uninterrupted run, and a copy of it as it was after each iteration."""
     root = tmp_path_factory.mktemp("reference")
-    trainer = Trainer.create(KILL, root / "run", scene=SCENE)
+    trainer = TrainingRun.create(KILL, root / "run", scene=SCENE)
     snapshots = {}
     while trainer.iteration < KILL.iterations:
         trainer.run_iteration()
@@ -140,7 +142,7 @@ def reference(tmp_path_factory):
 
 
 def resume_to_the_end(run_dir):
-    trainer = Trainer.resume(run_dir)
+    trainer = TrainingRun.resume(run_dir)
     trainer.run(progress=False)
     trainer.close()
 
@@ -148,7 +150,7 @@ def resume_to_the_end(run_dir):
 def kill_and_resume(monkeypatch, run_dir, iteration, kill_at):
     """Run run_dir (a copy of the reference after iteration - 1, or a new run) until the kill, then resume."""
     with kill_in_save(monkeypatch, iteration, kill_at):
-        trainer = Trainer.resume(run_dir) if run_dir.exists() else Trainer.create(KILL, run_dir, scene=SCENE)
+        trainer = TrainingRun.resume(run_dir) if run_dir.exists() else TrainingRun.create(KILL, run_dir, scene=SCENE)
         try:
             with pytest.raises(Killed):
                 trainer.run(progress=False)
@@ -163,7 +165,7 @@ def save_operations(monkeypatch, tmp_path, reference, iteration):
     if iteration > 1:
         shutil.copytree(snapshots[iteration - 1], run_dir)
     with kill_in_save(monkeypatch, iteration) as logs:
-        trainer = Trainer.resume(run_dir) if run_dir.exists() else Trainer.create(KILL, run_dir, scene=SCENE)
+        trainer = TrainingRun.resume(run_dir) if run_dir.exists() else TrainingRun.create(KILL, run_dir, scene=SCENE)
         trainer.run_iteration()
         trainer.close()
     return [op.replace(str(run_dir), "RUN") for op in logs[0]]
@@ -201,7 +203,7 @@ def test_kill_after_the_renames_before_checkpoint_old_is_removed(monkeypatch, tm
     run_dir = tmp_path / "run"
     shutil.copytree(snapshots[2], run_dir)
     with kill_in_save(monkeypatch, 3, kill_at):
-        trainer = Trainer.resume(run_dir)
+        trainer = TrainingRun.resume(run_dir)
         with pytest.raises(Killed):
             trainer.run(progress=False)
         trainer.close()
@@ -224,16 +226,16 @@ def test_a_kill_at_any_file_operation_of_creating_a_run_leaves_it_whole_or_absen
                                                                                      reference):
     expected, _ = reference
     with file_operations() as operations:
-        Trainer.create(KILL, tmp_path / "count", scene=SCENE).close()
+        TrainingRun.create(KILL, tmp_path / "count", scene=SCENE).close()
     assert operations[-1].startswith("rename") and operations[-1].endswith(str(tmp_path / "count"))
     for kill_at in range(1, len(operations) + 1):
         root = tmp_path / f"killed-{kill_at}"
         root.mkdir()
         with file_operations(kill_at), pytest.raises(Killed):
-            Trainer.create(KILL, root / "run", scene=SCENE)
+            TrainingRun.create(KILL, root / "run", scene=SCENE)
         # The run is not there at all: a new `ghgg train` creates it (and removes the half-built copy).
         assert not (root / "run").exists()
-        trainer = Trainer.create(KILL, root / "run", scene=SCENE)
+        trainer = TrainingRun.create(KILL, root / "run", scene=SCENE)
         trainer.run(progress=False)
         trainer.close()
         assert [p.name for p in root.iterdir()] == ["run"], f"killed at operation {kill_at}"
@@ -246,11 +248,11 @@ def test_a_run_directory_of_the_code_before_scenes_carried_their_g_hgg_settings_
     are as this code writes them (tests/test_config.py). Resumed, it ends as the uninterrupted run."""
     throw = SCENES["FetchPickAndThrow"].replace(max_episode_steps=10)
     settings = config(iterations=3, curriculum=CurriculumConfig(pool_size=4, max_dis_samples=10))  # scene's lattice
-    trainer = Trainer.create(settings, tmp_path / "uninterrupted", scene=throw)
+    trainer = TrainingRun.create(settings, tmp_path / "uninterrupted", scene=throw)
     trainer.run(progress=False)
     trainer.close()
     old = tmp_path / "old"
-    trainer = Trainer.create(settings, old, scene=throw)
+    trainer = TrainingRun.create(settings, old, scene=throw)
     trainer.run_iteration()
     trainer.close()
     raw = json.loads((old / "config.json").read_text())
@@ -259,8 +261,8 @@ def test_a_run_directory_of_the_code_before_scenes_carried_their_g_hgg_settings_
     (old / "config.json").write_text(json.dumps(raw, indent=2, sort_keys=True))
     scene = load_run_config(old)[1]
     assert (scene.stop_fraction, scene.graph_shape) == (0.9, (51, 51, 7)) and scene == throw
-    resumed = Trainer.resume(old)
-    assert resumed.curriculum.metric.shape == (51, 51, 7) and resumed.curriculum.stop_fraction == 0.9
+    resumed = TrainingRun.resume(old)
+    assert resumed.trainer.curriculum.metric.shape == (51, 51, 7) and resumed.trainer.curriculum.stop_fraction == 0.9
     resumed.run(progress=False)
     resumed.close()
     expected, found = final_state(tmp_path / "uninterrupted"), final_state(old)
@@ -279,12 +281,12 @@ def test_two_runs_created_at_once_on_one_directory(monkeypatch, tmp_path, capsys
     def rename(source, target):
         if str(target) == str(run_dir) and not other:
             other.append(None)  # the other process's own rename goes through
-            other[0] = Trainer.create(KILL, run_dir, scene=SCENE)
+            other[0] = TrainingRun.create(KILL, run_dir, scene=SCENE)
         return real_rename(source, target)
 
     monkeypatch.setattr(os, "rename", rename)
     with pytest.raises(RunDirectoryError, match="already exists"):
-        Trainer.create(KILL, run_dir, scene=SCENE)
+        TrainingRun.create(KILL, run_dir, scene=SCENE)
     monkeypatch.setattr(os, "rename", real_rename)
     assert [p.name for p in tmp_path.iterdir()] == ["run"]  # the loser's half-built copy is gone
     other[0].run(progress=False)  # the winner's run is intact
@@ -309,7 +311,7 @@ def test_resume_refuses_a_best_agent_of_another_configuration(two_iterations):
     manifest["config_hash"] = "0" * 64
     manifest_path.write_text(json.dumps(manifest))
     with pytest.raises(CheckpointError, match="best.*another configuration"):
-        Trainer.resume(two_iterations)
+        TrainingRun.resume(two_iterations)
 
 
 @pytest.mark.parametrize("found, message", [(1, "an earlier ghgg.*start a new run"),
@@ -318,7 +320,7 @@ def test_a_checkpoint_of_another_format_is_refused_saying_what_to_do(two_iterati
     manifest_path = two_iterations / "checkpoint" / "manifest.json"
     manifest_path.write_text(json.dumps({**json.loads(manifest_path.read_text()), "format": found}))
     with pytest.raises(CheckpointError, match=message):
-        Trainer.resume(two_iterations)
+        TrainingRun.resume(two_iterations)
     with pytest.raises(CheckpointError, match=message):
         load_agent(two_iterations)
 
@@ -329,7 +331,7 @@ def test_resume_refuses_a_run_whose_manifest_is_deleted(two_iterations, capsys):
     before = {path: path.read_bytes() for path in run_dir.rglob("*") if path.is_file()}
     with pytest.raises(CheckpointError, match=r"manifest.json is missing.*progress.csv has 2 rows.*"
                                               r"replay/ holds iterations 1-2.*To recover"):
-        Trainer.resume(run_dir)
+        TrainingRun.resume(run_dir)
     assert {path: path.read_bytes() for path in run_dir.rglob("*") if path.is_file()} == before  # nothing written
     assert main(["train", "--resume", str(run_dir), "--no-progress"]) == 2
     err = capsys.readouterr().err
@@ -345,7 +347,7 @@ def test_resume_refuses_a_run_whose_checkpoint_is_deleted(tmp_path, reference, i
     before = (run_dir / "progress.csv").read_text()
     with pytest.raises(RunDirectoryError, match=f"progress.csv has {iterations} rows.*no complete checkpoint.*"
                                                 f"silently redo iterations 1-{iterations}.*To recover"):
-        Trainer.resume(run_dir)
+        TrainingRun.resume(run_dir)
     assert (run_dir / "progress.csv").read_text() == before
     assert main(["train", "--resume", str(run_dir)]) == 2
     assert "no complete checkpoint" in capsys.readouterr().err
@@ -357,10 +359,10 @@ def test_resume_names_a_garbage_progress_row(two_iterations):
     path.write_text(lines[0] + "abc,def\r\n" + lines[2])
     with pytest.raises(RunDirectoryError,
                        match=r"progress.csv line 2: expected the row of iteration 1.*found 'abc,def'"):
-        Trainer.resume(two_iterations)
+        TrainingRun.resume(two_iterations)
     path.unlink()
     with pytest.raises(RunDirectoryError, match=r"progress.csv is missing"):
-        Trainer.resume(two_iterations)
+        TrainingRun.resume(two_iterations)
 
 
 def test_a_row_cut_short_by_a_kill_is_restored_from_the_checkpoint(two_iterations, reference):
@@ -380,7 +382,7 @@ def test_resume_with_more_iterations_records_them(two_iterations, capsys):
     assert main(["train", "--resume", str(run_dir)]) == 0  # a plain resume knows the new length
     assert "already finished its 5 iterations" in capsys.readouterr().err
     with pytest.raises(ValueError, match="expected at least the 5 iterations"):
-        Trainer.resume(run_dir, iterations=3)
+        TrainingRun.resume(run_dir, iterations=3)
 
 
 def test_the_manifest_records_versions_and_a_resume_under_others_warns(two_iterations, capsys):
@@ -391,7 +393,7 @@ def test_the_manifest_records_versions_and_a_resume_under_others_warns(two_itera
     manifest["versions"]["numpy"] = "0.0.1"
     (run_dir / "checkpoint" / "manifest.json").write_text(json.dumps(manifest))
     with pytest.warns(VersionWarning, match=r"numpy 0.0.1 -> .*may no longer be bit-for-bit"):
-        Trainer.resume(run_dir).close()
+        TrainingRun.resume(run_dir).close()
     assert main(["train", "--resume", str(run_dir), "--iterations", "3", "--no-progress"]) == 0
     err = capsys.readouterr().err
     assert "ghgg train: warning:" in err and "numpy 0.0.1 ->" in err and "Traceback" not in err
@@ -404,7 +406,7 @@ def test_a_resume_on_another_processor_warns(two_iterations):
     manifest["versions"]["cpu"] = "GenuineIntel, 6, 85, Intel Xeon [sse4_2 avx avx2 fma avx512f]"
     manifest_path.write_text(json.dumps(manifest))
     with pytest.warns(VersionWarning, match=r"cpu GenuineIntel.* -> .*may no longer be bit-for-bit"):
-        Trainer.resume(two_iterations).close()
+        TrainingRun.resume(two_iterations).close()
 
 
 def test_a_checkpoint_without_a_recorded_processor_resumes_without_warning(two_iterations):
@@ -414,7 +416,7 @@ def test_a_checkpoint_without_a_recorded_processor_resumes_without_warning(two_i
     manifest_path.write_text(json.dumps(manifest))
     with warnings.catch_warnings():
         warnings.simplefilter("error", VersionWarning)
-        Trainer.resume(two_iterations).close()
+        TrainingRun.resume(two_iterations).close()
 
 
 class FakeSummaryWriter:
@@ -433,7 +435,7 @@ class FakeSummaryWriter:
 def test_tensorboard_without_tensorboardx_is_refused_before_anything_is_written(monkeypatch, tmp_path):
     monkeypatch.setitem(sys.modules, "tensorboardX", None)  # not importable
     with pytest.raises(ValueError, match=r"tensorboard=true: expected the package tensorboardX.*pip install"):
-        Trainer.create(config(tensorboard=True), tmp_path / "run", scene=SCENE)
+        TrainingRun.create(config(tensorboard=True), tmp_path / "run", scene=SCENE)
     assert list(tmp_path.iterdir()) == []
 
 
@@ -442,13 +444,13 @@ def test_a_tensorboard_run_resumes_without_tensorboardx(monkeypatch, tmp_path):
     fake.__spec__ = importlib.machinery.ModuleSpec("tensorboardX", None)
     fake.SummaryWriter = FakeSummaryWriter
     monkeypatch.setitem(sys.modules, "tensorboardX", fake)
-    trainer = Trainer.create(config(tensorboard=True, iterations=1), tmp_path / "run", scene=SCENE)
+    trainer = TrainingRun.create(config(tensorboard=True, iterations=1), tmp_path / "run", scene=SCENE)
     trainer.run(progress=False)
     trainer.close()
     assert ("test_success", 20) in FakeSummaryWriter.scalars
     monkeypatch.setitem(sys.modules, "tensorboardX", None)
     with pytest.warns(GhggWarning, match="tensorboardX is not installed"):
-        trainer = Trainer.resume(tmp_path / "run", iterations=2)
+        trainer = TrainingRun.resume(tmp_path / "run", iterations=2)
     trainer.run(progress=False)
     trainer.close()
     assert len(metric_rows(tmp_path / "run")) == 2
@@ -459,7 +461,7 @@ def test_a_tensorboard_run_resumes_without_tensorboardx(monkeypatch, tmp_path):
 
 def test_huge_learning_rates_stop_the_run_and_keep_the_last_checkpoint(tmp_path, capsys):
     huge = config(iterations=10, agent=dataclasses.replace(KILL.agent, actor_lr=1e3, critic_lr=1e3))
-    trainer = Trainer.create(huge, tmp_path / "run", scene=SCENE)
+    trainer = TrainingRun.create(huge, tmp_path / "run", scene=SCENE)
     with pytest.raises(TrainingDiverged, match=r"diverged in iteration 3: the critic's mean Q was outside "
                                                r".*agent.actor_lr=1000, agent.critic_lr=1000"):
         trainer.run(progress=False)
@@ -490,7 +492,7 @@ def fake_q(monkeypatch, q_by_iteration, trainer):
 
 
 def test_the_guard_fires_after_three_iterations_in_a_row_of_q_far_outside_its_range(monkeypatch, tmp_path):
-    trainer = Trainer.create(config(iterations=6), tmp_path / "run", scene=SCENE)
+    trainer = TrainingRun.create(config(iterations=6), tmp_path / "run", scene=SCENE)
     # For gamma 0.98 (clip range [-50, 0]) the limits are -550 and 500, 10 range widths beyond it: -540 is not
     # far; two stray iterations are not enough; three in a row are.
     fake_q(monkeypatch, {1: -600.0, 2: 1e4, 3: -540.0, 4: -1e6, 5: 600.0, 6: -1e6}, trainer)
@@ -502,12 +504,12 @@ def test_the_guard_fires_after_three_iterations_in_a_row_of_q_far_outside_its_ra
 
 
 def test_the_guard_count_survives_a_resume(monkeypatch, tmp_path):
-    trainer = Trainer.create(config(iterations=2), tmp_path / "run", scene=SCENE)
+    trainer = TrainingRun.create(config(iterations=2), tmp_path / "run", scene=SCENE)
     q = {1: -1e6, 2: -1e6, 3: -1e6}
     fake_q(monkeypatch, q, trainer)
     trainer.run(progress=False)
     trainer.close()
-    trainer = Trainer.resume(tmp_path / "run", iterations=3)
+    trainer = TrainingRun.resume(tmp_path / "run", iterations=3)
     fake_q(monkeypatch, q, trainer)
     with pytest.raises(TrainingDiverged, match="diverged in iteration 3"):
         trainer.run(progress=False)
@@ -515,7 +517,7 @@ def test_the_guard_count_survives_a_resume(monkeypatch, tmp_path):
 
 
 def test_a_non_finite_parameter_stops_the_run_at_once(monkeypatch, tmp_path):
-    trainer = Trainer.create(config(iterations=3), tmp_path / "run", scene=SCENE)
+    trainer = TrainingRun.create(config(iterations=3), tmp_path / "run", scene=SCENE)
     real = train.agent.update_many
 
     def update_many(state, batches, **kwargs):
@@ -538,7 +540,7 @@ def test_a_config_json_of_the_first_format_is_read_as_it_was_meant(tmp_path):
     refused, naming it."""
     settings = config(iterations=1, method=Method.HGG)
     scene = SCENES["FetchPushLabyrinth"].replace(max_episode_steps=10)
-    trainer = Trainer.create(settings, tmp_path / "run", scene=scene)
+    trainer = TrainingRun.create(settings, tmp_path / "run", scene=scene)
     trainer.close()
     path = tmp_path / "run" / "config.json"
     raw = json.loads(path.read_text())

@@ -3,10 +3,16 @@ import itertools
 import numpy as np
 import pytest
 
-from ghgg.curriculum import (
-    CurriculumConfig, EuclideanMetric, GoalCurriculum, Method, TrajectoryPool, close_fraction, match_goals,
+from ghgg.core.curriculum import (
+    CurriculumConfig,
+    EuclideanMetric,
+    GoalCurriculum,
+    Method,
+    TrajectoryPool,
+    close_fraction,
+    match_goals,
 )
-from ghgg.scenes import SCENES, GoalDistribution
+from ghgg.envs.scenes import SCENES, GoalDistribution
 
 
 def zero_value(obs, goals):

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 import scipy.sparse.csgraph
 
-from ghgg.graph import AUTHORS_FAR, GraphError, ObstacleGraph, density_failures
-from ghgg.scenes import SCENES, Box, GoalDistribution
+from ghgg.core.graph import AUTHORS_FAR, GraphError, ObstacleGraph, density_failures
+from ghgg.envs.scenes import SCENES, Box, GoalDistribution
 
 LABYRINTH = SCENES["FetchPushLabyrinth"]
 
@@ -25,11 +25,11 @@ SMALL_MARGIN = 0.01
 
 
 def brute_force_graph(scene, shape, margin, reach=1, check_segments=True):
-    """Lattice positions, free mask and dense all-pairs distances, built without ghgg.graph.
+    """Lattice positions, free mask and dense all-pairs distances, built without ghgg.core.graph.
 
     Points up to `reach` steps apart per axis are joined, those more than one step apart only if no point of
     the segment between them (sampled every 0.05 % of its length, at most 0.1 mm here) lies within 0.1 mm of a
-    grown obstacle: a segment that only touches one counts as meeting it, as in ghgg.graph.
+    grown obstacle: a segment that only touches one counts as meeting it, as in ghgg.core.graph.
     """
     axes = [np.linspace(lo, hi, n) for lo, hi, n in zip(scene.field.low, scene.field.high, shape)]
     index = np.array(list(itertools.product(*(range(n) for n in shape))))          # [n_lattice, 3]
@@ -110,7 +110,7 @@ def test_the_default_keeps_a_block_falling_beside_the_wall_from_looking_past_it(
     """With "extend" a point below the table beside FetchPickObstacle's wall end clamps onto a blocked lattice
     point and snaps to the far side: nearer the goal than a block resting before the wall. The authors' 9999 (the
     default) never picks it."""
-    from ghgg.curriculum import CurriculumConfig
+    from ghgg.core.curriculum import CurriculumConfig
 
     scene = SCENES["FetchPickObstacle"]
     goal = np.array([[1.30, 0.55, 0.425]])                      # behind the wall (y in [0.71, 0.79])

@@ -1,4 +1,4 @@
-"""ghgg.sim.FetchGoalEnv and the ghgg/<SceneName>-v0 registrations: the Gymnasium and GoalEnv contracts."""
+"""ghgg.envs.sim.FetchGoalEnv and the ghgg/<SceneName>-v0 registrations: the Gymnasium and GoalEnv contracts."""
 
 from __future__ import annotations
 
@@ -13,8 +13,8 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import ghgg  # registers the ids
-from ghgg.scenes import SCENES
-from ghgg.sim import FetchGoalEnv, env_id, register_envs
+from ghgg.envs.scenes import SCENES
+from ghgg.envs.sim import FetchGoalEnv, env_id, register_envs
 
 
 @pytest.mark.parametrize("name", sorted(SCENES))
@@ -47,7 +47,7 @@ def test_check_env_on_the_registered_wrapper_and_time_limit():
 
 
 def test_compute_reward_is_vectorised():
-    env = FetchGoalEnv("FetchPush")
+    env = FetchGoalEnv(SCENES["FetchPush"])
     rng = np.random.default_rng(0)
     achieved = rng.uniform(1.2, 1.5, size=(6, 5, 3))
     desired = achieved + rng.normal(scale=0.04, size=(6, 5, 3))
@@ -62,7 +62,7 @@ def test_compute_reward_is_vectorised():
 
 
 def test_seeded_resets_repeat_and_differ():
-    env = FetchGoalEnv("FetchPickAndPlace")
+    env = FetchGoalEnv(SCENES["FetchPickAndPlace"])
     first, _ = env.reset(seed=42)
     follow, _ = env.reset()
     again, _ = env.reset(seed=42)
@@ -78,7 +78,7 @@ def test_seeded_resets_repeat_and_differ():
 
 @pytest.mark.skipif(os.environ.get("MUJOCO_GL", "") not in ("", "glfw"), reason="an offscreen GL backend is set")
 def test_render_without_opengl_fails_clearly():
-    env = FetchGoalEnv("FetchPush", render_mode="rgb_array")
+    env = FetchGoalEnv(SCENES["FetchPush"], render_mode="rgb_array")
     env.reset(seed=0)
     try:
         frame = env.render()

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from ghgg.agent import AgentConfig
-from ghgg.scenes import SCENES, Box, GoalDistribution
-from ghgg.config import TrainConfig
-from ghgg.train import Trainer
+from ghgg.core.agent import AgentConfig
+from ghgg.envs.scenes import SCENES, Box, GoalDistribution
+from ghgg.runs.recorder import TrainingRun
+from ghgg.training.config import TrainConfig
 
 pytestmark = pytest.mark.slow  # ~30 s: `make test-slow` (and CI) runs it, `make test` leaves it out
 
@@ -22,7 +22,7 @@ def test_her_learns_to_push_forward(tmp_path):
     config = TrainConfig(method="her", iterations=25, seed=0, episodes_per_iteration=10, rollout_batch=10,
                          updates_per_episode=10, warmup_steps=500, eval_episodes=20,
                          agent=AgentConfig(hidden_size=64, batch_size=128))
-    rows = Trainer.create(config, tmp_path / "run", scene=PUSH_FORWARD).run(progress=False)
+    rows = TrainingRun.create(config, tmp_path / "run", scene=PUSH_FORWARD).run(progress=False)
     success = np.array([row["test_success"] for row in rows])
     assert success[:3].max() <= 0.1, success
     assert success[-5:].mean() >= 0.7, success

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ghgg.summary import first_reaching, moving_average, paper_curves
+from ghgg.analysis.summary import first_reaching, moving_average, paper_curves
 
 FOLDER = Path(__file__).resolve().parents[1] / "results" / "paper_runs"
 

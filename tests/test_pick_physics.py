@@ -7,9 +7,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ghgg.scenes import SCENES, GripperWeld, Scene, shoulder_distance
-from ghgg.scripted import OPEN, Phase, PickAndPlace
-from ghgg.sim import FetchBatch
+from ghgg.envs.scenes import SCENES, GripperWeld, Scene, shoulder_distance
+from ghgg.envs.scripted import OPEN, Phase, PickAndPlace
+from ghgg.envs.sim import FetchBatch
 
 SEEDS = list(range(10))
 THROW = SCENES["FetchPickAndThrow"]

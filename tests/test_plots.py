@@ -5,9 +5,9 @@ import pytest
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 
-from ghgg import plots
+from ghgg.analysis import plots
 from ghgg.cli import main
-from ghgg.scenes import SCENES, SHOULDER_XY, GripperWeld, gripper_reach
+from ghgg.envs.scenes import SCENES, SHOULDER_XY, GripperWeld, gripper_reach
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 

@@ -1,4 +1,4 @@
-"""Reference tests for ghgg.replay: HER "future" relabelling, EBP energy and sampling, ring buffer, checkpoints."""
+"""Reference tests for ghgg.core.replay: HER "future" relabelling, EBP energy and sampling, ring buffer, checkpoints."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from ghgg.replay import EpisodeReplay, Prioritization, ReplayConfig, energy
+from ghgg.core.replay import EpisodeReplay, Prioritization, ReplayConfig, energy
 
 THRESHOLD = 0.05
 
@@ -338,3 +338,29 @@ def test_config_and_constructor_errors():
         EpisodeReplay(ReplayConfig(capacity_episodes=2), 5, 2, 3, 2, lambda a, g: np.sum(a - g))
     with pytest.raises(ValueError, match="empty"):
         make_buffer().sample(np.random.default_rng(0), 1, 1)
+
+
+def test_later_steps_for_the_lambda_return_follow_the_sampled_transition_to_the_episode_end():
+    T, N = 10, 3  # noqa: N806
+    buf = make_buffer(T, prioritization=Prioritization.UNIFORM)
+    obs, ag, dg, action = make_episodes(3, T, speed=0.02)
+    buf.store(obs, ag, dg, action)
+    one = buf.sample(np.random.default_rng(5), 4, 500)
+    multi = buf.sample(np.random.default_rng(5), 4, 500, return_steps=N, return_lambda=0.5)
+    for key in ("obs", "goal", "action"):  # the same transitions: the extra steps draw no random numbers
+        np.testing.assert_array_equal(multi[key], one[key])
+    np.testing.assert_array_equal(multi["reward"][..., 0], one["reward"])
+    np.testing.assert_array_equal(multi["next_obs"][..., 0, :], one["next_obs"])
+    flat = {k: v.reshape(-1, *v.shape[2:]) for k, v in multi.items()}
+    t, ep = flat["obs"][:, 0].astype(int), flat["obs"][:, 1].astype(int)
+    for k in range(N):
+        step = np.minimum(t + k, T - 1) + 1  # o_{t+k+1}, the last observation again past the end
+        np.testing.assert_array_equal(flat["next_obs"][:, k, 0], step)
+        np.testing.assert_array_equal(flat["next_obs"][:, k, 1], ep)
+        np.testing.assert_array_equal(flat["reward"][:, k], compute_reward(ag[ep, step], flat["goal"]))
+    valid = t[:, None] + np.arange(N) < T
+    expected = np.where(valid, 0.5 ** np.arange(N), 0.0)
+    np.testing.assert_allclose(flat["return_weights"], expected / expected.sum(axis=1, keepdims=True), rtol=1e-6)
+    assert (t == T - 1).any() and (t == T - 2).any()  # both truncations were drawn
+    with pytest.raises(ValueError, match="return_steps"):
+        buf.sample(np.random.default_rng(5), 1, 4, return_steps=0)

@@ -1,4 +1,4 @@
-"""ghgg.report: the results page's judgements against the paper's band."""
+"""ghgg.analysis.report: the results page's judgements against the paper's band."""
 
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import json
 import numpy as np
 import pytest
 
-from ghgg.report import RESULTS_END, RESULTS_START, judge_final, judge_first, write_report
-from ghgg.summary import first_reaching, moving_average, paper_curve
+from ghgg.analysis.report import RESULTS_END, RESULTS_START, judge_final, judge_first, write_report
+from ghgg.analysis.summary import first_reaching, moving_average, paper_curve
 
 
 @pytest.mark.parametrize("ours, completed, planned, low, high, expected", [

@@ -8,11 +8,11 @@ import pytest
 from matplotlib.collections import PathCollection
 from matplotlib.colors import to_hex
 
-from ghgg import plots, summary
+from ghgg.analysis import plots, summary
 from ghgg.cli import main
-from ghgg.curriculum import Method
-from ghgg.rundir import PROGRESS_COLUMNS
-from ghgg.scenes import SCENES, scene_to_dict
+from ghgg.core.curriculum import Method
+from ghgg.envs.scenes import SCENES, scene_to_dict
+from ghgg.runs.rundir import PROGRESS_COLUMNS
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 K = 4  # episodes per iteration in the synthetic runs

@@ -3,11 +3,18 @@ import json
 import numpy as np
 import pytest
 
-from ghgg.rundir import load_run_config
-from ghgg.scene_check import describe_scene, load_scene
-from ghgg.scenes import (
-    PAPER_SCENES, SCENES, Box, GoalDistribution, GripperWeld, SceneError, scene_from_dict, scene_to_dict,
+from ghgg.envs.checks import describe_scene, load_scene
+from ghgg.envs.scenes import (
+    PAPER_SCENES,
+    SCENES,
+    Box,
+    GoalDistribution,
+    GripperWeld,
+    SceneError,
+    scene_from_dict,
+    scene_to_dict,
 )
+from ghgg.runs.rundir import load_run_config
 
 LABYRINTH = SCENES["FetchPushLabyrinth"]
 

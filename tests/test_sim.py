@@ -1,4 +1,4 @@
-"""ghgg.sim: the model of a scene and FetchBatch (Gymnasium-Robotics Fetch semantics, batched)."""
+"""ghgg.envs.sim: the model of a scene and FetchBatch (Gymnasium-Robotics Fetch semantics, batched)."""
 
 from __future__ import annotations
 
@@ -9,9 +9,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from ghgg.scenes import FETCH_PUSH_LABYRINTH, OBJECT_REST_Z, SCENES, GripperMode, GripperWeld
-from ghgg.sim import FetchBatch, build_model, euler_from_axes, sensor_slices
-from ghgg.sim.model import GRIP_SITE, GRIPPER_BODY, OBJECT_SITE
+from ghgg.envs.scenes import FETCH_PUSH_LABYRINTH, OBJECT_REST_Z, SCENES, GripperMode, GripperWeld
+from ghgg.envs.sim import FetchBatch, build_model, euler_from_axes, sensor_slices
+from ghgg.envs.sim.model import GRIP_SITE, GRIPPER_BODY, OBJECT_SITE
 
 STEP_TIME = 0.04
 
@@ -141,7 +141,7 @@ def test_blocked_gripper_cannot_pinch_and_lift_the_block(x_offset):
 
 
 def test_scripted_push_solves_most_fetch_push_seeds():
-    batch = FetchBatch("FetchPush", 10)
+    batch = FetchBatch(SCENES["FetchPush"], 10)
     obs = batch.reset(seed=list(range(10)))
     for _ in range(SCENES["FetchPush"].max_episode_steps):
         result = batch.step(push_policy(obs["observation"], obs["desired_goal"]))
@@ -166,8 +166,8 @@ def test_batch_equals_single_envs_exactly(name):
     n, steps = 4, 24
     rng = np.random.default_rng(5)
     actions = rng.uniform(-1.2, 1.2, size=(steps, n, 4))  # beyond [-1, 1]: clipping included
-    batch = FetchBatch(name, n, nthread=2)
-    singles = [FetchBatch(name, 1, nthread=1) for _ in range(n)]
+    batch = FetchBatch(SCENES[name], n, nthread=2)
+    singles = [FetchBatch(SCENES[name], 1, nthread=1) for _ in range(n)]
 
     def compare(obs_batch: dict, obs_singles: list[dict], step: int, what: str) -> None:
         for key in obs_batch:
@@ -192,7 +192,7 @@ def test_batch_equals_single_envs_exactly(name):
 
 
 def test_subset_reset_leaves_other_envs_untouched():
-    batch = FetchBatch("FetchPickObstacle", 3)
+    batch = FetchBatch(SCENES["FetchPickObstacle"], 3)
     batch.reset(seed=1)
     for _ in range(5):
         batch.step(np.tile([0.3, -0.5, 0.2, 0.8], (3, 1)))
@@ -241,7 +241,7 @@ def test_reset_seeding_is_reproducible_and_draws_from_the_scene():
 # ------------------------------------------------------------------------------------------------ observation
 
 def test_observation_layout_and_goals():
-    batch = FetchBatch("FetchPickAndPlace", 3)
+    batch = FetchBatch(SCENES["FetchPickAndPlace"], 3)
     obs = batch.reset(seed=0)
     for _ in range(3):
         obs = batch.step(np.tile([0.5, -0.3, -0.6, 1.0], (3, 1))).observation
@@ -280,7 +280,7 @@ def test_velocities_match_finite_differences_of_positions():
     """obs velocities are m/s x 0.04 s: a freely falling cube's obs velocity equals the central difference of its
     positions (m per env step) to within the integrator's O(g h^2) term; the gripper's too, within its
     in-step speed variation (mocap re-targeted every step). Unscaled velocities would be 25 times larger."""
-    batch = FetchBatch("FetchPickAndPlace", 1, nthread=1)
+    batch = FetchBatch(SCENES["FetchPickAndPlace"], 1, nthread=1)
     batch.reset(seed=0)
     obs = batch.set_object_positions(np.array([[1.45, 0.95, 0.90]]))  # away from the gripper, 0.5 m up
     observations = [obs["observation"][0]]
@@ -301,7 +301,7 @@ def test_gripper_moves_by_action_times_scale():
     """The mocap goes to the gripper_link pose + 0.05 * action each step; in free space the gripper follows at a
     steady ~0.033 m per step at full action (the weld's lag), along the commanded axis only."""
     directions = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1]], float)
-    batch = FetchBatch("FetchPickAndPlace", len(directions))
+    batch = FetchBatch(SCENES["FetchPickAndPlace"], len(directions))
     obs = batch.reset(seed=0)
     actions = np.concatenate([directions, np.zeros((len(directions), 1))], axis=1)
     positions = [obs["observation"][:, 0:3]]
@@ -443,7 +443,7 @@ def test_a_forward_pass_after_each_step_is_the_default_and_a_blocked_gripper_alw
 
 @pytest.mark.parametrize("name", ["FetchPush", "FetchPickAndPlace"])
 def test_blocked_gripper_keeps_fingers_closed(name):
-    batch = FetchBatch(name, 2)
+    batch = FetchBatch(SCENES[name], 2)
     batch.reset(seed=0)
     for _ in range(10):
         obs = batch.step(np.array([[0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 0.0, -1.0]])).observation
@@ -456,7 +456,7 @@ def test_blocked_gripper_keeps_fingers_closed(name):
 
 def test_engine_seconds_counts_only_the_time_inside_mujoco():
     """engine_seconds grows with every step, by less than the whole step call, and resets cost it nothing."""
-    batch = FetchBatch("FetchPush", 4)
+    batch = FetchBatch(SCENES["FetchPush"], 4)
     batch.reset(seed=0)
     assert batch.engine_seconds == 0.0
     start = time.perf_counter()
@@ -483,7 +483,7 @@ def test_euler_from_axes_matches_gymnasium_robotics():
 # ------------------------------------------------------------------------------------------------ errors
 
 def test_errors_name_the_argument_and_shapes():
-    batch = FetchBatch("FetchPush", 2, nthread=1)
+    batch = FetchBatch(SCENES["FetchPush"], 2, nthread=1)
     with pytest.raises(RuntimeError, match="reset"):
         batch.step(np.zeros((2, 4)))
     batch.reset(seed=0)
@@ -500,11 +500,11 @@ def test_errors_name_the_argument_and_shapes():
     with pytest.raises(ValueError, match=r"seed: expected one seed per reset env \(2\), found 3"):
         batch.reset(seed=[1, 2, 3])
     with pytest.raises(ValueError, match="num_envs"):
-        FetchBatch("FetchPush", 0)
+        FetchBatch(SCENES["FetchPush"], 0)
 
 
 def test_unstable_simulation_is_reported():
-    batch = FetchBatch("FetchPush", 2, nthread=1)
+    batch = FetchBatch(SCENES["FetchPush"], 2, nthread=1)
     batch.reset(seed=0)
     batch.set_object_positions(np.array([[1e11, 0.0, 0.0]]), env_ids=[1])  # beyond MuJoCo's mjMAXVAL
     with pytest.warns(RuntimeWarning, match=r"envs \[1\]: \['mjWARN_BADQPOS'\]"):

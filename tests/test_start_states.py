@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ghgg.scenes import SCENES, TABLE_TOP_Z
-from ghgg.sim import FetchBatch
+from ghgg.envs.scenes import SCENES, TABLE_TOP_Z
+from ghgg.envs.sim import FetchBatch
 
 # Grip site at reset, measured by running the authors' scene files (mbrucker07/gym@0e011cf) under mujoco 2.2.
 # A copy of scenes.AUTHORS_START on purpose: these measurements are the specification the simulated reset is

@@ -6,10 +6,10 @@ import json
 import numpy as np
 import pytest
 
-from ghgg import summary
+from ghgg.analysis import summary
 from ghgg.cli import main
-from ghgg.rundir import PROGRESS_COLUMNS, RunDirectoryError
-from ghgg.scenes import SCENES, scene_to_dict
+from ghgg.envs.scenes import SCENES, scene_to_dict
+from ghgg.runs.rundir import PROGRESS_COLUMNS, RunDirectoryError
 
 # The published table (ghgg-reference.md section 4): first iteration at 0.5 / 0.8 / 0.9 (None: never), final.
 PUBLISHED = {

@@ -6,12 +6,20 @@ from pathlib import Path
 import pytest
 
 from ghgg.cli import main
-from ghgg.config import TrainConfig, apply_overrides
-from ghgg.rundir import PROGRESS_COLUMNS, csv_line, load_run_config
-from ghgg.scene_check import load_scene
-from ghgg.scenes import SceneError
-from ghgg.sweep import (BackendMissing, completed_iterations, grid_cells, log_path, read_plan, run_cell, run_grids_ray,
-                        sweep_commands)
+from ghgg.envs.checks import load_scene
+from ghgg.envs.scenes import SceneError
+from ghgg.runs.rundir import PROGRESS_COLUMNS, csv_line, load_run_config
+from ghgg.runs.sweep import (
+    BackendMissing,
+    completed_iterations,
+    grid_cells,
+    log_path,
+    read_plan,
+    run_cell,
+    run_grids_ray,
+    sweep_commands,
+)
+from ghgg.training.config import TrainConfig, apply_overrides
 
 
 def fake_run(run_dir, iterations_done, cut_last_row=False):
@@ -44,10 +52,10 @@ def test_a_run_whose_last_row_a_kill_cut_short_is_resumed_not_skipped(tmp_path):
 
 
 def test_a_resumed_run_whose_plan_overrides_changed_says_it_keeps_its_own(tmp_path):
-    from ghgg.checkpoint import GhggWarning
-    from ghgg.config import TrainConfig
-    from ghgg.rundir import create_run_dir
-    from ghgg.scenes import SCENES
+    from ghgg.envs.scenes import SCENES
+    from ghgg.runs.checkpoint import GhggWarning
+    from ghgg.runs.rundir import create_run_dir
+    from ghgg.training.config import TrainConfig
 
     run_dir = tmp_path / "FetchPush-her-s0"
     create_run_dir(run_dir, TrainConfig(method="her", iterations=5), SCENES["FetchPush"]).release()

@@ -7,8 +7,8 @@ import sys
 import pytest
 import ray
 
-from ghgg.sweep import completed_iterations, run_grids, run_grids_ray
-from ghgg.rundir import TIMING_COLUMNS
+from ghgg.runs.rundir import TIMING_COLUMNS
+from ghgg.runs.sweep import completed_iterations, run_grids, run_grids_ray
 
 TINY = ["episodes_per_iteration=2", "rollout_batch=2", "eval_episodes=2", "warmup_steps=0", "updates_per_episode=2",
         "target_update_every=2"]
@@ -19,11 +19,11 @@ RUNS = ["FetchPush-her-s0", "FetchPush-her-s1", "FetchPickAndPlace-her-s0", "Fet
 # A `ghgg train` killed after the first of its two iterations: the run made as the CLI makes it, stopped there.
 KILLED_RUN = """
 import sys
-from ghgg.config import apply_overrides
-from ghgg.config import TrainConfig
-from ghgg.train import Trainer
+from ghgg.training.config import apply_overrides
+from ghgg.training.config import TrainConfig
+from ghgg.runs.recorder import TrainingRun
 config = apply_overrides(TrainConfig(), ["scene=FetchPush", "method=her", "seed=1", "iterations=2", *sys.argv[2:]])
-Trainer.create(config, sys.argv[1], sim_threads=1).run_iteration()
+TrainingRun.create(config, sys.argv[1], sim_threads=1).run_iteration()
 """
 
 

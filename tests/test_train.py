@@ -6,19 +6,26 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from ghgg import train
-from ghgg.agent import AgentConfig, init_agent
-from ghgg.checkpoint import (
-    CheckpointError, arrays_to_pytree, pytree_to_arrays, read_arrays, read_json, write_arrays, write_manifest,
-)
 from ghgg.cli import main
-from ghgg.curriculum import CurriculumConfig
-from ghgg.replay import ReplayConfig
-from ghgg.scenes import OBJECT_REST_Z, SCENES, Box, GoalDistribution
-from ghgg.config import TrainConfig
-from ghgg.rollout import RolloutMode, evaluate_run, rollout
-from ghgg.rundir import TIMING_COLUMNS, RunDirectoryError, read_progress
-from ghgg.train import Trainer
+from ghgg.core.agent import AgentConfig, init_agent
+from ghgg.core.curriculum import CurriculumConfig
+from ghgg.core.replay import ReplayConfig
+from ghgg.envs.scenes import OBJECT_REST_Z, SCENES, Box, GoalDistribution
+from ghgg.runs.checkpoint import (
+    CheckpointError,
+    arrays_to_pytree,
+    pytree_to_arrays,
+    read_arrays,
+    read_json,
+    write_arrays,
+    write_manifest,
+)
+from ghgg.runs.loading import evaluate_run
+from ghgg.runs.recorder import TrainingRun
+from ghgg.runs.rundir import TIMING_COLUMNS, RunDirectoryError, read_progress
+from ghgg.training import loop as train
+from ghgg.training.config import TrainConfig
+from ghgg.training.rollout import RolloutMode, rollout
 
 # A small but complete run: every stage of the loop (warm-up, updates, curriculum, evaluation, checkpoint).
 TINY = TrainConfig(
@@ -39,7 +46,7 @@ def metric_rows(run_dir):
 @pytest.fixture(scope="module")
 def full_run(tmp_path_factory):
     run_dir = tmp_path_factory.mktemp("runs") / "full"
-    trainer = Trainer.create(TINY, run_dir)
+    trainer = TrainingRun.create(TINY, run_dir)
     trainer.run(progress=False)
     return run_dir, trainer
 
@@ -63,29 +70,29 @@ def test_a_run_writes_its_directory(full_run):
 
 def test_same_seed_gives_identical_progress(full_run, tmp_path):
     run_dir, _ = full_run
-    Trainer.create(TINY, tmp_path / "again").run(progress=False)
+    TrainingRun.create(TINY, tmp_path / "again").run(progress=False)
     assert metric_rows(tmp_path / "again") == metric_rows(run_dir)
 
 
 def test_another_seed_gives_another_run(full_run, tmp_path):
     run_dir, _ = full_run
     config = TrainConfig(**{**TINY.__dict__, "seed": 4})
-    Trainer.create(config, tmp_path / "other").run(progress=False)
+    TrainingRun.create(config, tmp_path / "other").run(progress=False)
     assert metric_rows(tmp_path / "other") != metric_rows(run_dir)
 
 
 def test_killed_run_resumed_matches_the_uninterrupted_one(full_run, tmp_path):
     run_dir, full = full_run
     killed = tmp_path / "killed"
-    Trainer.create(TrainConfig(**{**TINY.__dict__, "iterations": 2}), killed).run(progress=False)
+    TrainingRun.create(TrainConfig(**{**TINY.__dict__, "iterations": 2}), killed).run(progress=False)
     # A kill after the row of iteration 3 was written but before its checkpoint: the row must go.
     with open(killed / "progress.csv", "a") as handle:
         handle.write("3," + ",".join(["0"] * 14) + "\n")
-    resumed = Trainer.resume(killed, iterations=4)
+    resumed = TrainingRun.resume(killed, iterations=4)
     assert resumed.iteration == 2
     resumed.run(progress=False)
     assert metric_rows(killed) == metric_rows(run_dir)
-    resumed_arrays, full_arrays = pytree_to_arrays(resumed.state), pytree_to_arrays(full.state)
+    resumed_arrays, full_arrays = pytree_to_arrays(resumed.trainer.state), pytree_to_arrays(full.trainer.state)
     for key, value in full_arrays.items():  # every parameter, optimiser moment and normaliser statistic
         np.testing.assert_array_equal(resumed_arrays[key], value, err_msg=key)
 
@@ -93,34 +100,34 @@ def test_killed_run_resumed_matches_the_uninterrupted_one(full_run, tmp_path):
 def test_existing_run_directory_is_refused(full_run):
     run_dir, _ = full_run
     with pytest.raises(RunDirectoryError, match="already exists.*--resume"):
-        Trainer.create(TINY, run_dir)
+        TrainingRun.create(TINY, run_dir)
 
 
 def test_a_run_being_trained_cannot_be_resumed_by_a_second_process(tmp_path):
     run_dir = tmp_path / "run"
-    first = Trainer.create(TrainConfig(**{**TINY.__dict__, "iterations": 1}), run_dir)
+    first = TrainingRun.create(TrainConfig(**{**TINY.__dict__, "iterations": 1}), run_dir)
     with pytest.raises(RunDirectoryError, match="another process"):
-        Trainer.resume(run_dir)
+        TrainingRun.resume(run_dir)
     del first  # the lock goes with the trainer
 
 
 def test_incompatible_checkpoint_is_refused(tmp_path):
     run_dir = tmp_path / "run"
-    Trainer.create(TrainConfig(**{**TINY.__dict__, "iterations": 1}), run_dir).run(progress=False)
+    TrainingRun.create(TrainConfig(**{**TINY.__dict__, "iterations": 1}), run_dir).run(progress=False)
     raw = json.loads((run_dir / "config.json").read_text())
     raw["config"]["agent"]["hidden_size"] = 64
     (run_dir / "config.json").write_text(json.dumps(raw))
     with pytest.raises(CheckpointError, match="another configuration"):
-        Trainer.resume(run_dir)
+        TrainingRun.resume(run_dir)
 
 
 def test_truncated_checkpoint_is_refused(tmp_path):
     run_dir = tmp_path / "run"
-    Trainer.create(TrainConfig(**{**TINY.__dict__, "iterations": 1}), run_dir).run(progress=False)
+    TrainingRun.create(TrainConfig(**{**TINY.__dict__, "iterations": 1}), run_dir).run(progress=False)
     agent_file = run_dir / "checkpoint" / "agent.npz"
     agent_file.write_bytes(agent_file.read_bytes()[:1000])
     with pytest.raises(CheckpointError, match="truncated or corrupt"):
-        Trainer.resume(run_dir)
+        TrainingRun.resume(run_dir)
     with pytest.raises(CheckpointError, match="truncated or corrupt"):
         evaluate_run(run_dir, episodes=2)
 
@@ -164,14 +171,14 @@ def goals_on_the_start(seed, n):
 
 def test_evaluation_success_is_the_fraction_of_tasks_the_policy_solves(tmp_path, capsys):
     run_dir = tmp_path / "run"
-    trainer = Trainer.create(STILL_CONFIG, run_dir, scene=STILL)
+    trainer = TrainingRun.create(STILL_CONFIG, run_dir, scene=STILL)
     trainer.run(progress=False)
     expected = goals_on_the_start(7, 20)
     assert 0.2 < expected < 0.8
     # In the loop: the trainer's own evaluation of a policy that stands still.
-    trainer.state = arrays_to_pytree(trainer.state, constant_policy(pytree_to_arrays(trainer.state), (0, 0, 0, 0)),
+    trainer.trainer.state = arrays_to_pytree(trainer.trainer.state, constant_policy(pytree_to_arrays(trainer.trainer.state), (0, 0, 0, 0)),
                                      "agent")
-    assert trainer.evaluate(20, np.random.default_rng(7)) == expected
+    assert trainer.trainer.evaluate(20, np.random.default_rng(7)) == expected
     trainer.close()
     # From the run directory: the latest checkpoint stands still, best/ pushes the block away.
     set_policy(run_dir / "checkpoint", (0.0, 0.0, 0.0, 0.0))
@@ -268,7 +275,7 @@ def test_the_trainer_warms_up_explores_with_the_authors_noise_and_tests_determin
                     action_noise_std=action_noise_std)
 
     monkeypatch.setattr(train, "rollout", spy)
-    Trainer.create(dataclasses.replace(TINY, iterations=2), tmp_path / "run").run(progress=False)
+    TrainingRun.create(dataclasses.replace(TINY, iterations=2), tmp_path / "run").run(progress=False)
     # TINY: 4 episodes of 100 steps per iteration in batches of 2, warm-up 500 steps: the batches start at
     # 0, 200 | 400, 600 steps; each iteration ends with 3 test episodes.
     random, explore, test = (RolloutMode.RANDOM, 2, 0.3, 0.2), (RolloutMode.EXPLORE, 2, 0.3, 0.2), \
@@ -304,7 +311,7 @@ def count_work(monkeypatch, run_dir, rollout_batch, warmup_steps, iterations=2):
     with monkeypatch.context() as patch:
         patch.setattr(train, "rollout", spy_rollout)
         patch.setattr(train.agent, "update_many", spy_update)
-        trainer = Trainer.create(config, run_dir, scene=SCENES["FetchPush"].replace(max_episode_steps=10))
+        trainer = TrainingRun.create(config, run_dir, scene=SCENES["FetchPush"].replace(max_episode_steps=10))
         for _ in range(iterations):
             counts.append({"episodes": 0, "updates": 0, "target_updates": 0})
             counts[-1]["env_steps"] = trainer.run_iteration()["env_steps"]

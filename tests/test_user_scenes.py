@@ -14,11 +14,18 @@ import pytest
 
 import ghgg
 from ghgg import cli
-from ghgg.scene_check import check_scene, load_scene
-from ghgg.scenes import (
-    REACH_TOLERANCE, SCENES, Box, GoalDistribution, GripperWeld, SceneError, gripper_reach, shoulder_distance,
+from ghgg.envs.checks import check_scene, load_scene
+from ghgg.envs.scenes import (
+    REACH_TOLERANCE,
+    SCENES,
+    Box,
+    GoalDistribution,
+    GripperWeld,
+    SceneError,
+    gripper_reach,
+    shoulder_distance,
 )
-from ghgg.sim import registration
+from ghgg.envs.sim import registration
 
 # Two walls across a pushing table: the block starts behind the first, the goals lie beyond the second.
 TWO_WALLS = {
@@ -111,7 +118,7 @@ def test_the_cube_half_size_decides_and_a_start_that_touches_a_wall_stays_put(tm
                    r"object_start: .*obstacles\[0\].*0\.001 m towards \+y")
     scene = load_scene(write_scene(tmp_path / "ok.toml", gripper_start=gripper,
                                    object_start=with_start(edge, 0.905)))
-    from ghgg.sim.batch import FetchBatch
+    from ghgg.envs.sim.batch import FetchBatch
 
     batch = FetchBatch(scene, 20, nthread=1)
     before = batch.reset(seed=0)["achieved_goal"].copy()
@@ -218,7 +225,7 @@ def test_the_reach_table_matches_the_simulated_arm(weld):
     scene = SCENES["FetchPickAndPlace"].replace(name="Reach", object_min_gripper_distance=0.0,
                                                 object_start=Box((1.10, 0.45, 0.425), (0.0, 0.0, 0.0)),
                                                 goal=GoalDistribution(points=((1.3, 0.75, 0.5),)), gripper_weld=weld)
-    from ghgg.sim.batch import FetchBatch
+    from ghgg.envs.sim.batch import FetchBatch
 
     batch = FetchBatch(scene, len(targets), nthread=1)
     grip = batch.reset(seed=0)["observation"][:, :3]
@@ -382,9 +389,9 @@ def test_a_malformed_field_gives_one_line_naming_it_and_the_expected_form(tmp_pa
 
 
 def test_the_documented_example_loads(tmp_path):
-    import ghgg.scenes
+    import ghgg.envs.scenes
 
-    doc = ghgg.scenes.__doc__
+    doc = ghgg.envs.scenes.__doc__
     example = doc[doc.index('    name = "MyScene"'):doc.index("\n\n", doc.index('    name = "MyScene"'))]
     path = tmp_path / "example.toml"
     path.write_text("\n".join(line[4:] for line in example.splitlines()))  # its comments are TOML comments

@@ -13,11 +13,12 @@ import numpy as np
 import pytest
 from PIL import Image
 
-from ghgg.agent import AgentConfig
-from ghgg.scene_check import load_scene
-from ghgg.sim import FetchBatch
-from ghgg.train import TrainConfig, Trainer
-from ghgg.video import RenderError, ScriptedPolicy, find_gl, frame_steps, make_camera
+from ghgg.analysis.video import RenderError, ScriptedPolicy, find_gl, frame_steps, make_camera
+from ghgg.core.agent import AgentConfig
+from ghgg.envs.checks import load_scene
+from ghgg.envs.sim import FetchBatch
+from ghgg.runs.recorder import TrainingRun
+from ghgg.training.config import TrainConfig
 
 SIZE = 128  # frame width; frames are SIZE + 32 (banner) high
 
@@ -34,9 +35,9 @@ DIRECT_RENDER = """
 import sys
 import mujoco, numpy as np
 from PIL import Image
-from ghgg import video
-from ghgg.sim.gym_env import CAMERA
-from ghgg.sim.model import GOAL_SITE, build_model
+from ghgg.analysis import video
+from ghgg.envs.sim.gym_env import CAMERA
+from ghgg.envs.sim.model import GOAL_SITE, build_model
 run_dir, gif, k, size, out = sys.argv[1], sys.argv[2], int(sys.argv[3]), int(sys.argv[4]), sys.argv[5]
 scene, policy, _ = video.load_agent_policy(run_dir, "latest")
 recording = video.record(scene, policy, episodes=2, seed=7, every=2, size=size)
@@ -80,7 +81,7 @@ def ghgg_video(*args, cwd):
 @pytest.fixture(scope="module")
 def tiny_run(tmp_path_factory):
     run_dir = tmp_path_factory.mktemp("video") / "run"
-    Trainer.create(TINY_RUN, run_dir, sim_threads=1).run(progress=False)
+    TrainingRun.create(TINY_RUN, run_dir, sim_threads=1).run(progress=False)
     return run_dir
 
 

@@ -21,7 +21,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ghgg.rundir import read_progress  # noqa: E402
+from ghgg.runs.rundir import read_progress  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE.parent

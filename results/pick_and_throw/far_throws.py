@@ -18,9 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ghgg.rollout import RolloutMode, rollout
-from ghgg.rundir import load_agent
-from ghgg.sim.batch import FetchBatch
+from ghgg.training.rollout import RolloutMode, rollout
+from ghgg.runs.loading import load_agent
+from ghgg.envs.sim.batch import FetchBatch
 
 
 def main() -> None:

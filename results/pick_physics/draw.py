@@ -1,4 +1,4 @@
-"""Pictures of the scripted pick-and-place (ghgg.scripted.PickAndPlace) on the three pick scenes, seed 0:
+"""Pictures of the scripted pick-and-place (ghgg.envs.scripted.PickAndPlace) on the three pick scenes, seed 0:
 the block's and the gripper's paths over the scene's top, front and side views, and scripted.json with every
 seed's outcome. On FetchPickAndThrow, whose MuJoCo 2.x gripper weld keeps the arm short of the bins, it throws into
 the near row (the goals cycling over it), and with this MuJoCo's weld it carries the block into all eight bins
@@ -14,10 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ghgg.plots import _save, draw_path, scene_figure
-from ghgg.scenes import SCENES, GripperWeld, Scene
-from ghgg.scripted import PickAndPlace
-from ghgg.sim import FetchBatch
+from ghgg.analysis.plots import _save, draw_path, scene_figure
+from ghgg.envs.scenes import SCENES, GripperWeld, Scene
+from ghgg.envs.scripted import PickAndPlace
+from ghgg.envs.sim import FetchBatch
 
 HERE = Path(__file__).parent
 SEEDS = list(range(10))

@@ -1,7 +1,7 @@
 """Do MuJoCo 2.3.7 and 4.1.0 move the block the same way on our FetchPickNoObstacle model? (mujoco_versions.md)
 
 Self-contained (plain mujoco + numpy, no ghgg), so that one file runs in both venvs. It re-implements ghgg's env
-step (ghgg.sim.batch.FetchBatch.step), exactly:
+step (ghgg.envs.sim.batch.FetchBatch.step), exactly:
 
   a = clip(action, -1, 1)
   mocap_pos  = gripper_link body position (sensor) + 0.05 * a[:3]
@@ -50,7 +50,7 @@ RAISED = 0.025  # m above the start height: "raised"
 HELD_DISTANCE = 0.03  # grip site within this of a raised block: "held"
 LIFT_SUCCESS = 0.15  # closed-loop pick: block 15 cm up ...
 HOLD_STEPS = 20  # ... for 20 consecutive steps
-GAIN = 20.0  # scripted controllers: action per metre of error (as ghgg.scripted)
+GAIN = 20.0  # scripted controllers: action per metre of error (as ghgg.envs.scripted)
 OPEN, CLOSED = 1.0, -1.0
 
 
@@ -86,7 +86,7 @@ def restore(m: mujoco.MjModel, d: mujoco.MjData, resets: dict, i: int, object_qa
 
 def env_step(m: mujoco.MjModel, d: mujoco.MjData, action: np.ndarray, link_pos: slice, link_quat: slice,
              act_qadr: np.ndarray) -> None:
-    """ghgg.sim.batch.FetchBatch.step for one env: mocap = gripper_link pose + 0.05 a[:3], fingers = qpos + a[3]."""
+    """ghgg.envs.sim.batch.FetchBatch.step for one env: mocap = gripper_link pose + 0.05 a[:3], fingers = qpos + a[3]."""
     sd = d.sensordata
     a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
     d.mocap_pos[0] = sd[link_pos] + a[:3] * ACTION_SCALE
@@ -248,7 +248,7 @@ def outcomes(tr: dict, rest_z: np.ndarray) -> dict:
 
 
 def closed_loop_pick(env: Env, resets: dict, n: int, perturb: float) -> dict:
-    """ghgg.scripted.PickAndPlace's pick, re-implemented: raise (closed), over the block (open), descend to the
+    """ghgg.envs.scripted.PickAndPlace's pick, re-implemented: raise (closed), over the block (open), descend to the
     block centre, close for 6 steps, lift to 20 cm above the start height; success: block >= 15 cm up for 20
     consecutive steps within 100 steps."""
     grip = np.empty((n, STEPS + 1, 3))

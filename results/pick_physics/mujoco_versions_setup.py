@@ -2,7 +2,7 @@
 
 Modes:
   export      write mujoco_versions/FetchPickNoObstacle.xml (our FetchPickNoObstacle model as MJCF that mujoco 2.3.7
-              parses; checked to compile under 4.1 to exactly the arrays of ghgg.sim.build_model) and
+              parses; checked to compile under 4.1 to exactly the arrays of ghgg.envs.sim.build_model) and
               mujoco_versions/resets.npz (the MjData state of FetchBatch resets with seeds 0..N-1).
   crosscheck  replay the open-loop action sets of mujoco_versions/actions.npz in ghgg's own FetchBatch and compare
               the grip / block / finger trajectories with those the plain stepper (mujoco_versions.py run) wrote
@@ -24,9 +24,9 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from ghgg.scenes import FETCH_PICK_NO_OBSTACLE as SCENE
-from ghgg.sim.batch import FetchBatch
-from ghgg.sim.model import build_model, build_spec, fetch_asset_dir
+from ghgg.envs.scenes import FETCH_PICK_NO_OBSTACLE as SCENE
+from ghgg.envs.sim.batch import FetchBatch
+from ghgg.envs.sim.model import build_model, build_spec, fetch_asset_dir
 
 HERE = Path(__file__).resolve().parent
 OUT = HERE / "mujoco_versions"
@@ -194,7 +194,7 @@ def export() -> None:
 def crosscheck(n_per_set: int) -> None:
     actions = np.load(OUT / "actions.npz")
     traj = np.load(OUT / f"traj_{mujoco.__version__}.npz")
-    report = {"mujoco": mujoco.__version__, "engine": "ghgg.sim.FetchBatch (mujoco.batch), nthread=1",
+    report = {"mujoco": mujoco.__version__, "engine": "ghgg.envs.sim.FetchBatch (mujoco.batch), nthread=1",
               "compared_with": f"traj_{mujoco.__version__}.npz (plain mj_step stepper)"}
     for name in ("scripted", "random"):
         act = actions[f"{name}_actions"][:n_per_set]  # (E, T, 4)

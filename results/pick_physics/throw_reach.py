@@ -5,7 +5,7 @@ See throw_reach.md. Every episode is a training episode: ghgg's FetchBatch (mujo
 the goal set to one bin's point, exactly 100 steps, success = block within 6 cm of the goal after step 100.
 
 The throw (class `Throw`, batched, each env with its own parameters):
-  1. grasp and lift: ghgg.scripted.PickAndPlace, imported unchanged, until it has lifted the block
+  1. grasp and lift: ghgg.envs.scripted.PickAndPlace, imported unchanged, until it has lifted the block
      (its phase reaches CARRY);
   2. POSITION: P-control (as PickAndPlace, full action at 5 cm error) to the swing start
      (start_x, 0.75 + start_y * (goal_y - 0.75), carry_z), fingers closed;
@@ -49,9 +49,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ghgg.scenes import FETCH_PICK_AND_THROW, GripperWeld
-from ghgg.scripted import GAIN, Phase, PickAndPlace
-from ghgg.sim.batch import FetchBatch
+from ghgg.envs.scenes import FETCH_PICK_AND_THROW, GripperWeld
+from ghgg.envs.scripted import GAIN, Phase, PickAndPlace
+from ghgg.envs.sim.batch import FetchBatch
 
 HERE = Path(__file__).resolve().parent
 # Intermediate files (per-episode outcomes of each search, the best_<weld>.json re-runs) go to a scratch folder;

@@ -3,10 +3,10 @@
 
 Self-contained (plain mujoco + numpy, no ghgg, no JAX), so that one file runs in both venvs. It re-implements
 
-- ghgg's env step (ghgg.sim.batch.FetchBatch.step), as results/pick_physics/mujoco_versions.py does;
+- ghgg's env step (ghgg.envs.sim.batch.FetchBatch.step), as results/pick_physics/mujoco_versions.py does;
 - ghgg's observation (FetchBatch.observe): the 25 entries gathered from the sensors, velocities x 0.04 s,
   object - gripper differences, and the object's Euler angles from its site axes (Gymnasium's mat2euler);
-- ghgg's deterministic policy (ghgg.agent.act): float32 inputs, clip((x - mean) / std, -5, 5) for observation
+- ghgg's deterministic policy (ghgg.core.agent.act): float32 inputs, clip((x - mean) / std, -5, 5) for observation
   and goal, the actor MLP (ReLU hidden layers, tanh output), all in float32. Weights and normaliser statistics come
   from throw_versions/policy_<name>.npz (throw_versions_setup.py policy).
 
@@ -60,13 +60,13 @@ TABLE_TOP_Z = 0.40
 REST_Z = 0.425  # the block's centre resting on the table
 RAISED_BY = 0.025  # as results/throw_bins.py (collect.RAISED_BY): lifted above the rest height by this much ...
 HELD_WITHIN = 0.03  # ... with the grip site this close to the block's centre: held
-BIN_X = (1.56, 1.725, 1.89)  # the bins' walls (ghgg.scenes._BIN_WALLS): two rows in x ...
+BIN_X = (1.56, 1.725, 1.89)  # the bins' walls (ghgg.envs.scenes._BIN_WALLS): two rows in x ...
 BIN_Y = (0.41, 0.58, 0.75, 0.92, 1.09)  # ... four columns in y; bin k = row * 4 + column, as scene.goal.points
 _EPS4 = np.finfo(np.float64).eps * 4.0
 
 
 def euler_from_axes(axes: np.ndarray) -> np.ndarray:
-    """ghgg.sim.batch.euler_from_axes: Gymnasium's mat2euler of the matrix with columns axes[..., 0:3, 3:6, 6:9]."""
+    """ghgg.envs.sim.batch.euler_from_axes: Gymnasium's mat2euler of the matrix with columns axes[..., 0:3, 3:6, 6:9]."""
     m00, m10 = axes[..., 0], axes[..., 1]
     m01, m11 = axes[..., 3], axes[..., 4]
     m02, m12, m22 = axes[..., 6], axes[..., 7], axes[..., 8]
@@ -137,7 +137,7 @@ class Env:
 
 
 class Policy:
-    """ghgg.agent.act in numpy float32."""
+    """ghgg.core.agent.act in numpy float32."""
 
     def __init__(self, path: Path):
         with np.load(path) as f:
@@ -295,7 +295,7 @@ REACH_Z = (0.45, 0.50, 0.55, 0.60, 0.65, 0.70, 0.75)
 
 def reach(weld: str, steps: int = 150) -> None:
     """How far the grip site gets in +x at each bin column and height: contacts off, a P controller (gain 20 per
-    metre, as ghgg.scripted) toward x = 2.1 at fixed y, z, fingers closed, from reset 0's arm. Beyond some x the
+    metre, as ghgg.envs.scripted) toward x = 2.1 at fixed y, z, fingers closed, from reset 0's arm. Beyond some x the
     arm cannot follow the mocap with the gripper held upright; how far it gets depends on how much the weld lets
     the gripper tilt."""
     resets = load_resets()

@@ -3,7 +3,7 @@
 Modes:
   export      throw_versions/FetchPickAndThrow.xml: our FetchPickAndThrow model as MJCF that mujoco 2.3.7 parses,
               made as mujoco_versions_setup.py makes FetchPickNoObstacle's and checked to compile under 4.1 to
-              ghgg.sim.build_model's arrays (with the native and with the "mujoco2" weld);
+              ghgg.envs.sim.build_model's arrays (with the native and with the "mujoco2" weld);
               throw_versions/resets.npz: the MjData state of FetchBatch resets, 20 per bin (object starts drawn as
               results/throw_bins.py draws them, seed 0), the goal of each reset set to its bin's point.
   policy      throw_versions/policy_<name>.npz: a run's actor weights and normaliser statistics as plain float32
@@ -30,9 +30,9 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as throw_versions.py: the 
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ghgg.scenes import FETCH_PICK_AND_THROW, GripperWeld  # noqa: E402
-from ghgg.sim.batch import FetchBatch  # noqa: E402
-from ghgg.sim.model import build_model  # noqa: E402
+from ghgg.envs.scenes import FETCH_PICK_AND_THROW, GripperWeld  # noqa: E402
+from ghgg.envs.sim.batch import FetchBatch  # noqa: E402
+from ghgg.envs.sim.model import build_model  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 # The scene the agents were trained on, with this MuJoCo's weld ("native"; the built-in scene has MuJoCo 2.x's now).
@@ -104,7 +104,7 @@ def export() -> None:
 
 
 def export_policy(run_dir: Path, name: str) -> None:
-    from ghgg.rundir import load_agent
+    from ghgg.runs.loading import load_agent
 
     config, scene, state, iteration = load_agent(run_dir)
     if scene.name != SCENE.name:
@@ -147,9 +147,9 @@ def crosscheck(run_dir: Path, name: str, weld: str) -> None:
        differently from numpy's, by up to a few 1e-6 per action; closed loop through contacts amplifies that like
        any tiny perturbation, so here outcomes are compared, and the numpy policy on ghgg's observations.
     """
-    from ghgg import agent
-    from ghgg.rollout import RolloutMode, rollout
-    from ghgg.rundir import load_agent
+    from ghgg.core import agent
+    from ghgg.training.rollout import RolloutMode, rollout
+    from ghgg.runs.loading import load_agent
 
     _, _, state, iteration = load_agent(run_dir)
     policy = tv.Policy(OUT / f"policy_{name}.npz")

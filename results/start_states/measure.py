@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ghgg.scenes import PAPER_SCENES, SCENES
-from ghgg.sim import FetchBatch
+from ghgg.envs.scenes import PAPER_SCENES, SCENES
+from ghgg.envs.sim import FetchBatch
 
 RESETS, STEPS = 400, 10
 

@@ -12,7 +12,7 @@ import sys
 import warnings
 from pathlib import Path
 
-from ghgg.scenes import SCENES, SceneError
+from ghgg.envs.scenes import SCENES, SceneError
 
 DEFAULT_THREADS = len(os.sched_getaffinity(0))  # the cores this process may use
 
@@ -29,24 +29,24 @@ def limit_threads(threads: int) -> None:
 
 
 def _train(args: argparse.Namespace) -> int:
-    from ghgg.config import TrainConfig, apply_overrides
-    from ghgg.train import Trainer
+    from ghgg.runs.recorder import TrainingRun
+    from ghgg.training.config import TrainConfig, apply_overrides
 
     limit_threads(args.threads)
     if args.resume:
         if (args.overrides or args.scene or args.method or args.seed is not None or args.rollout_batch
-                or args.run_dir):
+                or args.run_dir or args.preset != "paper"):
             raise ValueError("--resume continues a run with the configuration in its config.json; only "
                              "--iterations may be given with it")
-        trainer = Trainer.resume(Path(args.resume), iterations=args.iterations, sim_threads=args.threads)
+        trainer = TrainingRun.resume(Path(args.resume), iterations=args.iterations, sim_threads=args.threads)
     else:
         config = TrainConfig()
-        fields = {"scene": args.scene, "method": args.method, "seed": args.seed, "iterations": args.iterations,
-                  "rollout_batch": args.rollout_batch}
+        fields = {"preset": args.preset, "scene": args.scene, "method": args.method, "seed": args.seed,
+                  "iterations": args.iterations, "rollout_batch": args.rollout_batch}
         overrides = [f"{k}={v}" for k, v in fields.items() if v is not None] + list(args.overrides)
         config = apply_overrides(config, overrides)
         run_dir = Path(args.run_dir or f"runs/{Path(config.scene).stem}-{config.method.value}-s{config.seed}")
-        trainer = Trainer.create(config, run_dir, sim_threads=args.threads)
+        trainer = TrainingRun.create(config, run_dir, sim_threads=args.threads)
         print(f"run directory: {run_dir}", file=sys.stderr)
     try:
         if trainer.iteration >= trainer.config.iterations:
@@ -63,7 +63,7 @@ def _train(args: argparse.Namespace) -> int:
 
 
 def _eval(args: argparse.Namespace) -> int:
-    from ghgg.rollout import evaluate_run
+    from ghgg.runs.loading import evaluate_run
 
     result = evaluate_run(Path(args.run_dir), episodes=args.episodes, which=args.checkpoint, seed=args.seed)
     print(json.dumps(result))
@@ -71,8 +71,8 @@ def _eval(args: argparse.Namespace) -> int:
 
 
 def _video(args: argparse.Namespace) -> int:
-    from ghgg import video  # imports no mujoco: MUJOCO_GL must be chosen first
-    from ghgg.scene_check import load_scene
+    from ghgg.analysis import video  # imports no mujoco: MUJOCO_GL must be chosen first
+    from ghgg.envs.checks import load_scene
 
     if bool(args.run_dir) == bool(args.scene or args.policy) or bool(args.scene) != bool(args.policy):
         raise ValueError("expected RUN_DIR, or --scene NAME with --policy scripted|random (and not both); found "
@@ -102,7 +102,7 @@ def _video(args: argparse.Namespace) -> int:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from ghgg.sweep import BackendMissing, read_plan, run_grids, run_grids_ray
+    from ghgg.runs.sweep import BackendMissing, read_plan, run_grids, run_grids_ray
 
     if args.plan:
         grids = read_plan(Path(args.plan))
@@ -126,15 +126,15 @@ def _sweep(args: argparse.Namespace) -> int:
 
 
 def _report(args: argparse.Namespace) -> int:
-    from ghgg.report import write_report
+    from ghgg.analysis.report import write_report
 
     print(write_report(args.summaries, args.out, readme=args.readme))
     return 0
 
 
 def _graph(args: argparse.Namespace) -> int:
-    from ghgg.plots import describe_graph
-    from ghgg.scene_check import load_scene
+    from ghgg.analysis.plots import describe_graph
+    from ghgg.envs.checks import load_scene
 
     scene = load_scene(args.scene)
     out = Path(args.out or f"{scene.name}-graph.png")
@@ -150,8 +150,8 @@ def _graph(args: argparse.Namespace) -> int:
 
 
 def _plot(args: argparse.Namespace) -> int:
-    from ghgg import plots
-    from ghgg.scene_check import load_scene
+    from ghgg.analysis import plots
+    from ghgg.envs.checks import load_scene
 
     if args.what != "scene" and args.graph_dir:
         raise ValueError("--graph-dir: an option of `ghgg plot scene`")
@@ -184,7 +184,7 @@ def _plot(args: argparse.Namespace) -> int:
 
 
 def _summary(args: argparse.Namespace) -> int:
-    from ghgg import summary
+    from ghgg.analysis import summary
 
     if bool(args.run_dirs) == args.paper:
         raise ValueError("expected RUN_DIR... or --paper (not both)")
@@ -199,7 +199,7 @@ def _summary(args: argparse.Namespace) -> int:
 
 
 def _scenes(args: argparse.Namespace) -> int:
-    from ghgg.scene_check import describe_scene, load_scene
+    from ghgg.envs.checks import describe_scene, load_scene
 
     if args.targets:  # describe and check each; a bad one stops with its SceneError (one line, exit 2)
         for target in args.targets:
@@ -213,9 +213,10 @@ def _scenes(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from ghgg.curriculum import Method
-    from ghgg.rollout import EVAL_SEED
-    from ghgg.summary import SMOOTH_WINDOW
+    from ghgg.analysis.summary import SMOOTH_WINDOW
+    from ghgg.core.curriculum import Method
+    from ghgg.training.config import PRESETS, TrainConfig
+    from ghgg.training.rollout import EVAL_SEED
 
     methods = [m.value for m in Method]
 
@@ -229,7 +230,11 @@ def build_parser() -> argparse.ArgumentParser:
                                             "e.g. agent.actor_lr=3e-4 curriculum.stop_fraction=0.6.")
     train.add_argument("--scene", help="built-in scene name or .toml file (default FetchPushLabyrinth)")
     train.add_argument("--method", choices=methods, help=f"default {Method.GHGG.value}")
-    train.add_argument("--iterations", type=int, help="default 400")
+    train.add_argument("--iterations", type=int, help=f"default {TrainConfig.iterations}")
+    train.add_argument("--preset", choices=sorted(PRESETS), default="paper",
+                       help="the recipe to start from: paper (the authors' settings, the default) or plus (ghgg's "
+                            "improved recipe: " + " ".join(PRESETS["plus"]) + "); KEY=VALUE overrides apply after it, and "
+                            "preset=NAME among them applies that recipe where it stands")
     train.add_argument("--seed", type=int)
     train.add_argument("--rollout-batch", type=int, help="episodes simulated together (default 50)")
     train.add_argument("--run-dir", help="default runs/<scene>-<method>-s<seed>")
@@ -341,9 +346,9 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """The `ghgg` command. Every error is one line on stderr and a non-zero exit status (2; 1 for an unexpected
     one); `--debug` anywhere on the command line, or GHGG_DEBUG=1, shows its traceback instead."""
-    from ghgg.checkpoint import CheckpointError, GhggWarning
-    from ghgg.rundir import RunDirectoryError
-    from ghgg.train import TrainingDiverged
+    from ghgg.runs.checkpoint import CheckpointError, GhggWarning
+    from ghgg.runs.rundir import RunDirectoryError
+    from ghgg.training.loop import TrainingDiverged
 
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv or os.environ.get("GHGG_DEBUG", "") not in ("", "0")

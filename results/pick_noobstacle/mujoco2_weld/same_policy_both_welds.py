@@ -16,10 +16,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ghgg.rollout import RolloutMode, rollout
-from ghgg.rundir import load_agent
-from ghgg.scenes import GripperWeld
-from ghgg.sim import FetchBatch
+from ghgg.training.rollout import RolloutMode, rollout
+from ghgg.runs.loading import load_agent
+from ghgg.envs.scenes import GripperWeld
+from ghgg.envs.sim import FetchBatch
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # results/, for pick_diagnose
 from pick_diagnose import RAISED_BY, held_steps  # noqa: E402

@@ -34,10 +34,10 @@ import warnings
 from collections.abc import Iterator
 from pathlib import Path
 
-from ghgg.checkpoint import CheckpointError, GhggWarning
-from ghgg.config import apply_overrides
-from ghgg.rundir import RunDirectoryError, load_run_config, progress_lines
-from ghgg.scene_check import load_scene
+from ghgg.envs.checks import load_scene
+from ghgg.runs.checkpoint import CheckpointError, GhggWarning
+from ghgg.runs.rundir import RunDirectoryError, load_run_config, progress_lines
+from ghgg.training.config import apply_overrides
 
 
 def completed_iterations(run_dir: Path) -> int:

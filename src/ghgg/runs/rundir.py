@@ -13,7 +13,7 @@ Layout::
 
 Crash safety: a new run directory is built under a hidden temporary name and renamed into place
 (`create_run_dir`), so it either exists complete or not at all. Checkpoint directories are replaced by renames
-(`ghgg.checkpoint`); `ghgg.train.Trainer.resume` continues from the newest complete one, after
+(`ghgg.runs.checkpoint`); `ghgg.training.loop.Trainer.resume` continues from the newest complete one, after
 `refuse_lost_iterations` has made sure that no file shows iterations beyond it.
 
 Everything that reads runs (summaries, pictures, videos, `ghgg eval`) reads them through this module; it knows
@@ -35,10 +35,17 @@ from typing import Any
 import numpy as np
 
 from ghgg import __version__
-from ghgg.checkpoint import (CheckpointError, atomic_write, complete_manifest, newest_complete, read_json,
-                             write_json)
-from ghgg.config import TrainConfig, config_from_dict, config_to_dict
-from ghgg.scenes import SCENES, Scene, scene_from_dict, scene_to_dict
+from ghgg.envs.scenes import Scene, scene_from_dict, scene_to_dict
+from ghgg.runs.checkpoint import (
+    CheckpointError,
+    atomic_write,
+    complete_manifest,
+    newest_complete,
+    read_json,
+    write_json,
+)
+from ghgg.runs.migrations import as_written, with_paper_settings, without_later_defaults
+from ghgg.training.config import TrainConfig, config_from_dict, config_to_dict
 
 CHECKPOINT_FORMAT = 2  # 2: AgentHParams.clip_sum
 # config.json's meaning: 2 added agent.target_clip (default next_value; before: the clipped sum) and made HGG stop
@@ -58,17 +65,9 @@ class RunDirectoryError(RuntimeError):
     """The run directory cannot be used as asked (it exists, or it is not a run)."""
 
 
-# Config fields added after run directories were made, with the value runs had before: left out of the hash at
-# that value, so those run directories keep resuming.
-_ADDED_LATER = {("curriculum", "graph_neighbourhood"): 1, ("agent", "return_steps"): 1, ("agent", "return_lambda"): 0.7}
-
-
 def config_hash(config: TrainConfig) -> str:
     """Identity of a run's configuration; `iterations` may grow on resume, so it is left out."""
-    raw = {k: v for k, v in config_to_dict(config).items() if k != "iterations"}
-    for (section, name), earlier in _ADDED_LATER.items():
-        if raw[section][name] == earlier:
-            del raw[section][name]
+    raw = without_later_defaults({k: v for k, v in config_to_dict(config).items() if k != "iterations"})
     return hashlib.sha256(json.dumps(raw, sort_keys=True).encode()).hexdigest()
 
 
@@ -84,39 +83,12 @@ def load_run_config(run_dir: Path) -> tuple[TrainConfig, Scene]:
         raise CheckpointError(f"{run_dir / 'config.json'}: config format {raw.get('config_format')!r}, this ghgg "
                               f"({__version__}) reads 1-{CONFIG_FORMAT}: it was written by a newer ghgg")
     try:
-        config = config_from_dict(TrainConfig, _as_written(raw["config"], raw.get("config_format", 1)))
-        scene = scene_from_dict(_with_paper_settings(raw["scene_definition"]))
+        config = config_from_dict(TrainConfig, as_written(raw["config"], raw.get("config_format", 1)))
+        scene = scene_from_dict(with_paper_settings(raw["scene_definition"]))
     except (KeyError, ValueError) as error:
         raise CheckpointError(f"{run_dir / 'config.json'} does not describe a run of this ghgg version "
                               f"({__version__}): {error}") from error
     return config, scene
-
-
-def _as_written(config: Any, config_format: Any) -> Any:
-    """A config.json "config" of an older CONFIG_FORMAT, with what its missing or None fields meant then."""
-    if config_format != 1 or not isinstance(config, dict):
-        return config
-    config = json.loads(json.dumps(config))  # a deep copy
-    agent = config.setdefault("agent", {})
-    if isinstance(agent, dict):
-        agent.setdefault("target_clip", "sum")
-    curriculum = config.setdefault("curriculum", {})
-    if config.get("method") == "hgg" and isinstance(curriculum, dict) and curriculum.get("stop_fraction") is None:
-        curriculum["stop_fraction"] = 1.0  # never
-    return config
-
-
-def _with_paper_settings(definition: Any) -> Any:
-    """A scene definition with stop_fraction and graph_shape, for older run directories.
-
-    Run directories written before the Scene carried its G-HGG settings have neither key: ghgg then looked the
-    settings up by the scene's name (the paper's for the built-in scenes, 0.3 and 31 x 31 x 11 for any other), so
-    they are taken from the built-in scene of that name, if there is one; else the Scene's defaults apply.
-    """
-    if not isinstance(definition, dict) or definition.get("name") not in SCENES:
-        return definition
-    builtin = SCENES[definition["name"]]
-    return {"stop_fraction": builtin.stop_fraction, "graph_shape": list(builtin.graph_shape), **definition}
 
 
 def set_run_iterations(run_dir: Path, iterations: int) -> None:
@@ -329,25 +301,6 @@ def check_format(manifest: dict[str, Any], where: Path) -> None:
                               f"(summaries, curves); to train on, start a new run")
     raise CheckpointError(f"{where}: checkpoint {written}; this ghgg ({__version__}) reads format "
                           f"{CHECKPOINT_FORMAT}: use the ghgg that wrote it")
-
-
-def load_agent(run_dir: Path, which: str = "latest") -> tuple[TrainConfig, Scene, Any, int | None]:
-    """A run's config, scene, and the agent state of its newest complete checkpoint/ or best/ with its iteration.
-
-    The files' sizes and hashes are checked against the manifest and the arrays read into an `init_agent`
-    template; nothing is unpickled.
-    """
-    import jax
-
-    from ghgg import agent
-    from ghgg.checkpoint import arrays_to_pytree, read_arrays
-    from ghgg.sim.batch import ACTION_DIM, GOAL_DIM, OBS_DIM
-
-    config, scene = load_run_config(run_dir)  # first: a directory that is no run is named as such
-    directory, manifest = newest_checkpoint(run_dir, which)
-    template = agent.init_agent(jax.random.key(0), OBS_DIM, GOAL_DIM, ACTION_DIM, config.agent)
-    state = arrays_to_pytree(template, read_arrays(directory / "agent.npz"), "agent")
-    return config, scene, state, manifest.get("iteration")
 
 
 def inventory(run_dir: Path) -> str:

@@ -30,7 +30,7 @@ import enum
 
 import numpy as np
 
-from ghgg.scenes import SHOULDER_XY, Scene, gripper_reach, shoulder_distance
+from ghgg.envs.scenes import SHOULDER_XY, Scene, gripper_reach, shoulder_distance
 
 GAIN = 20.0  # action per metre of error: a full action (5 cm per step) at 5 cm of error
 OPEN, CLOSED = 1.0, -1.0  # finger commands
@@ -128,7 +128,7 @@ class PickAndPlace:
         tops = [box.high[2] for box in scene.obstacles] + [box.high[2] for box in scene.tables]
         self.carry_z = max(tops) + scene.object_half_size + 0.05
         self.rest_z = max(box.high[2] for box in scene.tables) + scene.object_half_size
-        # Beyond reach as ghgg.scene_check decides it (distance from the shoulder axis > reach + threshold), but
+        # Beyond reach as ghgg.envs.checks decides it (distance from the shoulder axis > reach + threshold), but
         # at the best height, not the goal's: a block let go over a goal on a surface may be held at any height.
         # With this MuJoCo's weld that leaves the far bins of FetchPickAndThrow (8-11 cm beyond the reach at their
         # height) to the carry, whose drop from the reach limit fills them; the throw was tuned for MUJOCO2.

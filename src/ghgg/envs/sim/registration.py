@@ -1,4 +1,5 @@
-"""Gymnasium registration of scenes as ``ghgg/<SceneName>-v0`` (imports neither mujoco nor the env).
+"""Gymnasium registration of scenes as ``ghgg/<SceneName>-v0`` (imports neither mujoco nor the env): the id makes the
+env with the Scene itself.
 
 `register_envs` registers the built-in scenes (``import ghgg`` calls it); `register_scene` registers a scene of
 one's own, e.g. a TOML file, with that scene's episode length.
@@ -6,11 +7,11 @@ one's own, e.g. a TOML file, with that scene's episode length.
 
 from __future__ import annotations
 
-import os
-from pathlib import Path
 from typing import Any
 
-ENTRY_POINT = "ghgg.sim.gym_env:FetchGoalEnv"
+from ghgg.envs.scenes import SCENES, Scene, SceneError
+
+ENTRY_POINT = "ghgg.envs.sim.gym_env:FetchGoalEnv"
 
 # id -> what `register_scene` registered it from (a resolved .toml path, or the Scene itself).
 _SOURCES: dict[str, Any] = {}
@@ -22,55 +23,49 @@ def env_id(scene_name: str) -> str:
 
 
 def register_envs() -> list[str]:
-    """Register every scene of `ghgg.scenes.SCENES` with Gymnasium, once; return the ids.
+    """Register every scene of `ghgg.envs.scenes.SCENES` with Gymnasium, once; return the ids.
 
-    Each id makes a `ghgg.sim.FetchGoalEnv` wrapped in TimeLimit(scene.max_episode_steps). Calling it again
+    Each id makes a `ghgg.envs.sim.FetchGoalEnv` wrapped in TimeLimit(scene.max_episode_steps). Calling it again
     registers nothing new (no override warnings).
     """
     import gymnasium  # noqa: PLC0415  (kept out of module import time)
-
-    from ghgg.scenes import SCENES  # noqa: PLC0415
 
     ids = []
     for name, scene in SCENES.items():
         gym_id = env_id(name)
         if gym_id not in gymnasium.registry:
-            gymnasium.register(id=gym_id, entry_point=ENTRY_POINT, kwargs={"scene_or_name": name},
+            gymnasium.register(id=gym_id, entry_point=ENTRY_POINT, kwargs={"scene": scene},
                                max_episode_steps=scene.max_episode_steps)
         ids.append(gym_id)
     return ids
 
 
-def register_scene(scene: Any) -> str:
+def register_scene(scene: Scene | str, source: str | None = None) -> str:
     """Register a scene of one's own with Gymnasium; return its id ``ghgg/<scene.name>-v0``.
 
-    ``gymnasium.make(register_scene("my_scene.toml"))`` then gives a `ghgg.sim.FetchGoalEnv` of that scene in
-    TimeLimit(scene.max_episode_steps) (``gymnasium.make("ghgg/FetchPush-v0", scene_or_name=...)`` would keep
-    FetchPush's 50 steps). The scene is loaded and checked once, here (`ghgg.scene_check.load_scene`), and the id
-    makes envs of exactly that scene: after editing the file, register it again to pick up the change.
+    ``gymnasium.make(register_scene(scene))`` then gives a `ghgg.envs.sim.FetchGoalEnv` of that scene in
+    TimeLimit(scene.max_episode_steps) (``gymnasium.make("ghgg/FetchPush-v0", scene=...)`` would keep
+    FetchPush's 50 steps); the id makes envs of exactly that scene. ``ghgg.register_scene("my_scene.toml")``
+    loads and checks a file first and registers it with its path as the source: after editing the file, register
+    it again to pick up the change.
 
     Args:
-        scene: a .toml path, a `ghgg.scenes.Scene`, or a built-in scene's name (its id is returned).
+        scene: a `ghgg.envs.scenes.Scene`, or a built-in scene's name (its id is returned).
+        source: the resolved path of the file the scene was read from, if any: the same file may be registered
+            again, and errors name it.
 
     Raises:
-        SceneError: the file is invalid (the message names it and the field), the scene takes a built-in
-            scene's name, or the id is already registered from another file or a different Scene.
+        SceneError: the scene takes a built-in scene's name, or the id is already registered from another file or
+            a different Scene.
     """
     import gymnasium  # noqa: PLC0415
 
-    from ghgg.scene_check import load_scene  # noqa: PLC0415
-    from ghgg.scenes import SCENES, Scene, SceneError  # noqa: PLC0415
-
-    if isinstance(scene, Scene):
-        source: Any = scene
-    elif isinstance(scene, (str, os.PathLike)):
-        if str(scene) in SCENES:
-            register_envs()
-            return env_id(str(scene))
-        source = str(Path(scene).resolve())
-        scene = load_scene(scene)
-    else:
+    if isinstance(scene, str) and scene in SCENES:
+        register_envs()
+        return env_id(scene)
+    if not isinstance(scene, Scene):
         raise SceneError(f"register_scene: expected a .toml path or a Scene, found {scene!r}")
+    source = scene if source is None else source
     gym_id = env_id(scene.name)
     prefix = f"{source}: " if isinstance(source, str) else ""  # errors name the file, as load_scene's do
     if scene.name in SCENES:
@@ -86,7 +81,7 @@ def register_scene(scene: Any) -> str:
             raise SceneError(f"{prefix}name: {gym_id} is already registered from {where}; give this scene another "
                              "name")
         del gymnasium.registry[gym_id]  # the same source again: take its current contents, without a warning
-    gymnasium.register(id=gym_id, entry_point=ENTRY_POINT, kwargs={"scene_or_name": scene},
+    gymnasium.register(id=gym_id, entry_point=ENTRY_POINT, kwargs={"scene": scene},
                        max_episode_steps=scene.max_episode_steps)
     _SOURCES[gym_id] = source
     return gym_id

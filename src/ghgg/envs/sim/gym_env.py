@@ -4,7 +4,7 @@ Spaces (float64 observations, float32 actions):
 
 | key / space    | shape | bounds            | content                                                     |
 |----------------|-------|-------------------|-------------------------------------------------------------|
-| observation    | (25,) | [-10, 10]         | see `ghgg.sim.batch` (positions m, velocities m per step)   |
+| observation    | (25,) | [-10, 10]         | see `ghgg.envs.sim.batch` (positions m, velocities m per step)   |
 | achieved_goal  | (3,)  | [-10, 10]         | object position (m)                                         |
 | desired_goal   | (3,)  | [-10, 10]         | goal (m)                                                    |
 | action         | (4,)  | [-1, 1]           | gripper dx, dy, dz (x 0.05 m), finger command               |
@@ -27,10 +27,9 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from ghgg.scene_check import load_scene
-from ghgg.scenes import Scene
-from ghgg.sim.batch import ACTION_DIM, GOAL_DIM, OBS_DIM, FetchBatch
-from ghgg.sim.model import GOAL_SITE, id_of
+from ghgg.envs.scenes import Scene
+from ghgg.envs.sim.batch import ACTION_DIM, GOAL_DIM, OBS_DIM, FetchBatch
+from ghgg.envs.sim.model import GOAL_SITE, id_of
 
 OBS_BOUND = 10.0
 RENDER_SIZE = (480, 480)  # height, width of rgb_array frames
@@ -49,9 +48,9 @@ class FetchGoalEnv(gym.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 25}
 
-    def __init__(self, scene_or_name: Scene | str, render_mode: str | None = None):
+    def __init__(self, scene: Scene, render_mode: str | None = None):
         """Args:
-          scene_or_name: a Scene, a built-in scene name or a .toml path (`ghgg.scene_check.load_scene`).
+          scene: the Scene (``gymnasium.make("ghgg/<name>-v0")`` passes the registered one).
           render_mode: None or "rgb_array".
 
         Raises:
@@ -60,9 +59,9 @@ class FetchGoalEnv(gym.Env):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode: expected None or one of {self.metadata['render_modes']}, "
                              f"found {render_mode!r}")
-        self.scene = load_scene(scene_or_name) if isinstance(scene_or_name, str) else scene_or_name
+        self.scene = scene
         self.render_mode = render_mode
-        self.batch = FetchBatch(self.scene, 1, nthread=1)
+        self.batch = FetchBatch(scene, 1, nthread=1)
         box = lambda n: spaces.Box(-OBS_BOUND, OBS_BOUND, shape=(n,), dtype=np.float64)  # noqa: E731
         self.observation_space = spaces.Dict(
             {"observation": box(OBS_DIM), "achieved_goal": box(GOAL_DIM), "desired_goal": box(GOAL_DIM)})

@@ -5,10 +5,10 @@ EGL cannot make one. MuJoCo fixes its backend from ``MUJOCO_GL`` when it is firs
 failed cannot be swapped for another in the same process, so `select_gl` tries each candidate in a short
 subprocess and sets ``MUJOCO_GL`` before this process imports mujoco.
 
-Each frame is the scene from Gymnasium's Fetch camera (`ghgg.sim.gym_env.CAMERA`; ``view="top"``: from high
+Each frame is the scene from Gymnasium's Fetch camera (`ghgg.envs.sim.gym_env.CAMERA`; ``view="top"``: from high
 above the table's far edge, framing the graph field, where the walls of a maze read as a map), with the goal
 (red sphere) and the obstacles, above a banner giving the policy, the episode, the step and whether the block is at the goal.
-Episodes are drawn as the trainer's test episodes (`ghgg.rollout.evaluate_run`): object starts, then goals, from
+Episodes are drawn as the trainer's test episodes (`ghgg.runs.loading.evaluate_run`): object starts, then goals, from
 ``np.random.default_rng(seed)``.
 
 Files: ``.mp4`` through imageio with imageio-ffmpeg, whose wheel ships an ffmpeg binary
@@ -30,9 +30,11 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from ghgg import scripted
-from ghgg.rollout import EVAL_SEED
-from ghgg.scenes import TABLE_TOP_Z, GripperMode, Scene
+from ghgg.core import agent
+from ghgg.envs import scripted, sim  # ghgg.envs.sim loads mujoco on the first use of one of its attributes
+from ghgg.envs.scenes import TABLE_TOP_Z, GripperMode, Scene
+from ghgg.runs.loading import load_agent
+from ghgg.training.rollout import EVAL_SEED
 
 GL_BACKENDS = ("egl", "osmesa")  # offscreen backends, in the order tried
 _GL_PROBE = "import mujoco; c = mujoco.GLContext(16, 16); c.make_current(); c.free()"
@@ -112,7 +114,6 @@ class AgentPolicy:
         pass
 
     def __call__(self, obs: dict[str, np.ndarray]) -> np.ndarray:
-        from ghgg import agent
 
         return np.asarray(agent.act(self.state, obs["observation"][None], obs["desired_goal"][None]))[0]
 
@@ -133,7 +134,7 @@ class RandomPolicy:
 
 
 class ScriptedPolicy:
-    """A scripted controller of `ghgg.scripted` driving one env: `Push` with a blocked gripper, `PickAndPlace`
+    """A scripted controller of `ghgg.envs.scripted` driving one env: `Push` with a blocked gripper, `PickAndPlace`
     with a free one (a fresh controller each episode)."""
 
     def __init__(self, scene: Scene) -> None:
@@ -150,9 +151,8 @@ class ScriptedPolicy:
 
 
 def load_agent_policy(run_dir: Path, which: str = "latest") -> tuple[Scene, AgentPolicy, int | None]:
-    """A run's scene and its latest or best agent as a policy, loaded as `ghgg.rollout.evaluate_run` does
-    (`ghgg.rundir.load_agent`: the newest complete checkpoint, its files checked against the manifest)."""
-    from ghgg.rundir import load_agent
+    """A run's scene and its latest or best agent as a policy, loaded as `ghgg.runs.loading.evaluate_run` does
+    (`ghgg.runs.loading.load_agent`: the newest complete checkpoint, its files checked against the manifest)."""
 
     config, scene, state, iteration = load_agent(Path(run_dir), which)
     label = f"{config.method.value} s{config.seed} {which} it {iteration}"
@@ -193,12 +193,11 @@ def make_camera(scene: Scene | None = None, view: str = "fetch"):
     field from 75° above its far side, the robot at the top of the picture ("top")."""
     import mujoco
 
-    from ghgg.sim.gym_env import CAMERA
 
     camera = mujoco.MjvCamera()
     if view == "fetch":
-        camera.distance, camera.azimuth, camera.elevation = CAMERA["distance"], CAMERA["azimuth"], CAMERA["elevation"]
-        camera.lookat[:] = CAMERA["lookat"]
+        camera.distance, camera.azimuth, camera.elevation = (sim.CAMERA[key] for key in ("distance", "azimuth", "elevation"))
+        camera.lookat[:] = sim.CAMERA["lookat"]
     elif view == "top" and scene is not None:
         area = scene.field
         camera.lookat[:] = (area.center[0], area.center[1], TABLE_TOP_Z)
@@ -242,8 +241,6 @@ def record(scene: Scene, policy: Policy, *, episodes: int = 3, seed: int = EVAL_
     """Run `episodes` test episodes of `policy` and render every `every`-th step (see `frame_steps`)."""
     import mujoco
 
-    from ghgg.sim import FetchBatch
-    from ghgg.sim.model import GOAL_SITE, id_of
 
     if episodes < 1:
         raise ValueError(f"--episodes: expected an integer >= 1, found {episodes}")
@@ -251,9 +248,9 @@ def record(scene: Scene, policy: Policy, *, episodes: int = 3, seed: int = EVAL_
         raise ValueError(f"--size: expected a multiple of 16 (as H.264 encoders want) >= 64, found {size}")
     rng = np.random.default_rng(seed)
     starts, goals = scene.sample_object_starts(rng, episodes), scene.goal.sample(rng, episodes)
-    env = FetchBatch(scene, 1, nthread=1)
+    env = sim.FetchBatch(scene, 1, nthread=1)
     model, camera = env.model, make_camera(scene, view)  # the batch steps a copy of env.model: moving the goal site is safe
-    goal_site = id_of(model, mujoco.mjtObj.mjOBJ_SITE, GOAL_SITE)
+    goal_site = sim.id_of(model, mujoco.mjtObj.mjOBJ_SITE, sim.GOAL_SITE)
     horizon = scene.max_episode_steps
     shown = set(frame_steps(horizon, every))
     renderer = make_renderer(model, size)

@@ -18,13 +18,15 @@ from __future__ import annotations
 import enum
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from ghgg.graph import GRAPH_MARGIN, ObstacleGraph, OutOfField
-from ghgg.scenes import Scene
+from ghgg.core.graph import GRAPH_MARGIN, ObstacleGraph, OutOfField
+
+if TYPE_CHECKING:  # the scene model is read, never imported: core sits below ghgg.envs
+    from ghgg.envs.scenes import Scene
 
 
 class Method(enum.Enum):
@@ -64,10 +66,10 @@ class CurriculumConfig:
     graph_shape: tuple[int, int, int] | None = None  # G-HGG lattice n_x×n_y×n_z; None: the scene's (Scene.graph_shape)
     graph_margin: float = GRAPH_MARGIN  # safety margin added to obstacle half-sizes when removing lattice points (m)
     # graph value outside the field or on a blocked lattice point: AUTHORS (9999, their code) or EXTEND (finite; it
-    # lets a block falling off the table beside a wall's end look past the wall, see ghgg.graph)
+    # lets a block falling off the table beside a wall's end look past the wall, see ghgg.core.graph)
     out_of_field: OutOfField = OutOfField.AUTHORS
     # most lattice steps per axis a graph edge spans: 1 is the authors' 26-neighbourhood; 2 or 3 bring slanted paths
-    # within 4.9 / 2.5 % of the straight line (ghgg.graph), at 3.5 / 9 times the edges
+    # within 4.9 / 2.5 % of the straight line (ghgg.core.graph), at 3.5 / 9 times the edges
     graph_neighbourhood: int = 1
 
     def __post_init__(self) -> None:

@@ -62,14 +62,16 @@ import tempfile
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import scipy.ndimage
 import scipy.sparse
 import scipy.sparse.csgraph
 
-from ghgg.scenes import Box, Scene
+if TYPE_CHECKING:  # the scene model is read, never imported: core sits below ghgg.envs
+    from ghgg.envs.scenes import Box, Scene
+
 
 __all__ = [
     "AUTHORS_FAR",

@@ -15,7 +15,7 @@ aspect. :func:`scene_figure` lays the three out as a third-angle drawing with th
 
 Run pictures: :func:`plot_goals` (a run's exploration goals over the top view, coloured by iteration, as in
 the paper's hindsight-goal figures) and :func:`plot_curves` (test success against iteration, median over seeds
-with the 25-75 % band, the paper's curves dashed); the numbers behind them are in :mod:`ghgg.summary`.
+with the 25-75 % band, the paper's curves dashed); the numbers behind them are in :mod:`ghgg.analysis.summary`.
 
 The command line is ``ghgg plot``::
 
@@ -41,12 +41,12 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch, Rectangle
 from matplotlib.patheffects import withStroke
 
-from ghgg.checkpoint import read_arrays
-from ghgg.curriculum import Method
-from ghgg.graph import ObstacleGraph
-from ghgg.rundir import load_run_config
-from ghgg.scenes import PAPER_SCENES, SHOULDER_XY, TABLE_TOP_Z, Box, Scene, gripper_reach, weld_words
-from ghgg.summary import SMOOTH_WINDOW, curve_groups, load_run, paper_curve
+from ghgg.analysis.summary import SMOOTH_WINDOW, curve_groups, load_run, paper_curve
+from ghgg.core.curriculum import Method
+from ghgg.core.graph import ObstacleGraph
+from ghgg.envs.scenes import PAPER_SCENES, SHOULDER_XY, TABLE_TOP_Z, Box, Scene, gripper_reach, weld_words
+from ghgg.runs.checkpoint import read_arrays
+from ghgg.runs.rundir import load_run_config
 
 __all__ = [
     "COLORS",
@@ -137,7 +137,7 @@ def draw_scene(ax: Axes, scene: Scene, *, view: str = "top", legend: bool = True
                margin: float | None = None, title: str | None = None) -> list[Any]:
     """Draw a scene on `ax`: tables, obstacles, the graph field (dashed), object start region, goal region or
     points (with the success threshold as circles in the top view) and the gripper start; in the top view also
-    the arm's reach at the block's resting height (`ghgg.scenes.gripper_reach`, the scene's weld) where it
+    the arm's reach at the block's resting height (`ghgg.envs.scenes.gripper_reach`, the scene's weld) where it
     crosses the view.
 
     Args:
@@ -592,7 +592,7 @@ def plot_curves(run_dirs: Sequence[str | os.PathLike], out_png: str | os.PathLik
     Per method (fixed colours, `METHOD_COLORS`): the median over seeds and the 25–75 % band over the iterations
     every run of the group completed (runs of different lengths are cut to the shortest, said in the legend),
     smoothed by a centred moving average over `smooth` iterations (default
-    :data:`ghgg.summary.SMOOTH_WINDOW` = 5; 1: none). With `paper`, the paper's median (dashed, a darker shade of
+    :data:`ghgg.analysis.summary.SMOOTH_WINDOW` = 5; 1: none). With `paper`, the paper's median (dashed, a darker shade of
     the method's colour) and 25–75 % band (light, thin dashed edges) of the same scene and method, as published
     (already lightly smoothed), up to the longest run's length. A run directory may also be a folder of runs.
     Returns the path.

@@ -1,8 +1,8 @@
 """A scene checked against what G-HGG needs, and loaded by name or from a TOML file.
 
-`load_scene` gives a built-in scene by name, or reads a TOML scene file (`ghgg.scenes` describes the format),
-validates it and checks it with `check_scene`: G-HGG's obstacle graph (`ghgg.graph.ObstacleGraph` on the
-scene's lattice, obstacles grown by `ghgg.graph.GRAPH_MARGIN`) must join the object start region to the goal
+`load_scene` gives a built-in scene by name, or reads a TOML scene file (`ghgg.envs.scenes` describes the format),
+validates it and checks it with `check_scene`: G-HGG's obstacle graph (`ghgg.core.graph.ObstacleGraph` on the
+scene's lattice, obstacles grown by `ghgg.core.graph.GRAPH_MARGIN`) must join the object start region to the goal
 region. `check_scene` also measures the graph distance from the start to the goal and how far the goals lie
 beyond the arm's reach; `describe_scene` puts it all in words (``ghgg scenes my_scene.toml``).
 """
@@ -18,10 +18,19 @@ from typing import Any
 import numpy as np
 import scipy.sparse.csgraph
 
-from ghgg.graph import GRAPH_MARGIN, GraphError, ObstacleGraph, density_failures
-from ghgg.scenes import (
-    SCENES, SHOULDER_XY, Box, Scene, SceneError, Vec3, weld_words, fmt, gripper_reach, scene_from_dict,
+from ghgg.core.graph import GRAPH_MARGIN, GraphError, ObstacleGraph, density_failures
+from ghgg.envs.scenes import (
+    SCENES,
+    SHOULDER_XY,
+    Box,
+    Scene,
+    SceneError,
+    Vec3,
+    fmt,
+    gripper_reach,
+    scene_from_dict,
     shoulder_distance,
+    weld_words,
 )
 
 
@@ -100,11 +109,11 @@ def _region_vertices(graph: Any, box: Box) -> np.ndarray:
 def check_scene(scene: Scene) -> SceneCheck:
     """Check what validation alone cannot: that G-HGG's obstacle graph joins the start and goal regions.
 
-    Builds `ghgg.graph.ObstacleGraph` on the scene's lattice (`Scene.graph_shape`, made fine enough for the obstacles if the
+    Builds `ghgg.core.graph.ObstacleGraph` on the scene's lattice (`Scene.graph_shape`, made fine enough for the obstacles if the
     density criterion fails; twice as fine if only that joins the regions), and requires every vertex that an
     object start or a goal maps to to lie in one connected part of the graph. Also measures the graph
     distance from the start centre to the goal centre and how far the goals lie beyond the arm's reach (with the
-    scene's gripper weld, `ghgg.scenes.gripper_reach`).
+    scene's gripper weld, `ghgg.envs.scenes.gripper_reach`).
 
     Raises:
         SceneError: ``goal: no path through the obstacle graph ...`` naming a start and a goal it cannot join.

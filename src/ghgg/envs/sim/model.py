@@ -41,7 +41,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from ghgg.scenes import GripperWeld, Scene
+from ghgg.envs.scenes import GripperWeld, Scene
 
 OBSTACLE_RGBA = (0.80, 0.35, 0.15, 1.0)  # obstacles are orange-brown, tables stay Gymnasium's light grey
 # Obstacles are rigid walls. With MuJoCo's default soft contact (solref 0.02, solimp 0.9 0.95) the mocap weld pushes
@@ -142,7 +142,7 @@ def build_model(scene: Scene) -> mujoco.MjModel:
 
     The mocap weld's relative pose is set to identity, as Gymnasium-Robotics' ``reset_mocap_welds`` does, so the
     gripper_link body frame follows the mocap pose exactly. With ``scene.gripper_weld`` MUJOCO2 the weld holds the
-    gripper's orientation as MuJoCo 2.x's did (`ghgg.scenes.GripperWeld`).
+    gripper's orientation as MuJoCo 2.x's did (`ghgg.envs.scenes.GripperWeld`).
 
     Args:
       scene: the task description.
@@ -170,7 +170,7 @@ def sensor_slices(model: mujoco.MjModel) -> dict[str, slice]:
         first = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, f"ghgg:{name}:0")
         last = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, f"ghgg:{name}:{len(entries) - 1}")
         if first < 0 or last < 0:
-            raise ValueError(f"model has no sensor ghgg:{name}:*; build it with ghgg.sim.build_model")
+            raise ValueError(f"model has no sensor ghgg:{name}:*; build it with ghgg.envs.sim.build_model")
         start = int(model.sensor_adr[first])
         stop = int(model.sensor_adr[last] + model.sensor_dim[last])
         out[name] = slice(start, stop)

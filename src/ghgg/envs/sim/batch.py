@@ -40,10 +40,16 @@ from typing import NamedTuple, Union
 import mujoco
 import numpy as np
 
-from ghgg.scene_check import load_scene
-from ghgg.scenes import GripperMode, Scene, SceneError
-from ghgg.sim.model import (FINGER_JOINTS, GRIP_SITE, GRIPPER_BODY, build_model, finger_actuator_joint_qpos_adr,
-                            id_of, sensor_slices)
+from ghgg.envs.scenes import GripperMode, Scene, SceneError
+from ghgg.envs.sim.model import (
+    FINGER_JOINTS,
+    GRIP_SITE,
+    GRIPPER_BODY,
+    build_model,
+    finger_actuator_joint_qpos_adr,
+    id_of,
+    sensor_slices,
+)
 
 try:
     from mujoco.batch import Batch as _MjBatch
@@ -140,7 +146,7 @@ class FetchBatch:
 
     Attributes:
       scene: the Scene.
-      model: the compiled MjModel (`ghgg.sim.build_model`); the batch steps a copy, so editing it has no effect.
+      model: the compiled MjModel (`ghgg.envs.sim.build_model`); the batch steps a copy, so editing it has no effect.
       num_envs: N.
       obs_dim: 25.
       goal_dim: 3.
@@ -153,11 +159,12 @@ class FetchBatch:
     goal_dim = GOAL_DIM
     action_dim = ACTION_DIM
 
-    def __init__(self, scene: Scene | str, num_envs: int, *, nthread: int = 2):
+    def __init__(self, scene: Scene, num_envs: int, *, nthread: int = 2):
         """Build the model, settle the gripper and allocate N simulations.
 
         Args:
-          scene: a Scene, or the name of a built-in scene / path of a .toml scene (`ghgg.scene_check.load_scene`).
+          scene: the Scene (`ghgg.envs.scenes.SCENES[name]` for a built-in one, `ghgg.envs.checks.load_scene` for a
+            name or a .toml file).
           num_envs: N >= 1.
           nthread: threads including the caller's (at most N are used); 1 runs on the calling thread.
 
@@ -166,11 +173,14 @@ class FetchBatch:
           ImportError: mujoco is older than 4.0 (no ``mujoco.batch``).
         """
         if _MjBatch is None:
-            raise ImportError(f"ghgg.sim needs mujoco >= 4.0 for mujoco.batch; found mujoco {mujoco.__version__}")
+            raise ImportError(f"ghgg.envs.sim needs mujoco >= 4.0 for mujoco.batch; found mujoco {mujoco.__version__}")
         for name, value in (("num_envs", num_envs), ("nthread", nthread)):
             if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or value < 1:
                 raise ValueError(f"{name}: expected an integer >= 1, found {value!r}")
-        self.scene = load_scene(scene) if isinstance(scene, str) else scene
+        if not isinstance(scene, Scene):
+            raise TypeError(f"FetchBatch: expected a Scene, found {scene!r}; load a name or a .toml file with "
+                            f"ghgg.envs.checks.load_scene")
+        self.scene = scene
         self.num_envs = int(num_envs)
         self.model = build_model(self.scene)
         m = self.model
@@ -288,7 +298,7 @@ class FetchBatch:
 
         Raises:
           ValueError: bad env_ids or seed.
-          ghgg.scenes.SceneError: no object start far enough from the gripper in `MAX_OBJECT_DRAWS` draws.
+          ghgg.envs.scenes.SceneError: no object start far enough from the gripper in `MAX_OBJECT_DRAWS` draws.
         """
         ids = self._check_ids(env_ids)
         rngs = _generators(seed, len(ids))

@@ -9,9 +9,9 @@ import typing
 from dataclasses import dataclass, field
 from typing import Any
 
-from ghgg.agent import AgentConfig
-from ghgg.curriculum import CurriculumConfig, Method
-from ghgg.replay import ReplayConfig
+from ghgg.core.agent import AgentConfig
+from ghgg.core.curriculum import CurriculumConfig, Method
+from ghgg.core.replay import ReplayConfig
 
 
 def config_to_dict(config: Any) -> dict[str, Any]:
@@ -102,9 +102,12 @@ def config_from_dict(cls: type, raw: dict[str, Any], where: str = "config") -> A
 
 
 def apply_overrides(config: Any, overrides: list[str]) -> Any:
-    """A copy of `config` with `section.field=value` overrides applied, e.g. ``agent.actor_lr=3e-4``."""
+    """A copy of `config` with `section.field=value` overrides applied, e.g. ``agent.actor_lr=3e-4``, in order.
+
+    ``preset=NAME`` applies the overrides of that recipe (`PRESETS`) where it stands, and records its name.
+    """
     raw = config_to_dict(config)
-    for override in overrides:
+    for override in _expand_presets(overrides):
         key, sep, value = override.partition("=")
         if not sep:
             raise ValueError(f"override {override!r}: expected KEY=VALUE, e.g. agent.gamma=0.98")
@@ -121,13 +124,44 @@ def apply_overrides(config: Any, overrides: list[str]) -> Any:
     return config_from_dict(type(config), raw)
 
 
+# Named recipes: the overrides each applies to the defaults (the authors' settings, "paper"). A run records the
+# recipe it started from in TrainConfig.preset, and config.json holds every value it resolved to.
+PRESETS: dict[str, tuple[str, ...]] = {
+    "paper": (),
+    # ghgg's improved recipe, chosen on FetchPickNoObstacle and FetchPickObstacle only (results/plus/README.md):
+    # the critic's target is MHER(λ)'s λ-return over the 1..3-step relabelled returns.
+    "plus": ("agent.return_steps=3", "agent.return_lambda=0.7"),
+}
+
+
+def _expand_presets(overrides: list[str]) -> list[str]:
+    """The overrides with each ``preset=NAME`` preceded by what it sets: first the defaults of every key that any
+    preset sets (so that ``preset=paper`` after ``preset=plus`` is the paper's recipe again), then NAME's own."""
+    expanded = []
+    for override in overrides:
+        key, _, name = override.partition("=")
+        if key.strip() == "preset":
+            if name.strip() not in PRESETS:
+                raise ValueError(f"override {override!r}: expected one of the presets {sorted(PRESETS)}")
+            defaults = config_to_dict(TrainConfig())
+            for preset_key in dict.fromkeys(o.partition("=")[0] for recipe in PRESETS.values() for o in recipe):
+                value = defaults
+                for part in preset_key.split("."):
+                    value = value[part]
+                expanded.append(f"{preset_key}={value}")
+            expanded += PRESETS[name.strip()]
+        expanded.append(override)
+    return expanded
+
+
 @dataclass(frozen=True)
 class TrainConfig:
     """A training run; every value has the authors' default except rollout_batch (theirs is 1)."""
 
     scene: str = "FetchPushLabyrinth"  # built-in scene name or path of a .toml scene
     method: Method = Method.GHGG  # HER, HGG or GHGG (config.json, the command line: "her", "hgg", "ghgg")
-    iterations: int = 400  # iterations to run (each: episodes_per_iteration episodes)
+    preset: str = "paper"  # the recipe the run started from (PRESETS): "paper", the authors', or "plus"
+    iterations: int = 300  # iterations to run (each: episodes_per_iteration episodes)
     seed: int = 0  # seeds every random stream of the run
     episodes_per_iteration: int = 50  # K = M: target tasks and episodes per iteration
     rollout_batch: int = 50  # episodes simulated together; 1 reproduces the authors' schedule
@@ -146,6 +180,8 @@ class TrainConfig:
     def __post_init__(self) -> None:
         if not isinstance(self.method, Method):  # a string given in Python: parsed here, once
             object.__setattr__(self, "method", Method.parse(self.method))
+        if self.preset not in PRESETS:
+            raise ValueError(f"preset: expected one of {sorted(PRESETS)}, found {self.preset!r}")
         positive = ("iterations", "episodes_per_iteration", "rollout_batch", "target_update_every",
                     "normalizer_samples_per_episode", "eval_episodes")
         for name in positive:

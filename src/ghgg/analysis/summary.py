@@ -44,7 +44,7 @@ from typing import Any
 import numpy as np
 
 from ghgg import __version__
-from ghgg.rundir import RunDirectoryError, load_run_config, read_progress
+from ghgg.runs.rundir import RunDirectoryError, load_run_config, read_progress
 
 __all__ = [
     "METHODS",
@@ -194,7 +194,7 @@ class CurveGroup:
 
 
 def load_run(run_dir: str | Path) -> RunCurve:
-    """Read a run directory's config.json and progress.csv (see `ghgg.rundir`)."""
+    """Read a run directory's config.json and progress.csv (see `ghgg.runs.rundir`)."""
     run_dir = Path(run_dir)
     config, scene = load_run_config(run_dir)
     progress = read_progress(run_dir)  # a missing or damaged file is an error naming it (and the line)

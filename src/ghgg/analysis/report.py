@@ -1,6 +1,6 @@
 """The results page: every measured (scene, method) against the paper, each number marked reproduced or not.
 
-Input: the `summary.json` files of the results folders (`ghgg.summary.write_summary`). For each scene and method
+Input: the `summary.json` files of the results folders (`ghgg.analysis.summary.write_summary`). For each scene and method
 the page gives the first iterations at which the smoothed median test success reaches 0.8 and 0.9, and the final
 smoothed median, beside the paper's, and judges each against the paper's 25-75 % band (its quartile curves,
 smoothed as the medians are):
@@ -30,8 +30,15 @@ from typing import Any
 
 import numpy as np
 
-from ghgg.summary import (METHODS, SCENE_ORDER, SMOOTH_WINDOW, first_reaching, moving_average, paper_curve,
-                          paper_curves)
+from ghgg.analysis.summary import (
+    METHODS,
+    SCENE_ORDER,
+    SMOOTH_WINDOW,
+    first_reaching,
+    moving_average,
+    paper_curve,
+    paper_curves,
+)
 
 FINAL_TOLERANCE = 0.02
 JUDGED_THRESHOLDS = (0.8, 0.9)
@@ -168,7 +175,7 @@ def results_table(settings: dict[str, dict[str, tuple[Path, dict[str, Any]]]], *
 PAGE_INTRO = """# Results against the paper
 
 Made by `ghgg report` from the summaries of the results folders; do not edit by hand. Each number is the
-smoothed median over seeds (centred moving average over 5 iterations, `ghgg.summary`) beside the paper's median
+smoothed median over seeds (centred moving average over 5 iterations, `ghgg.analysis.summary`) beside the paper's median
 of 5 runs, and is judged against the paper's 25–75 % band (its quartile curves, smoothed the same way):
 ✓ reproduced, ✗ not, … pending (runs still going or not long enough to tell). A first iteration is reproduced when
 it lies between the iterations at which the paper's 75 % and 25 % curves first reach the threshold; a final value

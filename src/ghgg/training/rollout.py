@@ -1,7 +1,7 @@
 """Episodes of an agent in a `FetchBatch`: the warm-up's random actions, exploration, and the test policy.
 
-`rollout` runs one episode in each of a batch's environments; `evaluate_run` measures a saved agent's test
-success as the trainer's evaluation does (deterministic policy, target tasks drawn from the scene).
+`rollout` runs one episode in each of a batch's environments (`ghgg.runs.loading.evaluate_run` measures a saved
+agent's test success with it, as the trainer's evaluation does).
 """
 
 from __future__ import annotations
@@ -9,13 +9,10 @@ from __future__ import annotations
 import dataclasses
 import enum
 from dataclasses import dataclass
-from pathlib import Path
-from typing import Any
 
 import numpy as np
 
-from ghgg import agent
-from ghgg.rundir import load_agent
+from ghgg.core import agent
 
 EVAL_SEED = 12345
 """Seed of the tasks of `ghgg eval` and `ghgg video` (training evaluates on its own seeded stream)."""
@@ -81,18 +78,3 @@ def rollout(env, state, object_starts: np.ndarray, goals: np.ndarray, rng: np.ra
         actions[:, t] = action
     desired = np.repeat(np.asarray(goals, np.float32)[:, None], horizon, axis=1)
     return Episodes(obs, achieved, desired, actions, np.asarray(result.success, bool))
-
-
-def evaluate_run(run_dir: Path, *, episodes: int = 100, which: str = "latest", seed: int = EVAL_SEED
-                 ) -> dict[str, Any]:
-    """Success of a run's latest or best agent over `episodes` deterministic target tasks."""
-    from ghgg.sim import FetchBatch
-
-    if not isinstance(episodes, int) or episodes < 1:
-        raise ValueError(f"--episodes: expected an integer >= 1, found {episodes!r}")
-    _, scene, state, iteration = load_agent(Path(run_dir), which)
-    rng = np.random.default_rng(seed)
-    result = rollout(FetchBatch(scene, episodes), state, scene.sample_object_starts(rng, episodes),
-                     scene.goal.sample(rng, episodes), rng, mode=RolloutMode.DETERMINISTIC)
-    return {"run_dir": str(run_dir), "checkpoint": which, "iteration": iteration, "episodes": episodes,
-            "success": float(result.success.mean())}
