@@ -16,6 +16,7 @@ import shutil
 import sys
 import types
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -43,6 +44,7 @@ KILL = TrainConfig(
     replay=ReplayConfig(capacity_episodes=3),
     curriculum=CurriculumConfig(pool_size=4, max_dis_samples=10, graph_shape=(14, 19, 3)),
 )
+PROJECT = Path(__file__).resolve().parent.parent
 FILE_OPERATIONS = ("mkdir", "rename", "replace", "unlink", "rmdir", "fsync")
 
 
@@ -462,12 +464,11 @@ def test_a_tensorboard_run_resumes_without_tensorboardx(monkeypatch, tmp_path):
 def test_huge_learning_rates_stop_the_run_and_keep_the_last_checkpoint(tmp_path, capsys):
     huge = config(iterations=10, agent=dataclasses.replace(KILL.agent, actor_lr=1e3, critic_lr=1e3))
     trainer = TrainingRun.create(huge, tmp_path / "run", scene=SCENE)
-    with pytest.raises(TrainingDiverged, match=r"diverged in iteration 3: the critic's mean Q was outside "
-                                               r".*agent.actor_lr=1000, agent.critic_lr=1000"):
+    with pytest.raises(TrainingDiverged, match=r"diverged in iteration 1: the critic's mean Q was .*outside "
+                                               r".*agent.actor_lr=1000, agent.critic_lr=1000.*no checkpoint"):
         trainer.run(progress=False)
     trainer.close()
-    manifest = json.loads((tmp_path / "run" / "checkpoint" / "manifest.json").read_text())
-    assert manifest["iteration"] == 2 and len(metric_rows(tmp_path / "run")) == 2
+    assert not (tmp_path / "run" / "checkpoint").exists() and metric_rows(tmp_path / "run") == []
     # From the command line: one line, non-zero.
     assert main(["train", "--scene", "FetchPush", "--run-dir", str(tmp_path / "cli"), "--iterations", "3",
                  "--no-progress", "episodes_per_iteration=2", "rollout_batch=2", "warmup_steps=0",
@@ -491,29 +492,37 @@ def fake_q(monkeypatch, q_by_iteration, trainer):
     monkeypatch.setattr(train.agent, "update_many", update_many)
 
 
-def test_the_guard_fires_after_three_iterations_in_a_row_of_q_far_outside_its_range(monkeypatch, tmp_path):
+@pytest.mark.parametrize("blown_up", [13.6, 45.0, 134.0, -56.0])
+def test_the_guard_fires_on_the_first_iteration_of_q_outside_the_rewards_range_and_keeps_the_last_good_checkpoint(
+        monkeypatch, tmp_path, blown_up):
+    # The positive blow-ups of learning rates 3, 10 and 30 (returns here are <= 0), and one below -50 - 5. Early
+    # healthy values just above 0 or just below -50 pass: the bounds for gamma 0.98 are [-55, 5].
     trainer = TrainingRun.create(config(iterations=6), tmp_path / "run", scene=SCENE)
-    # For gamma 0.98 (clip range [-50, 0]) the limits are -550 and 500, 10 range widths beyond it: -540 is not
-    # far; two stray iterations are not enough; three in a row are.
-    fake_q(monkeypatch, {1: -600.0, 2: 1e4, 3: -540.0, 4: -1e6, 5: 600.0, 6: -1e6}, trainer)
-    with pytest.raises(TrainingDiverged, match=r"diverged in iteration 6: .* for 3 iterations in a row, "
-                                               r"now q_mean=-1e\+06.*last checkpoint \(iteration 5\)"):
+    assert trainer.trainer.q_bounds() == pytest.approx((-55.0, 5.0))
+    fake_q(monkeypatch, {1: 0.02, 2: 4.9, 3: -54.9, 4: blown_up, 5: -1.0, 6: -1.0}, trainer)
+    with pytest.raises(TrainingDiverged, match=rf"diverged in iteration 4: the critic's mean Q was {blown_up:.3g}, "
+                                               r"outside \[-55, 5\] .*last checkpoint \(iteration 3\) is kept"):
         trainer.run(progress=False)
     trainer.close()
-    assert len(metric_rows(tmp_path / "run")) == 5
+    assert json.loads((tmp_path / "run" / "checkpoint" / "manifest.json").read_text())["iteration"] == 3
+    assert len(metric_rows(tmp_path / "run")) == 3
+    resumed = TrainingRun.resume(tmp_path / "run")  # the kept checkpoint resumes
+    assert resumed.iteration == 3
+    resumed.close()
 
 
-def test_the_guard_count_survives_a_resume(monkeypatch, tmp_path):
-    trainer = TrainingRun.create(config(iterations=2), tmp_path / "run", scene=SCENE)
-    q = {1: -1e6, 2: -1e6, 3: -1e6}
-    fake_q(monkeypatch, q, trainer)
-    trainer.run(progress=False)
-    trainer.close()
-    trainer = TrainingRun.resume(tmp_path / "run", iterations=3)
-    fake_q(monkeypatch, q, trainer)
-    with pytest.raises(TrainingDiverged, match="diverged in iteration 3"):
-        trainer.run(progress=False)
-    trainer.close()
+def test_every_committed_runs_q_stays_inside_the_guards_bounds():
+    """The margin was chosen from these: no committed run would have tripped the guard."""
+    runs = sorted(PROJECT.glob("results/**/progress.csv"))
+    assert len(runs) >= 25
+    for path in runs:
+        gamma = json.loads((path.parent / "config.json").read_text())["config"]["agent"]["gamma"]
+        settings = TrainConfig(agent=AgentConfig(gamma=gamma))
+        low, high = train.Trainer.q_bounds(types.SimpleNamespace(config=settings))
+        with open(path, newline="") as handle:
+            q = np.array([float(row["q_mean"]) for row in csv.DictReader(handle)])
+        q = q[~np.isnan(q)]
+        assert ((low <= q) & (q <= high)).all(), f"{path}: q_mean from {q.min()} to {q.max()}"
 
 
 def test_a_non_finite_parameter_stops_the_run_at_once(monkeypatch, tmp_path):

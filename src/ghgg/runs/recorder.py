@@ -188,7 +188,6 @@ class Recorder:
                           f"may no longer be bit-for-bit identical to an uninterrupted one", VersionWarning,
                           stacklevel=5)
         loop = read_json(directory / "loop.json")
-        loop.setdefault("q_out_of_range", 0)  # absent before ghgg wrote it
         state = LoopState(**{name: loop[name] for name in _LOOP_JSON_FIELDS},
                           agent=arrays_to_pytree(trainer.state, read_arrays(directory / "agent.npz"), "agent"),
                           curriculum=read_arrays(directory / "curriculum.npz"))

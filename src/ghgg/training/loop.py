@@ -14,8 +14,8 @@ One iteration (the authors' "cycle", `Trainer.run_iteration`):
 The Trainer touches no file. Everything it carries from one iteration to the next is one `LoopState` value
 (`loop_state` / `restore`), apart from the replay buffer's episodes, which `restore` takes back as they were
 stored; `ghgg.runs.recorder` saves both after every iteration and gives them back on a resume. A divergence guard
-stops a run (before the iteration is returned) on non-finite losses or agent state, or when Q stays far outside
-its clip range for several iterations.
+stops a run (before the iteration is returned, so the last checkpoint kept is the last good one) on non-finite
+losses or agent state, or when the iteration's mean Q leaves the return range the reward allows.
 """
 
 from __future__ import annotations
@@ -44,7 +44,6 @@ class LoopState(NamedTuple):
     iteration: int  # iterations done
     env_steps: int  # env steps collected
     best_success: float  # highest test success so far (-1 before the first test)
-    q_out_of_range: int  # iterations in a row whose mean Q was far outside its clip range
     rng: dict[str, Any]  # the training stream's bit_generator.state
     eval_rng: dict[str, Any]  # the test tasks' stream's bit_generator.state
     agent: AgentState
@@ -67,11 +66,13 @@ class TrainingDiverged(RuntimeError):
     """The losses, parameters or Q values left any sensible range; the run was stopped before saving them."""
 
 
-# The divergence guard. A healthy critic's Q stays near its clip range [-1/(1-gamma), 0]; the guard fires when
-# the iteration's mean Q lies more than Q_FAR_FACTOR range widths outside it for DIVERGENCE_PATIENCE iterations
-# in a row (one stray iteration is not enough), or at once on a non-finite loss or parameter.
-Q_FAR_FACTOR = 10.0
-DIVERGENCE_PATIENCE = 3
+# The divergence guard. The sparse reward's returns lie in [-1/(1-gamma), 0] and the critic regresses onto targets
+# clipped into that range, so its mean Q on the batch's actions leaves it only by the regression's noise: the guard
+# fires on the first iteration whose mean Q lies more than Q_MARGIN range widths outside it, or on a non-finite loss
+# or parameter. The margin: every committed run's q_mean (results/**/progress.csv, gamma 0.98, width 50) lie in
+# [-10.6, -0.46] and the tests' tiny runs reach +0.02 at their first update, while learning rates of 3, 10 and 30
+# gave +13.6, +45 and +134 (critic loss 18,046 at 30); 0.1 widths is 5 for gamma 0.98, above 0 and below -50.
+Q_MARGIN = 0.1
 
 
 class PhaseTimes(dict):
@@ -108,7 +109,6 @@ class Trainer:
         self.iteration = 0
         self.env_steps = 0
         self.best_success = -1.0
-        self.q_out_of_range = 0  # iterations in a row whose mean Q was far outside its clip range
 
     # ------------------------------------------------------------------------------------------------ the loop
 
@@ -213,20 +213,21 @@ class Trainer:
         if bad:
             raise self._diverged(iteration, ", ".join(bad))
 
-    def _check_q_range(self, iteration: int, mean: dict[str, float]) -> None:
-        """Count the iterations in a row whose mean Q lies far outside [-1/(1-gamma), 0]; stop at the limit."""
+    def q_bounds(self) -> tuple[float, float]:
+        """The mean Q the guard accepts: the return range [-1/(1-gamma), 0] widened by Q_MARGIN widths each side."""
         q_min = self.config.agent.q_min
-        far = Q_FAR_FACTOR * -q_min
+        margin = Q_MARGIN * -q_min
+        return q_min - margin, margin
+
+    def _check_q_range(self, iteration: int, mean: dict[str, float]) -> None:
+        """Stop when the iteration's mean Q lies outside `q_bounds` (NaN: no updates yet, in the warm-up)."""
+        low, high = self.q_bounds()
         q = mean["q_mean"]
-        if np.isnan(q) or q_min - far <= q <= far:  # NaN: no updates in this iteration (warm-up)
-            self.q_out_of_range = 0
+        if np.isnan(q) or low <= q <= high:
             return
-        self.q_out_of_range += 1
-        if self.q_out_of_range >= DIVERGENCE_PATIENCE:
-            raise self._diverged(iteration, f"the critic's mean Q was outside [{q_min - far:g}, {far:g}] "
-                                 f"({Q_FAR_FACTOR:g} widths beyond its clip range [{q_min:g}, 0]) for "
-                                 f"{self.q_out_of_range} iterations in a row, now q_mean={q:.3g}, "
-                                 f"critic_loss={mean['critic_loss']:.3g}")
+        raise self._diverged(iteration, f"the critic's mean Q was {q:.3g}, outside [{low:g}, {high:g}] (the return "
+                             f"range [{self.config.agent.q_min:g}, 0] of the -1/0 reward, widened by {Q_MARGIN:g} of "
+                             f"its width each side), critic_loss={mean['critic_loss']:.3g}")
 
     def _diverged(self, iteration: int, what: str) -> TrainingDiverged:
         lr = self.config.agent
@@ -240,7 +241,7 @@ class Trainer:
 
     def loop_state(self) -> LoopState:
         """The loop's state after the last iteration (arrays are the live ones: save them before going on)."""
-        return LoopState(self.iteration, self.env_steps, self.best_success, self.q_out_of_range,
+        return LoopState(self.iteration, self.env_steps, self.best_success,
                          self.rng.bit_generator.state, self.eval_rng.bit_generator.state, self.state,
                          self.curriculum.state_dict())
 
@@ -254,7 +255,7 @@ class Trainer:
         """Continue from `loop`; `buffered_episodes` are the episode arrays (`Episodes.arrays()`) of iterations
         `first_buffered_iteration(loop.iteration)` .. `loop.iteration`, in order, stored again in their slots."""
         self.iteration, self.env_steps = int(loop.iteration), int(loop.env_steps)
-        self.best_success, self.q_out_of_range = float(loop.best_success), int(loop.q_out_of_range)
+        self.best_success = float(loop.best_success)
         self.rng.bit_generator.state = loop.rng
         self.eval_rng.bit_generator.state = loop.eval_rng
         self.state = loop.agent
