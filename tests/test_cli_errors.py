@@ -1,6 +1,7 @@
 """Every user-facing error of every `ghgg` sub-command: one line on stderr, a non-zero exit, no traceback unless
 --debug or GHGG_DEBUG=1 asks for one; KEY=VALUE overrides anywhere among the options."""
 
+import argparse
 import json
 import os
 import subprocess
@@ -13,8 +14,21 @@ from ghgg import cli
 from ghgg.cli import build_parser, main
 
 
-def sub_commands():
-    return sorted(build_parser()._subparsers._group_actions[0].choices)
+def sub_commands() -> list[str]:
+    """Every command a user runs, as its words ("train", "plot curves", ...): the leaves of the parser tree."""
+    def walk(parser, words):
+        groups = [action for action in parser._actions if isinstance(action, argparse._SubParsersAction)]
+        if not groups:
+            yield " ".join(words)
+        else:
+            for name, child in groups[0].choices.items():
+                yield from walk(child, [*words, name])
+    return sorted(walk(build_parser(), []))
+
+
+def command_groups() -> list[str]:
+    """The commands that only group others ("plot")."""
+    return sorted({command.rsplit(" ", 1)[0] for command in sub_commands() if " " in command})
 
 
 # An invocation of each sub-command that gets past argparse and fails inside the command.
@@ -22,7 +36,9 @@ FAILING = {
     "train": ["train", "--resume", "{missing}"],
     "eval": ["eval", "{missing}"],
     "sweep": ["sweep", "--plan", "{missing}.toml"],
-    "plot": ["plot", "curves", "{missing}"],
+    "plot curves": ["plot", "curves", "{missing}"],
+    "plot goals": ["plot", "goals", "{missing}"],
+    "plot scene": ["plot", "scene", "NoSuchScene"],
     "summary": ["summary", "{missing}"],
     "report": ["report", "{missing}.json"],
     "graph": ["graph", "--scene", "NoSuchScene"],
@@ -39,6 +55,7 @@ def one_error_line(capsys, command):
 
 
 def test_every_sub_command_has_a_failing_example():
+    assert "plot curves" in sub_commands()  # the walk reaches the sub-commands of a group
     assert set(sub_commands()) <= set(FAILING)
 
 
@@ -52,9 +69,25 @@ def test_an_error_inside_a_command_is_one_line(command, tmp_path, capsys, monkey
 
 @pytest.mark.parametrize("command", sub_commands())
 def test_a_usage_error_is_one_line(command, capsys):
-    assert main([command, "--no-such-option"]) == 2
+    assert main([*command.split(), "--no-such-option"]) == 2
     line = one_error_line(capsys, command)  # the option, or first a missing argument, named
     assert ("--no-such-option" in line or "required" in line) and f"ghgg {command} --help" in line
+
+
+@pytest.mark.parametrize("group", command_groups())
+def test_a_group_without_its_sub_command_names_what_is_missing(group, capsys):
+    assert main(group.split()) == 2
+    line = one_error_line(capsys, group)
+    assert "required" in line and f"ghgg {group} --help" in line
+
+
+def test_an_option_of_another_plot_is_refused_by_the_plot_it_was_given_to(tmp_path, capsys):
+    assert main(["plot", "curves", str(tmp_path), "--view", "side"]) == 2
+    assert "unrecognized arguments: --view side" in one_error_line(capsys, "plot curves")
+    assert main(["plot", "goals", str(tmp_path), "--graph-dir", str(tmp_path)]) == 2
+    assert "unrecognized arguments: --graph-dir" in one_error_line(capsys, "plot goals")
+    assert main(["plot", "scene", "--smooth", "3"]) == 2
+    assert "unrecognized arguments: --smooth" in one_error_line(capsys, "plot scene")
 
 
 def test_an_unexpected_error_is_one_line_unless_debugging(monkeypatch, capsys):

@@ -77,8 +77,6 @@ def test_cli_writes_scene_and_graph_pictures(tmp_path, capsys):
     assert sorted(p.name for p in (tmp_path / "scenes").iterdir()) == ["FetchPickAndThrow.png", "FetchPush.png"]
     assert sorted(p.name for p in (tmp_path / "graph").iterdir()) == ["FetchPickAndThrow.png"]  # paper scenes only
     assert "graph" in capsys.readouterr().out
-    assert main(["plot", "goals", str(tmp_path), "--graph-dir", str(tmp_path)]) == 2
-    assert "--graph-dir: an option of `ghgg plot scene`" in capsys.readouterr().err
 
 
 def test_cli_refuses_one_out_file_for_the_goals_of_several_runs(tmp_path, capsys):

@@ -149,37 +149,38 @@ def _graph(args: argparse.Namespace) -> int:
     return 0
 
 
-def _plot(args: argparse.Namespace) -> int:
+def _plot_scene(args: argparse.Namespace) -> int:
     from ghgg.analysis import plots
     from ghgg.envs.checks import load_scene
 
-    if args.what != "scene" and args.graph_dir:
-        raise ValueError("--graph-dir: an option of `ghgg plot scene`")
-    if args.what != "goals" and args.every != 1:
-        raise ValueError("--every: an option of `ghgg plot goals`")
-    if args.what != "goals" and args.view != "top":
-        raise ValueError("--view: an option of `ghgg plot goals`")
-    if args.what != "curves" and (args.smooth is not None or args.no_paper):
-        raise ValueError("--smooth and --no-paper: options of `ghgg plot curves`")
-    if args.what == "scene":
-        scenes = [load_scene(name) for name in args.targets or sorted(SCENES)]
-        written = plots.write_scene_pictures(scenes, Path(args.out or "."), args.graph_dir)
-        for path in written["scenes"].values():
-            print(path)
-        for result in written["graphs"].values():
-            print(f"{result['png']}: graph {result['graph_distance']:.3f} m, Euclidean "
-                  f"{result['euclidean_distance']:.3f} m, {result['n_free']} / {result['n_lattice']} free")
-    elif args.what == "goals":
-        if args.out and len(args.targets) > 1:
-            raise ValueError("--out names the picture of one run; with several, each goes to RUN_DIR/goals.png")
-        for run_dir in args.targets:
-            out = Path(args.out) if args.out else Path(run_dir) / "goals.png"
-            plots.plot_goals(Path(run_dir), out, every=args.every, view=args.view)
-            print(out)
-    else:
-        out = Path(args.out or "curves.png")
-        plots.plot_curves([Path(r) for r in args.targets], out, paper=not args.no_paper, smooth=args.smooth)
+    scenes = [load_scene(name) for name in args.scenes or sorted(SCENES)]
+    written = plots.write_scene_pictures(scenes, Path(args.out), args.graph_dir)
+    for path in written["scenes"].values():
+        print(path)
+    for result in written["graphs"].values():
+        print(f"{result['png']}: graph {result['graph_distance']:.3f} m, Euclidean "
+              f"{result['euclidean_distance']:.3f} m, {result['n_free']} / {result['n_lattice']} free")
+    return 0
+
+
+def _plot_goals(args: argparse.Namespace) -> int:
+    from ghgg.analysis import plots
+
+    if args.out and len(args.run_dirs) > 1:
+        raise ValueError("--out names the picture of one run; with several, each goes to RUN_DIR/goals.png")
+    for run_dir in args.run_dirs:
+        out = Path(args.out) if args.out else Path(run_dir) / "goals.png"
+        plots.plot_goals(Path(run_dir), out, every=args.every, view=args.view)
         print(out)
+    return 0
+
+
+def _plot_curves(args: argparse.Namespace) -> int:
+    from ghgg.analysis import plots
+
+    out = Path(args.out)
+    plots.plot_curves([Path(r) for r in args.run_dirs], out, paper=not args.no_paper, smooth=args.smooth)
+    print(out)
     return 0
 
 
@@ -213,28 +214,30 @@ def _scenes(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from ghgg.analysis.summary import SMOOTH_WINDOW
-    from ghgg.core.curriculum import Method
-    from ghgg.training.config import PRESETS, TrainConfig
-    from ghgg.training.rollout import EVAL_SEED
-
-    methods = [m.value for m in Method]
-
     parser = _Parser(prog="ghgg", description="G-HGG, HGG and HER on MuJoCo Fetch scenes.")
     parser.add_argument("--debug", action="store_true",
                         help="on an error, show its traceback (also anywhere after the command, or GHGG_DEBUG=1)")
     commands = parser.add_subparsers(dest="command", required=True)
+    for add_command in (_add_train, _add_eval, _add_video, _add_sweep, _add_plot, _add_summary, _add_report,
+                        _add_graph, _add_scenes):
+        add_command(commands)
+    return parser
+
+
+def _add_train(commands) -> None:
+    from ghgg.core.curriculum import Method
+    from ghgg.training.config import PRESETS, TrainConfig
 
     train = commands.add_parser("train", help="train an agent (new run or --resume)",
                                 description="Train; every config field can be overridden as KEY=VALUE, "
                                             "e.g. agent.actor_lr=3e-4 curriculum.stop_fraction=0.6.")
     train.add_argument("--scene", help="built-in scene name or .toml file (default FetchPushLabyrinth)")
-    train.add_argument("--method", choices=methods, help=f"default {Method.GHGG.value}")
+    train.add_argument("--method", choices=[m.value for m in Method], help=f"default {Method.GHGG.value}")
     train.add_argument("--iterations", type=int, help=f"default {TrainConfig.iterations}")
     train.add_argument("--preset", choices=sorted(PRESETS), default="paper",
                        help="the recipe to start from: paper (the authors' settings, the default) or plus (ghgg's "
-                            "improved recipe: " + " ".join(PRESETS["plus"]) + "); KEY=VALUE overrides apply after it, and "
-                            "preset=NAME among them applies that recipe where it stands")
+                            "improved recipe: " + " ".join(PRESETS["plus"]) + "); KEY=VALUE overrides apply after "
+                            "it, and preset=NAME among them applies that recipe where it stands")
     train.add_argument("--seed", type=int)
     train.add_argument("--rollout-batch", type=int, help="episodes simulated together (default 50)")
     train.add_argument("--run-dir", help="default runs/<scene>-<method>-s<seed>")
@@ -248,12 +251,20 @@ def build_parser() -> argparse.ArgumentParser:
                        help="config overrides, anywhere among the options")
     train.set_defaults(func=_train)
 
+
+def _add_eval(commands) -> None:
+    from ghgg.training.rollout import EVAL_SEED
+
     evaluate = commands.add_parser("eval", help="success rate of a run's agent")
     evaluate.add_argument("run_dir")
     evaluate.add_argument("--episodes", type=int, default=100)
     evaluate.add_argument("--checkpoint", choices=["latest", "best"], default="latest")
     evaluate.add_argument("--seed", type=int, default=EVAL_SEED)
     evaluate.set_defaults(func=_eval)
+
+
+def _add_video(commands) -> None:
+    from ghgg.training.rollout import EVAL_SEED
 
     video = commands.add_parser("video", help="render test episodes of a policy offscreen to an MP4 or a GIF",
                                 description="Render episodes of a run's agent, or of a scripted or random policy on "
@@ -275,6 +286,11 @@ def build_parser() -> argparse.ArgumentParser:
     video.add_argument("--size", type=int, default=256, help="frame width in pixels (default 256)")
     video.set_defaults(func=_video)
 
+
+def _add_sweep(commands) -> None:
+    from ghgg.core.curriculum import Method
+
+    methods = [m.value for m in Method]
     sweep = commands.add_parser("sweep", help="a grid of scenes × methods × seeds as local processes or Ray tasks")
     sweep.add_argument("--scenes", nargs="+", default=["FetchPushLabyrinth"])
     sweep.add_argument("--methods", nargs="+", default=methods[::-1], choices=methods)
@@ -297,21 +313,54 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
     sweep.set_defaults(func=_sweep)
 
-    plot = commands.add_parser("plot", help="pictures: scene views, exploration goals, learning curves")
-    plot.add_argument("what", choices=["scene", "goals", "curves"])
-    plot.add_argument("targets", nargs="*", help="scene names or .toml files (scene; default every built-in "
-                                                 "scene) or run directories, or folders of runs (goals, curves)")
-    plot.add_argument("--out", help="output directory (scene; default .) or file (goals: default RUN_DIR/goals.png; "
-                                    "curves: default curves.png)")
-    plot.add_argument("--graph-dir", help="scene: also the obstacle-graph picture of each paper scene, into this "
-                                          "directory (e.g. docs/graph)")
-    plot.add_argument("--every", type=int, default=1, help="goals: draw every N-th iteration (default 1: all)")
-    plot.add_argument("--view", choices=["top", "front", "side"], default="top",
-                      help="goals: seen from above (x-y, default), the front (x-z) or the side (y-z, heights)")
-    plot.add_argument("--smooth", type=int, help=f"curves: centred moving-average window in iterations, odd "
-                                                 f"(default {SMOOTH_WINDOW}; 1: none)")
-    plot.add_argument("--no-paper", action="store_true", help="curves: leave out the paper's curve")
-    plot.set_defaults(func=_plot)
+
+def _add_plot(commands) -> None:
+    plot = commands.add_parser("plot", help="pictures: scene views, exploration goals, learning curves",
+                               description="Pictures; `ghgg plot WHAT --help` gives the options of each.")
+    pictures = plot.add_subparsers(dest="picture", required=True, metavar="WHAT")
+    _add_plot_scene(pictures)
+    _add_plot_goals(pictures)
+    _add_plot_curves(pictures)
+
+
+def _add_plot_scene(pictures) -> None:
+    scene = pictures.add_parser("scene", help="top, front and side views of scenes",
+                                description="Top, front and side views of each scene, one PNG per scene.")
+    scene.add_argument("scenes", nargs="*", metavar="SCENE",
+                       help="scene names or .toml files (default: every built-in scene)")
+    scene.add_argument("--out", default=".", help="output directory (default .)")
+    scene.add_argument("--graph-dir", help="also the obstacle-graph picture of each paper scene, into this "
+                                           "directory (e.g. docs/graph)")
+    scene.set_defaults(func=_plot_scene, command="plot scene")
+
+
+def _add_plot_goals(pictures) -> None:
+    goals = pictures.add_parser("goals", help="a run's exploration goals over the scene, by iteration",
+                                description="A run's exploration goals over the scene, coloured by iteration.")
+    goals.add_argument("run_dirs", nargs="+", metavar="RUN_DIR", help="run directories")
+    goals.add_argument("--out", help="the PNG, for one run (default RUN_DIR/goals.png)")
+    goals.add_argument("--every", type=int, default=1, help="draw every N-th iteration (default 1: all)")
+    goals.add_argument("--view", choices=["top", "front", "side"], default="top",
+                       help="seen from above (x-y, default), the front (x-z) or the side (y-z, heights)")
+    goals.set_defaults(func=_plot_goals, command="plot goals")
+
+
+def _add_plot_curves(pictures) -> None:
+    from ghgg.analysis.summary import SMOOTH_WINDOW
+
+    curves = pictures.add_parser("curves", help="learning curves: median and IQR per method, and the paper's",
+                                 description="Test success against iteration per scene: median and 25-75 % band "
+                                             "over seeds per method, beside the paper's.")
+    curves.add_argument("run_dirs", nargs="+", metavar="RUN_DIR", help="run directories, or folders of runs")
+    curves.add_argument("--out", default="curves.png", help="the PNG (default curves.png)")
+    curves.add_argument("--smooth", type=int, help=f"centred moving-average window in iterations, odd "
+                                                   f"(default {SMOOTH_WINDOW}; 1: none)")
+    curves.add_argument("--no-paper", action="store_true", help="leave out the paper's curve")
+    curves.set_defaults(func=_plot_curves, command="plot curves")
+
+
+def _add_summary(commands) -> None:
+    from ghgg.analysis.summary import SMOOTH_WINDOW
 
     summary = commands.add_parser("summary", help="runs grouped by scene and method against the paper (JSON)",
                                   description="Thresholds reached, final and best test success of runs grouped "
@@ -323,12 +372,16 @@ def build_parser() -> argparse.ArgumentParser:
     summary.add_argument("--paper", action="store_true", help="only the paper's numbers, for all twelve settings")
     summary.set_defaults(func=_summary)
 
+
+def _add_report(commands) -> None:
     report = commands.add_parser("report", help="the results page: every summary against the paper, judged")
     report.add_argument("summaries", nargs="+", metavar="SUMMARY_JSON", help="summary.json files of results folders")
     report.add_argument("--out", default="results/README.md", help="the page (default results/README.md)")
     report.add_argument("--readme", help="also put the table between the results markers of this file")
     report.set_defaults(func=_report)
 
+
+def _add_graph(commands) -> None:
     graph = commands.add_parser("graph", help="obstacle graph statistics and picture")
     graph.add_argument("--scene", required=True)
     graph.add_argument("--shape", help="lattice n_x x n_y x n_z, e.g. 31x31x11 (default: the paper's grid)")
@@ -336,11 +389,12 @@ def build_parser() -> argparse.ArgumentParser:
     graph.add_argument("--out", help="PNG path (default <scene>-graph.png)")
     graph.set_defaults(func=_graph)
 
+
+def _add_scenes(commands) -> None:
     scenes = commands.add_parser("scenes", help="list the built-in scenes, or describe and check scene files")
     scenes.add_argument("targets", nargs="*", metavar="SCENE",
                         help="scene names or .toml files: fields, obstacle graph, reachability, reach")
     scenes.set_defaults(func=_scenes)
-    return parser
 
 
 def main(argv: list[str] | None = None) -> int:
