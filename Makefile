@@ -8,6 +8,7 @@ SCENE ?= FetchPushLabyrinth
 METHOD ?= ghgg
 ITERATIONS ?= 300
 SEED ?= 0
+PRESET ?= paper
 RUN_DIR ?= runs/$(SCENE)-$(METHOD)-s$(SEED)
 # The extras `make` installs, and whose dependencies constraints.txt pins (comma-separated, e.g. test,tensorboard).
 EXTRAS ?= test
@@ -23,7 +24,8 @@ $(BIN)/ghgg: pyproject.toml constraints.txt
 venv: $(BIN)/ghgg
 
 train: venv
-	$(BIN)/ghgg train --scene $(SCENE) --method $(METHOD) --iterations $(ITERATIONS) --seed $(SEED) --run-dir $(RUN_DIR)
+	$(BIN)/ghgg train --scene $(SCENE) --method $(METHOD) --iterations $(ITERATIONS) --seed $(SEED) --preset $(PRESET) \
+		--run-dir $(RUN_DIR)
 
 test: venv
 	$(BIN)/python -m pytest -q
