@@ -76,7 +76,9 @@ def test_cli_writes_scene_and_graph_pictures(tmp_path, capsys):
                  "--graph-dir", str(tmp_path / "graph")]) == 0
     assert sorted(p.name for p in (tmp_path / "scenes").iterdir()) == ["FetchPickAndThrow.png", "FetchPush.png"]
     assert sorted(p.name for p in (tmp_path / "graph").iterdir()) == ["FetchPickAndThrow.png"]  # paper scenes only
-    assert "graph" in capsys.readouterr().out
+    err = capsys.readouterr().err.splitlines()
+    assert f"wrote {tmp_path / 'scenes' / 'FetchPush.png'}" in err
+    assert any(line.startswith(f"wrote {tmp_path / 'graph' / 'FetchPickAndThrow.png'} (graph ") for line in err)
 
 
 def test_cli_refuses_one_out_file_for_the_goals_of_several_runs(tmp_path, capsys):

@@ -188,10 +188,11 @@ def test_plot_curves_writes_a_png(curve_runs, tmp_path):
     assert path.read_bytes()[:8] == PNG_SIGNATURE and path.stat().st_size > 20_000
 
 
-def test_cli_goals_and_curves(curve_runs, tmp_path, capsys):
+def test_cli_goals_and_curves(curve_runs, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # the default picture goes under out/ here
     run = make_run(tmp_path, "with-goals", [0.0] * 5, stop=2, goals=True)
     assert main(["plot", "goals", str(run)]) == 0
-    assert (run / "goals.png").read_bytes()[:8] == PNG_SIGNATURE
+    assert (tmp_path / "out" / "goals" / "with-goals.png").read_bytes()[:8] == PNG_SIGNATURE
     assert main(["plot", "goals", str(run), "--out", str(tmp_path / "g.png"), "--every", "2"]) == 0
     assert (tmp_path / "g.png").is_file()
     assert main(["plot", "goals", str(run), "--out", str(tmp_path / "side.png"), "--view", "side"]) == 0
@@ -200,4 +201,4 @@ def test_cli_goals_and_curves(curve_runs, tmp_path, capsys):
     out = tmp_path / "c.png"
     assert main(["plot", "curves", *map(str, curve_runs[:3]), "--out", str(out), "--no-paper", "--smooth", "3"]) == 0
     assert out.read_bytes()[:8] == PNG_SIGNATURE
-    assert str(out) in capsys.readouterr().out
+    assert f"wrote {out}" in capsys.readouterr().err.splitlines()

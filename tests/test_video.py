@@ -124,6 +124,19 @@ def test_mp4_of_a_scripted_policy_without_a_run(tmp_path):
     assert result["frames"] == 11 and result["policy"] == "scripted push" and result["successes"] == [True]
 
 
+def test_a_video_without_out_goes_under_out_videos_and_is_named_on_stderr(tmp_path):
+    offscreen_gl()
+    env = {key: value for key, value in os.environ.items() if key != "MUJOCO_GL"}
+    run = subprocess.run([sys.executable, "-m", "ghgg.cli", "video", "--scene", "FetchPush", "--policy", "random",
+                          "--episodes", "1", "--every", "25", "--size", "64", "--seed", "3"], cwd=tmp_path, env=env,
+                         capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr[-3000:]
+    [written] = [p.relative_to(tmp_path) for p in tmp_path.rglob("*") if p.is_file()]
+    assert written.parent.as_posix() == "out/videos" and written.stem == "FetchPush-random-seed3"
+    assert f"wrote {written.as_posix()}" in run.stderr.splitlines()
+    assert json.loads(run.stdout.strip().splitlines()[-1])["out"] == written.as_posix()
+
+
 def test_the_top_view_frames_the_scene_field_from_above():
     scene = load_scene("FetchPickAndThrow")
     camera = make_camera(scene, "top")

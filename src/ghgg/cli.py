@@ -15,6 +15,12 @@ from pathlib import Path
 from ghgg.envs.scenes import SCENES, SceneError
 
 DEFAULT_THREADS = len(os.sched_getaffinity(0))  # the cores this process may use
+OUT = Path("out")  # where a command writes when no --out says where: ignored by git, never a committed page
+
+
+def _wrote(path: str | os.PathLike, note: str = "") -> None:
+    """The one line every command prints for each file it writes (on stderr: stdout carries JSON and tables)."""
+    print(f"wrote {path}{note}", file=sys.stderr)
 
 
 def limit_threads(threads: int) -> None:
@@ -86,7 +92,7 @@ def _video(args: argparse.Namespace) -> int:
             scene = load_scene(args.scene)
             policy = video.ScriptedPolicy(scene) if args.policy == "scripted" else video.RandomPolicy(args.seed)
             stem = f"{scene.name}-{args.policy}"
-        out = Path(args.out or f"{stem}-seed{args.seed}{'.mp4' if video.mp4_available() else '.gif'}")
+        out = Path(args.out or OUT / "videos" / f"{stem}-seed{args.seed}{'.mp4' if video.mp4_available() else '.gif'}")
         video.check_output(out)  # a bad name or a missing encoder fails before the rendering
         every = args.every or (2 if out.suffix.lower() == ".gif" else 1)
         recording = video.record(scene, policy, episodes=args.episodes, seed=args.seed, every=every, size=args.size,
@@ -95,6 +101,7 @@ def _video(args: argparse.Namespace) -> int:
     except video.RenderError as error:
         print(f"ghgg video: error: {error}", file=sys.stderr)
         return 2
+    _wrote(out)
     print(json.dumps({"out": str(out), "bytes": out.stat().st_size, "frames": len(recording.frames),
                       "episodes": args.episodes, "successes": recording.successes,
                       "success": sum(recording.successes) / args.episodes, "policy": policy.label, "gl": backend}))
@@ -129,6 +136,9 @@ def _report(args: argparse.Namespace) -> int:
     from ghgg.analysis.report import write_report
 
     print(write_report(args.summaries, args.out, readme=args.readme))
+    _wrote(args.out)
+    if args.readme:
+        _wrote(args.readme, " (its results table)")
     return 0
 
 
@@ -137,7 +147,7 @@ def _graph(args: argparse.Namespace) -> int:
     from ghgg.envs.checks import load_scene
 
     scene = load_scene(args.scene)
-    out = Path(args.out or f"{scene.name}-graph.png")
+    out = Path(args.out or OUT / f"{scene.name}-graph.png")
     kwargs = {}
     if args.shape:
         kwargs["shape"] = tuple(int(v) for v in args.shape.lower().split("x"))
@@ -145,7 +155,7 @@ def _graph(args: argparse.Namespace) -> int:
         kwargs["spacing"] = args.spacing
     stats = describe_graph(scene, out, **kwargs)
     print(json.dumps(stats, indent=2, default=str))
-    print(f"picture: {out}", file=sys.stderr)
+    _wrote(out)
     return 0
 
 
@@ -156,10 +166,10 @@ def _plot_scene(args: argparse.Namespace) -> int:
     scenes = [load_scene(name) for name in args.scenes or sorted(SCENES)]
     written = plots.write_scene_pictures(scenes, Path(args.out), args.graph_dir)
     for path in written["scenes"].values():
-        print(path)
+        _wrote(path)
     for result in written["graphs"].values():
-        print(f"{result['png']}: graph {result['graph_distance']:.3f} m, Euclidean "
-              f"{result['euclidean_distance']:.3f} m, {result['n_free']} / {result['n_lattice']} free")
+        _wrote(result["png"], f" (graph {result['graph_distance']:.3f} m, Euclidean "
+                              f"{result['euclidean_distance']:.3f} m, {result['n_free']} / {result['n_lattice']} free)")
     return 0
 
 
@@ -167,11 +177,17 @@ def _plot_goals(args: argparse.Namespace) -> int:
     from ghgg.analysis import plots
 
     if args.out and len(args.run_dirs) > 1:
-        raise ValueError("--out names the picture of one run; with several, each goes to RUN_DIR/goals.png")
-    for run_dir in args.run_dirs:
-        out = Path(args.out) if args.out else Path(run_dir) / "goals.png"
+        raise ValueError(f"--out names the picture of one run; with several, each goes to "
+                         f"{OUT / 'goals'}/<run>.png")
+    names = [Path(run_dir).resolve().name for run_dir in args.run_dirs]
+    if not args.out and (twice := sorted({name for name in names if names.count(name) > 1})):
+        raise ValueError(f"runs named {', '.join(twice)} would share {OUT / 'goals'}/<run>.png; draw them one "
+                         "at a time with --out")
+    view = "" if args.view == "top" else f"_{args.view}"
+    for run_dir, name in zip(args.run_dirs, names):
+        out = Path(args.out) if args.out else OUT / "goals" / f"{name}{view}.png"
         plots.plot_goals(Path(run_dir), out, every=args.every, view=args.view)
-        print(out)
+        _wrote(out)
     return 0
 
 
@@ -180,7 +196,7 @@ def _plot_curves(args: argparse.Namespace) -> int:
 
     out = Path(args.out)
     plots.plot_curves([Path(r) for r in args.run_dirs], out, paper=not args.no_paper, smooth=args.smooth)
-    print(out)
+    _wrote(out)
     return 0
 
 
@@ -195,6 +211,7 @@ def _summary(args: argparse.Namespace) -> int:
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         Path(args.out).write_text(text + "\n")
+        _wrote(args.out)
     print(text)
     return 0
 
@@ -279,9 +296,9 @@ def _add_video(commands) -> None:
     video.add_argument("--view", choices=["fetch", "top"], default="fetch",
                        help="fetch: Gymnasium's camera; top: from high above the table, the field as a map")
     video.add_argument("--seed", type=int, default=EVAL_SEED, help="draws the tasks (and random actions)")
-    video.add_argument("--out", help="FILE.mp4 or FILE.gif (default <run>-<checkpoint>-it<N>-seed<K>.mp4, or "
-                                     "<scene>-<policy>-seed<K>.mp4 with --scene; .gif where imageio-ffmpeg is not "
-                                     "installed)")
+    video.add_argument("--out", help=f"FILE.mp4 or FILE.gif (default {OUT / 'videos'}/<run>-<checkpoint>-it<N>-"
+                                     "seed<K>.mp4, or <scene>-<policy>-seed<K>.mp4 with --scene; .gif where "
+                                     "imageio-ffmpeg is not installed)")
     video.add_argument("--every", type=int, help="render every N-th step (default 1 for .mp4, 2 for .gif)")
     video.add_argument("--size", type=int, default=256, help="frame width in pixels (default 256)")
     video.set_defaults(func=_video)
@@ -328,7 +345,7 @@ def _add_plot_scene(pictures) -> None:
                                 description="Top, front and side views of each scene, one PNG per scene.")
     scene.add_argument("scenes", nargs="*", metavar="SCENE",
                        help="scene names or .toml files (default: every built-in scene)")
-    scene.add_argument("--out", default=".", help="output directory (default .)")
+    scene.add_argument("--out", default=str(OUT / "scenes"), help=f"output directory (default {OUT / 'scenes'})")
     scene.add_argument("--graph-dir", help="also the obstacle-graph picture of each paper scene, into this "
                                            "directory (e.g. docs/graph)")
     scene.set_defaults(func=_plot_scene, command="plot scene")
@@ -338,7 +355,8 @@ def _add_plot_goals(pictures) -> None:
     goals = pictures.add_parser("goals", help="a run's exploration goals over the scene, by iteration",
                                 description="A run's exploration goals over the scene, coloured by iteration.")
     goals.add_argument("run_dirs", nargs="+", metavar="RUN_DIR", help="run directories")
-    goals.add_argument("--out", help="the PNG, for one run (default RUN_DIR/goals.png)")
+    goals.add_argument("--out", help=f"the PNG, for one run (default {OUT / 'goals'}/<run>.png, "
+                                     "<run>_front.png or <run>_side.png)")
     goals.add_argument("--every", type=int, default=1, help="draw every N-th iteration (default 1: all)")
     goals.add_argument("--view", choices=["top", "front", "side"], default="top",
                        help="seen from above (x-y, default), the front (x-z) or the side (y-z, heights)")
@@ -352,7 +370,7 @@ def _add_plot_curves(pictures) -> None:
                                  description="Test success against iteration per scene: median and 25-75 % band "
                                              "over seeds per method, beside the paper's.")
     curves.add_argument("run_dirs", nargs="+", metavar="RUN_DIR", help="run directories, or folders of runs")
-    curves.add_argument("--out", default="curves.png", help="the PNG (default curves.png)")
+    curves.add_argument("--out", default=str(OUT / "curves.png"), help=f"the PNG (default {OUT / 'curves.png'})")
     curves.add_argument("--smooth", type=int, help=f"centred moving-average window in iterations, odd "
                                                    f"(default {SMOOTH_WINDOW}; 1: none)")
     curves.add_argument("--no-paper", action="store_true", help="leave out the paper's curve")
@@ -376,8 +394,11 @@ def _add_summary(commands) -> None:
 def _add_report(commands) -> None:
     report = commands.add_parser("report", help="the results page: every summary against the paper, judged")
     report.add_argument("summaries", nargs="+", metavar="SUMMARY_JSON", help="summary.json files of results folders")
-    report.add_argument("--out", default="results/README.md", help="the page (default results/README.md)")
-    report.add_argument("--readme", help="also put the table between the results markers of this file")
+    report.add_argument("--out", default=str(OUT / "results.md"),
+                        help=f"the page (default {OUT / 'results.md'}; the committed one is results/README.md, "
+                             "written only when --out names it)")
+    report.add_argument("--readme", help="also put the table between the results markers of this file "
+                                         "(README.md for the project's page)")
     report.set_defaults(func=_report)
 
 
@@ -386,7 +407,7 @@ def _add_graph(commands) -> None:
     graph.add_argument("--scene", required=True)
     graph.add_argument("--shape", help="lattice n_x x n_y x n_z, e.g. 31x31x11 (default: the paper's grid)")
     graph.add_argument("--spacing", type=float, help="lattice spacing in metres instead of --shape")
-    graph.add_argument("--out", help="PNG path (default <scene>-graph.png)")
+    graph.add_argument("--out", help=f"PNG path (default {OUT}/<scene>-graph.png)")
     graph.set_defaults(func=_graph)
 
 

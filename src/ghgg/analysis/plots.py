@@ -20,8 +20,8 @@ with the 25-75 % band, the paper's curves dashed); the numbers behind them are i
 The command line is ``ghgg plot``::
 
     ghgg plot scene --out docs/scenes --graph-dir docs/graph   # docs/: every scene, the paper scenes' graphs
-    ghgg plot goals RUN_DIR [--out PNG] [--every N]             # default RUN_DIR/goals.png
-    ghgg plot curves RUN_DIR... [--out PNG] [--no-paper] [--smooth N]
+    ghgg plot goals RUN_DIR [--out PNG] [--every N]             # default out/goals/<run>.png
+    ghgg plot curves RUN_DIR... [--out PNG] [--no-paper] [--smooth N]   # default out/curves.png
 """
 
 from __future__ import annotations

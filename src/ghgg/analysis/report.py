@@ -15,14 +15,16 @@ A judgement that more iterations could still change is "pending" (a run still go
 paper's band needs).
 
     ghgg report results/{labyrinth,pick_noobstacle/finger_start,pick_obstacle/finger_start,pick_and_throw}/summary.json \
-        --out results/README.md
+        --out results/README.md --readme README.md
 
-With --readme, the part of that file between the `RESULTS_START` and `RESULTS_END` markers is replaced by the table.
+Without --out the page goes to out/results.md (the committed page is written only when --out names it). With
+--readme, the part of that file between the `RESULTS_START` and `RESULTS_END` markers is replaced by the table.
 """
 
 from __future__ import annotations
 
 import json
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -159,11 +161,8 @@ def results_table(settings: dict[str, dict[str, tuple[Path, dict[str, Any]]]], *
         verdict = judge_setting(scene, method, stats)
         if verdict is None:
             continue  # not a setting of the paper
-        folder = Path(path).parent
-        try:
-            link = folder.resolve().relative_to(link_root.resolve())
-        except ValueError:
-            link = folder
+        # Relative, so that the page's links work wherever it lies (out/results.md as much as results/README.md).
+        link = Path(os.path.relpath(Path(path).parent.resolve(), link_root.resolve()))
         progress = "" if verdict["completed"] >= verdict["planned"] else \
             f", {verdict['completed']}/{verdict['planned']} it."
         lines.append(f"| [{scene}]({link.as_posix()}/) | {name} | {verdict['runs']}{progress} | "
