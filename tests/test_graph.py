@@ -1,5 +1,6 @@
 """The obstacle graph against independent computations (a graph built here by brute force, Floyd-Warshall)."""
 
+import hashlib
 import itertools
 import math
 
@@ -7,14 +8,16 @@ import numpy as np
 import pytest
 import scipy.sparse.csgraph
 
-from ghgg.core.graph import AUTHORS_FAR, GraphError, ObstacleGraph, density_failures
-from ghgg.envs.scenes import SCENES, Box, GoalDistribution
+from ghgg.core.graph import AUTHORS_FAR, GraphError, ObstacleGraph, density_failures, raised_obstacles
+from ghgg.envs.scenes import SCENES, Box, GoalDistribution, GripperMode
 
 LABYRINTH = SCENES["FetchPushLabyrinth"]
 
-# A small scene: a 16 x 14 x 6 cm field with a wall and a block; lattice 9 x 8 x 5 (spacing 2, 2, 1.5 cm).
+# A small scene: a 16 x 14 x 6 cm field with a wall and a block; lattice 9 x 8 x 5 (spacing 2, 2, 1.5 cm). The
+# gripper is free, so the graph is the authors' (a blocked one raises the block to the field's top, see below).
 SMALL = LABYRINTH.replace(
     name="Small",
+    gripper=GripperMode.FREE,
     field=Box((1.30, 0.75, 0.50), (0.08, 0.07, 0.03)),
     obstacles=(Box((1.305, 0.745, 0.50), (0.017, 0.043, 0.10)), Box((1.245, 0.785, 0.487), (0.021, 0.013, 0.021))),
     object_start=Box((1.25, 0.70, 0.49), (0.01, 0.01, 0.0)),
@@ -71,6 +74,60 @@ def test_small_graph_matches_brute_force_floyd_warshall(small):
     assert np.isfinite(table).all()
     np.testing.assert_allclose(graph.all_pairs()[np.ix_(graph.nearest_vertex(free_positions),
                                                         graph.nearest_vertex(free_positions))], table, atol=1e-9)
+
+
+def test_a_pushed_objects_graph_is_the_graph_of_the_obstacles_raised_to_the_fields_top():
+    # SMALL's block (z 0.466 .. 0.508) ends below the field's top (0.53); its wall reaches above it.
+    pushed = SMALL.replace(gripper=GripperMode.BLOCKED)
+    assert raised_obstacles(pushed) == (1,) and raised_obstacles(SMALL) == ()
+    block = SMALL.obstacles[1]
+    top = SMALL.field.high[2]
+    column = Box((block.center[0], block.center[1], (block.low[2] + top) / 2),
+                 (block.half_size[0], block.half_size[1], (top - block.low[2]) / 2))
+    positions, free, free_positions, table = brute_force_graph(SMALL.replace(obstacles=(SMALL.obstacles[0], column)),
+                                                               SMALL_SHAPE, SMALL_MARGIN)
+    graph = ObstacleGraph(pushed, shape=SMALL_SHAPE, margin=SMALL_MARGIN, dtype=np.float64)
+    assert graph.slides and graph.n_free == int(free.sum()) < ObstacleGraph(SMALL, shape=SMALL_SHAPE,
+                                                                            margin=SMALL_MARGIN).n_free
+    np.testing.assert_allclose(graph.distance(free_positions, free_positions), table, rtol=0, atol=1e-9)
+    # Asked for explicitly, the pushed scene's graph is the lifted one's, and the other way round.
+    lifted = ObstacleGraph(pushed, shape=SMALL_SHAPE, margin=SMALL_MARGIN, slides=False)
+    assert lifted.n_free == ObstacleGraph(SMALL, shape=SMALL_SHAPE, margin=SMALL_MARGIN).n_free
+    assert lifted.cache_key == ObstacleGraph(SMALL, shape=SMALL_SHAPE, margin=SMALL_MARGIN).cache_key != graph.cache_key
+
+
+# Fingerprints of the built-in scenes' graphs, computed before pushed blocks' obstacles were raised: the blocked
+# lattice points, 48 of the goal region's vertices (evenly spread over their ids) and their Dijkstra rows
+# (micrometres), and the cache key, which keeps the row caches already on disk valid. Their distances are the paper's.
+BUILT_IN_GRAPHS = {
+    "FetchPushLabyrinth": ("bc74bd6144c9f700", "ecaf71183baf05a3", 7799, 86822),
+    "FetchPickObstacle": ("9ef99e00fd3fa5dc", "1c5d7b772fea45fd", 9796, 112037),
+    "FetchPickNoObstacle": ("538f407e2d2d6060", "706ba3f951a47854", 10571, 123070),
+    "FetchPickAndThrow": ("65716b1d288e201f", "ce9528f58f58ae4d", 16683, 187009),
+    "FetchPush": ("6c8013dd10317b05", "706ba3f951a47854", 10571, 123070),
+    "FetchPickAndPlace": ("5c3d01a31f4c3c03", "a6fe3bc6a2a6c156", 10571, 123070),
+}
+
+
+@pytest.mark.parametrize("name", sorted(BUILT_IN_GRAPHS))
+def test_the_built_in_scenes_graphs_are_unchanged(name):
+    scene = SCENES[name]
+    graph = ObstacleGraph(scene, dtype=np.float64)
+    vertices = graph.goal_region_vertices()
+    vertices = vertices[np.linspace(0, len(vertices) - 1, min(len(vertices), 48)).astype(int)]
+    rows = graph.distance(graph.vertex_positions, graph.vertex_positions[vertices]).T    # [n_goal_vertices, V]
+    micrometres = np.where(np.isfinite(rows), np.round(rows * 1e6), -1).astype(np.int64)
+    fingerprint = hashlib.sha256(graph.blocked.tobytes() + vertices.astype(np.int64).tobytes()
+                                 + micrometres.tobytes()).hexdigest()[:16]
+    assert (fingerprint, graph.cache_key[:16], graph.n_free, graph.n_edges) == BUILT_IN_GRAPHS[name]
+    assert graph.raised_obstacles == ()
+
+
+def test_the_labyrinths_start_to_goal_distances_are_the_papers_graphs():
+    graph = ObstacleGraph(LABYRINTH, dtype=np.float64)
+    start, goal = np.asarray(LABYRINTH.object_start.center), np.asarray(LABYRINTH.goal.region().center)
+    corners = np.array([LABYRINTH.object_start.low, LABYRINTH.object_start.high, start])
+    np.testing.assert_allclose(graph.distance(corners, goal[None])[:, 0], [0.951022, 0.786325, 0.864999], atol=1e-6)
 
 
 def test_off_lattice_points_use_the_nearest_lattice_point(small):

@@ -14,6 +14,7 @@ import pytest
 
 import ghgg
 from ghgg import cli
+from ghgg.core.graph import GRAPH_MARGIN, ObstacleGraph
 from ghgg.envs.checks import check_scene, load_scene
 from ghgg.envs.scenes import (
     REACH_TOLERANCE,
@@ -96,6 +97,53 @@ def test_the_two_wall_file_loads_and_the_graph_joins_start_and_goal(tmp_path):
     # The block goes round the walls: the graph distance is longer than the straight 0.45 m.
     assert check.euclidean_distance == pytest.approx(0.45)
     assert check.graph_distance > check.euclidean_distance + 0.05
+    assert check.raised_obstacles == (0, 1)  # 10 cm walls under a field up to 0.60: a pushed block cannot climb
+
+
+# ------------------------------------------------------------------------------- a pushed block and low walls
+
+def low_wall(x_low: float, x_high: float, y: float) -> dict:
+    """A wall 4 cm thick and 10 cm high (z 0.40 .. 0.50) across x_low .. x_high: under the field's top (0.60)."""
+    return {"center": [(x_low + x_high) / 2, y, 0.45], "half_size": [(x_high - x_low) / 2, 0.02, 0.05]}
+
+
+# A slalom: the first wall leaves a 12 cm gap at the +x end of the table, the second one at the -x end.
+SLALOM = [low_wall(1.05, 1.43, 0.82), low_wall(1.17, 1.55, 0.66)]
+
+
+def test_a_pushed_blocks_graph_goes_round_walls_lower_than_the_field_not_over_them(tmp_path, capsys):
+    scene = load_scene(write_scene(tmp_path / "slalom.toml", obstacles=SLALOM))
+    check = check_scene(scene)
+    graph = ObstacleGraph(scene)
+    start, goal = np.asarray(scene.object_start.center), np.asarray(scene.goal.region().center)
+    path = graph.shortest_path(start, goal)
+    for wall in scene.obstacles:  # not a vertex of the path above a wall, grown by the margin
+        over = np.all(np.abs(path[:, :2] - wall.center[:2]) <= np.asarray(wall.half_size[:2]) + GRAPH_MARGIN, axis=1)
+        assert not over.any(), path[over]
+    # Round both ends: start -> (1.49, 0.82) -> (1.11, 0.66) -> goal is 0.93 m, against 0.45 m straight; the path
+    # over both walls was 0.57 m.
+    assert check.raised_obstacles == (0, 1) and 0.9 < check.graph_distance < 1.05
+    assert float(ObstacleGraph(scene, slides=False).distance(start, goal[None])[0]) < 0.6
+    # A free gripper lifts the block over the walls: its graph keeps them as they are.
+    lifted = check_scene(load_scene(write_scene(tmp_path / "lifted.toml", obstacles=SLALOM, gripper="free")))
+    assert lifted.raised_obstacles == () and lifted.graph_distance < 0.6
+    assert cli.main(["scenes", str(tmp_path / "slalom.toml")]) == 0
+    out = capsys.readouterr().out
+    assert ("pushed block: obstacles[0], obstacles[1] raised to the field's top (z = 0.6), so that paths go round "
+            "them, not over them") in out and "\nok\n" in out
+
+
+def test_a_low_wall_across_the_whole_table_walls_a_pushed_block_off(tmp_path, capsys):
+    path = write_scene(tmp_path / "closed.toml", obstacles=[low_wall(1.05, 1.55, 0.82), SLALOM[1]])
+    message = one_line_error(path, r"goal: no path through the obstacle graph .*the gripper is blocked: the block is "
+                                   r"pushed along the table, round the obstacles, never over them\)")
+    assert message.endswith('passage wider than 0.063 m between them at table height, or move goal / object_start, '
+                            'or set gripper = "free" to lift the block')
+    assert cli.main(["scenes", path]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"ghgg scenes: error: {path}: goal: no path") and err.count("\n") == 1
+    # Lifted, the block goes over the 10 cm wall: the same walls load with a free gripper.
+    load_scene(write_scene(tmp_path / "free.toml", obstacles=[low_wall(1.05, 1.55, 0.82), SLALOM[1]], gripper="free"))
 
 
 # ------------------------------------------------------------------------------------- object start and walls
@@ -156,7 +204,13 @@ def test_goals_touching_a_wall_or_on_top_of_one_are_accepted_and_points_inside_a
     beside = {"box": {"center": [1.3, 0.57, 0.425], "half_size": [0.1, 0.06, 0.0]}}  # y up to 0.63: the face
     assert load_scene(write_scene(tmp_path / "beside.toml", goal=beside)).goal.box.high[1] == pytest.approx(0.63)
     on_top = {"box": {"center": [1.4, 0.65, 0.50], "half_size": [0.05, 0.02, 0.0]}}  # wall 1's top face
-    load_scene(write_scene(tmp_path / "top.toml", goal=on_top))
+    load_scene(write_scene(tmp_path / "top.toml", goal=on_top, gripper="free"))
+    # A pushed block cannot be lifted onto the wall.
+    message = one_line_error(write_scene(tmp_path / "pushed_top.toml", goal=on_top),
+                             r"goal\.box: goals in \[\(1\.35, 0\.63, 0\.5\) \.\. \(1\.45, 0\.67, 0\.5\)\] "
+                             r"lie on top of obstacles\[1\] .*cannot climb")
+    assert message.endswith('Move goal.box off the obstacle\'s top, or set gripper = "free" so that the block can be '
+                            'lifted')
     points = {"points": [[1.3, 0.5, 0.425], [1.45, 0.65, 0.40]]}  # the second at the foot of wall 1, inside it
     message = one_line_error(write_scene(tmp_path / "p.toml", goal=points), r"goal\.points\[1\]: .*obstacles\[1\]")
     assert "(1.45, 0.65, 0.4)" in message

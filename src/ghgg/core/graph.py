@@ -4,7 +4,10 @@ The graph is the authors' one:
 
 1. a lattice of ``n_x × n_y × n_z`` points over ``scene.field``, spacing ``Δ = (max - min) / (n - 1)`` per axis;
 2. lattice points inside an obstacle grown by ``margin`` (:data:`GRAPH_MARGIN`, 0.02 m) on every half-size are removed
-   (boundary included, like :meth:`Box.contains`);
+   (boundary included, like :meth:`Box.contains`). Not the authors': when the object only slides (a blocked
+   gripper pushes it along the table and can never lift it), every obstacle also removes the points above it
+   up to the field's top, so that no path climbs over a wall the block cannot climb. The built-in push scene
+   with obstacles, FetchPushLabyrinth, has walls as high as its field, so its graph is the authors';
 3. the density criterion is checked: every obstacle that reaches the field must have a half-size
    ``> Δ / 2`` on every axis, else it could fall between two lattice points (:class:`GraphError`);
 4. free points that differ by at most one step per axis are joined (26-neighbourhood), weight = Euclidean
@@ -81,6 +84,9 @@ __all__ = [
     "ObstacleGraph",
     "OutOfField",
     "density_failures",
+    "graph_obstacles",
+    "object_slides",
+    "raised_obstacles",
 ]
 
 AUTHORS_FAR = 9999.0
@@ -152,26 +158,60 @@ class DensityFailure:
                 f"so it could fall between two lattice points; n_{a} >= {self.n_needed} satisfies it")
 
 
+def object_slides(scene: Scene) -> bool:
+    """Whether the scene's object only slides on its table: a blocked gripper pushes it and cannot lift it."""
+    return scene.gripper.value == "blocked"
+
+
+def graph_obstacles(scene: Scene, slides: bool | None = None) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(centre, half-size) [3] arrays of the boxes that remove lattice points, in the order of ``scene.obstacles``.
+
+    Each is the obstacle itself, or, when the object slides (`slides`; None: `object_slides`), the obstacle raised
+    to the field's top where it ends below it: a pushed block can go round a wall, or under a bar high enough,
+    but never over one. An obstacle not raised keeps its own numbers exactly, so its graph stays bit for bit.
+    """
+    if slides is None:
+        slides = object_slides(scene)
+    top = float(scene.field.high[2])
+    boxes = []
+    for box in scene.obstacles:
+        center, half = np.asarray(box.center, float), np.asarray(box.half_size, float)
+        if slides and box.high[2] < top - _EPS and box.low[2] < top:
+            bottom = float(box.low[2])
+            center, half = center.copy(), half.copy()
+            center[2], half[2] = (bottom + top) / 2, (top - bottom) / 2
+        boxes.append((center, half))
+    return boxes
+
+
+def raised_obstacles(scene: Scene, slides: bool | None = None) -> tuple[int, ...]:
+    """Indices of the obstacles that `graph_obstacles` raises to the field's top (none when the object is lifted)."""
+    return tuple(i for i, ((_, half), box) in enumerate(zip(graph_obstacles(scene, slides), scene.obstacles))
+                 if half[2] != box.half_size[2])
+
+
 def _dense_enough(half_size: float, extent: float, n: int) -> bool:
     """The authors' criterion: the obstacle half-size must exceed half the spacing."""
     return half_size > extent / (n - 1) / 2
 
 
-def density_failures(scene: Scene, shape: tuple[int, int, int], margin: float = GRAPH_MARGIN
-                     ) -> list[DensityFailure]:
+def density_failures(scene: Scene, shape: tuple[int, int, int], margin: float = GRAPH_MARGIN,
+                     slides: bool | None = None) -> list[DensityFailure]:
     """Every (obstacle, axis) pair that breaks the density criterion for this lattice shape.
 
     Only obstacles that reach the field (grown by `margin`) are checked: one wholly outside removes no point.
+    The boxes are those of `graph_obstacles` (raised to the field's top when the object slides).
     """
     field = scene.field
     extent = field.high - field.low
     spacing = _lattice_spacing(field, shape)
     failures = []
-    for index, box in enumerate(scene.obstacles):
-        if np.any(box.low - margin > field.high + _EPS) or np.any(box.high + margin < field.low - _EPS):
+    for index, (box, (center, half_size)) in enumerate(zip(scene.obstacles, graph_obstacles(scene, slides))):
+        if np.any(center - half_size - margin > field.high + _EPS) or np.any(center + half_size + margin
+                                                                              < field.low - _EPS):
             continue
         for axis in range(3):
-            half, e, n = float(box.half_size[axis]), float(extent[axis]), shape[axis]
+            half, e, n = float(half_size[axis]), float(extent[axis]), shape[axis]
             if _dense_enough(half, e, n):
                 continue
             # Smallest n with half > e / (2 (n - 1)), i.e. n - 1 > e / (2 half); then fixed up against rounding.
@@ -190,7 +230,8 @@ class ObstacleGraph:
     """Lattice graph over a scene's field with obstacles removed; graph distances from target goals.
 
     Args:
-        scene: the scene; its ``field`` and ``obstacles`` define the graph (nothing else is read).
+        scene: the scene; its ``field`` and ``obstacles`` define the graph, and its ``gripper`` whether the
+            object slides (see `slides`).
         shape: lattice points per axis ``(n_x, n_y, n_z)``, each >= 2. Default: the scene's ``graph_shape``.
         spacing: instead of ``shape``, metres between points (a scalar or one per axis); the shape is
             ``round(extent / spacing) + 1`` per axis and the actual spacing is ``extent / (n - 1)``.
@@ -199,6 +240,9 @@ class ObstacleGraph:
         neighbourhood: the most lattice steps per axis an edge spans; 1 (default) is the authors'
             26-neighbourhood, 2 or more also joins farther points whose segment misses the grown obstacles.
         cache_dir: directory for the ``.npz`` row cache (created if missing); ``None`` keeps rows in memory only.
+        slides: whether the object only slides on the table, so that every obstacle also blocks the lattice
+            points above it up to the field's top (`graph_obstacles`); None (default): when the scene's gripper
+            is blocked (`object_slides`).
         dtype: dtype of the cached rows and of :meth:`distance`'s result (float32 default; float64 for exact
             comparisons).
 
@@ -212,7 +256,8 @@ class ObstacleGraph:
     def __init__(self, scene: Scene, *, shape: tuple[int, int, int] | None = None,
                  spacing: float | tuple[float, float, float] | None = None, margin: float = GRAPH_MARGIN,
                  out_of_field: str | OutOfField = "authors", neighbourhood: int = 1,
-                 cache_dir: str | os.PathLike | None = None, dtype: Any = np.float32) -> None:
+                 cache_dir: str | os.PathLike | None = None, dtype: Any = np.float32,
+                 slides: bool | None = None) -> None:
         if not (isinstance(margin, (int, float)) and math.isfinite(margin) and margin >= 0):
             raise GraphError(f"margin: expected a number of metres >= 0, found {margin!r}")
         if isinstance(neighbourhood, bool) or not isinstance(neighbourhood, (int, np.integer)) or neighbourhood < 1:
@@ -233,8 +278,11 @@ class ObstacleGraph:
         self.low = scene.field.low                                  # [3] metres
         self.high = scene.field.high                                # [3] metres
         self.spacing = _lattice_spacing(scene.field, self.shape)    # [3] metres
+        self.slides = object_slides(scene) if slides is None else bool(slides)
+        self.raised_obstacles = raised_obstacles(scene, self.slides)
+        self._obstacles = graph_obstacles(scene, self.slides)       # (centre, half-size) per obstacle
 
-        failures = density_failures(scene, self.shape, self.margin)
+        failures = density_failures(scene, self.shape, self.margin, self.slides)
         if failures:
             fixed = list(self.shape)
             for failure in failures:
@@ -247,9 +295,9 @@ class ObstacleGraph:
         nx, ny, nz = self.shape
         self._axes = [np.linspace(self.low[a], self.high[a], self.shape[a]) for a in range(3)]
         blocked = np.zeros(self.shape, bool)                        # [nx, ny, nz]
-        for box in scene.obstacles:
+        for center, half in self._obstacles:
             inside = [(c >= lo - self.margin - _EPS) & (c <= hi + self.margin + _EPS)
-                      for c, lo, hi in zip(self._axes, box.low, box.high)]
+                      for c, lo, hi in zip(self._axes, center - half, center + half)]
             blocked |= inside[0][:, None, None] & inside[1][None, :, None] & inside[2][None, None, :]
         if blocked.all():
             raise GraphError(f"scene {scene.name!r}: every lattice point of {self.shape} lies inside an obstacle "
@@ -295,7 +343,7 @@ class ObstacleGraph:
         """Edges between free points for every offset with a positive first non-zero step, both ways."""
         vertex = self._vertex_of_lattice.reshape(self.shape)
         positions = self.lattice_positions                                         # [nx, ny, nz, 3]
-        grown = [(box.low - self.margin, box.high + self.margin) for box in self.scene.obstacles]
+        grown = [(center - half - self.margin, center + half + self.margin) for center, half in self._obstacles]
         sources, targets, weights = [], [], []
         for offset in _edge_offsets(self.neighbourhood):
             # Slices: a lattice point p and its neighbour p + offset, both inside the lattice.
@@ -320,7 +368,7 @@ class ObstacleGraph:
         geometry = {
             "format": _CACHE_FORMAT,
             "field": [list(self.scene.field.center), list(self.scene.field.half_size)],
-            "obstacles": [[list(b.center), list(b.half_size)] for b in self.scene.obstacles],
+            "obstacles": [[[float(v) for v in c], [float(v) for v in h]] for c, h in self._obstacles],
             "shape": list(self.shape),
             "margin": self.margin,
             "dtype": self.dtype.name,

@@ -18,7 +18,14 @@ from typing import Any
 import numpy as np
 import scipy.sparse.csgraph
 
-from ghgg.core.graph import GRAPH_MARGIN, GraphError, ObstacleGraph, density_failures
+from ghgg.core.graph import (
+    GRAPH_MARGIN,
+    GraphError,
+    ObstacleGraph,
+    density_failures,
+    object_slides,
+    raised_obstacles,
+)
 from ghgg.envs.scenes import (
     SCENES,
     SHOULDER_XY,
@@ -79,6 +86,8 @@ class SceneCheck:
         limit_goal: the goal (a corner of the goal region, or a point) nearest to or farthest beyond the arm's
             reach; goal_reach: its horizontal distance from the shoulder axis and the reach at its height (m).
         notes: what G-HGG training needs beyond the defaults, or could not be checked.
+        raised_obstacles: the obstacles the graph raises to the field's top because the block is only pushed
+            (`ghgg.core.graph.graph_obstacles`): a path goes round them, never over them.
     """
 
     default_shape: tuple[int, int, int]
@@ -94,6 +103,27 @@ class SceneCheck:
     limit_goal: Vec3 = (0.0, 0.0, 0.0)
     goal_reach: tuple[float, float] = (0.0, 0.0)
     notes: tuple[str, ...] = ()
+    raised_obstacles: tuple[int, ...] = ()
+
+
+_TOUCH = 1e-6  # m: as in the scene validation, a goal touching an obstacle's side is beside it, not on it
+
+
+def _check_goals_off_obstacle_tops(scene: Scene) -> None:
+    """Refuse goals on (or above) an obstacle's top when the block is only pushed: it cannot be lifted there."""
+    goal = scene.goal
+    regions = ([("goal.box", goal.box.low, goal.box.high)] if goal.box is not None else
+               [(f"goal.points[{i}]", p, p) for i, p in enumerate(np.asarray(goal.points, float).reshape(-1, 3))])
+    for index, box in enumerate(scene.obstacles):
+        for what, low, high in regions:
+            over_footprint = np.all((low[:2] < box.high[:2] - _TOUCH) & (high[:2] > box.low[:2] + _TOUCH))
+            if over_footprint and high[2] > box.high[2] - _TOUCH:
+                bad_low, bad_high = np.maximum(low, box.low), np.minimum(high, box.high)
+                bad_low[2], bad_high[2] = max(low[2], box.high[2]), high[2]
+                raise SceneError(f"{what}: goals in [{fmt(bad_low)} .. {fmt(bad_high)}] lie on top of obstacles"
+                                 f"[{index}] [{fmt(box.low)} .. {fmt(box.high)}], where a block pushed along the "
+                                 f"table (gripper = \"blocked\") cannot climb. Move {what} off the obstacle's top, "
+                                 f"or set gripper = \"free\" so that the block can be lifted")
 
 
 def _region_vertices(graph: Any, box: Box) -> np.ndarray:
@@ -109,16 +139,21 @@ def _region_vertices(graph: Any, box: Box) -> np.ndarray:
 def check_scene(scene: Scene) -> SceneCheck:
     """Check what validation alone cannot: that G-HGG's obstacle graph joins the start and goal regions.
 
-    Builds `ghgg.core.graph.ObstacleGraph` on the scene's lattice (`Scene.graph_shape`, made fine enough for the obstacles if the
-    density criterion fails; twice as fine if only that joins the regions), and requires every vertex that an
+    Builds `ghgg.core.graph.ObstacleGraph` on the scene's lattice (`Scene.graph_shape`, made fine enough for the
+    obstacles if the density criterion fails; twice as fine if only that joins the regions), and requires every vertex that an
     object start or a goal maps to to lie in one connected part of the graph. Also measures the graph
     distance from the start centre to the goal centre and how far the goals lie beyond the arm's reach (with the
-    scene's gripper weld, `ghgg.envs.scenes.gripper_reach`).
+    scene's gripper weld, `ghgg.envs.scenes.gripper_reach`). A block pushed by a blocked gripper cannot be lifted:
+    its graph raises every obstacle to the field's top (`ghgg.core.graph.graph_obstacles`), so a low wall across
+    the table walls the goals off, and a goal on an obstacle's top is refused.
 
     Raises:
-        SceneError: ``goal: no path through the obstacle graph ...`` naming a start and a goal it cannot join.
+        SceneError: ``goal: no path through the obstacle graph ...`` naming a start and a goal it cannot join;
+            ``goal.box: goals ... lie on top of obstacles[i]`` for a pushed block.
     """
     goal = scene.goal
+    if object_slides(scene):
+        _check_goals_off_obstacle_tops(scene)
     support = goal.support()
     weld = scene.gripper_weld
     beyond = shoulder_distance(support) - np.array([gripper_reach(z, weld) for z in support[:, 2]])
@@ -154,7 +189,7 @@ def check_scene(scene: Scene) -> SceneCheck:
             notes.append(f"reachability not checked: {unjoined}the lattice {_shape(shape)} has {math.prod(shape)} "
                          f"points, more than the check builds ({CHECK_MAX_LATTICE})")
             return SceneCheck(default, density, None, limit_goal=limit_goal, goal_reach=goal_reach,
-                              notes=tuple(notes))
+                              notes=tuple(notes), raised_obstacles=raised_obstacles(scene))
         try:
             graph = ObstacleGraph(scene, shape=shape, margin=GRAPH_MARGIN, dtype=np.float64)
         except GraphError as error:
@@ -175,11 +210,15 @@ def check_scene(scene: Scene) -> SceneCheck:
         # A passage this wide keeps a line of free points of the default lattice between its walls.
         default_spacing = (scene.field.high - scene.field.low) / (np.asarray(shapes[0]) - 1)
         passage = 2 * GRAPH_MARGIN + float(np.max(default_spacing))
+        # A pushed block's graph has every obstacle raised to the field's top: a low wall closes the way too.
+        why, where, lift = ((" (the gripper is blocked: the block is pushed along the table, round the obstacles, "
+                             "never over them)", " at table height", ", or set gripper = \"free\" to lift the block")
+                            if graph.slides else ("", "", ""))
         raise SceneError(f"goal: no path through the obstacle graph joins the object start region (its lattice "
                          f"point {fmt(start_point)}) to the goal region (its lattice point {fmt(goal_point)}) on "
                          f"the lattices {_shape(shapes[0])} and {_shape(shapes[1])} with obstacles grown by "
-                         f"{GRAPH_MARGIN} m: the obstacles wall the goals off from the starts. Open a passage wider "
-                         f"than {passage:.3f} m between them, or move goal / object_start")
+                         f"{GRAPH_MARGIN} m: the obstacles wall the goals off from the starts{why}. Open a passage "
+                         f"wider than {passage:.3f} m between them{where}, or move goal / object_start{lift}")
     if attempt == 1:
         notes.append(f"the start and goal regions are joined only on the finer lattice {_shape(shape)} (a narrow "
                      f"passage); G-HGG needs curriculum.graph_shape={_shape(shape)} (or graph_shape = "
@@ -193,7 +232,8 @@ def check_scene(scene: Scene) -> SceneCheck:
         n_lattice=graph.n_lattice, n_free=graph.n_free, n_edges=int(graph.n_edges),
         graph_distance=float(graph.distance(start_centre, goal_centre[None])[0]),
         euclidean_distance=float(np.linalg.norm(goal_centre - start_centre)),
-        goal_point_distances=point_distances, limit_goal=limit_goal, goal_reach=goal_reach, notes=tuple(notes))
+        goal_point_distances=point_distances, limit_goal=limit_goal, goal_reach=goal_reach, notes=tuple(notes),
+        raised_obstacles=graph.raised_obstacles)
 
 
 def _shape(shape: Any) -> str:
@@ -231,6 +271,11 @@ def describe_scene(scene: Scene) -> str:
     else:
         lines.append(f"graph: lattice {_shape(check.shape)} (spacing {fmt(check.spacing)} m), {check.n_lattice} "
                      f"points, {check.n_free} free, {check.n_edges} edges, obstacles grown by {GRAPH_MARGIN} m")
+        if check.raised_obstacles:
+            lines.append("  pushed block: "
+                         + ", ".join(f"obstacles[{i}]" for i in check.raised_obstacles)
+                         + f" raised to the field's top (z = {float(scene.field.high[2]):g}), so that paths go "
+                           "round them, not over them")
         lines.append(f"  density: {'fine' if not check.density else 'too coarse at ' + _shape(check.default_shape)}")
         lines += [f"    {d}" for d in check.density]
         lines.append("  reachability: every goal is joined to every object start through the graph")

@@ -49,7 +49,7 @@ Every Scene is validated (`validate_scene`): besides types and ranges, no object
 half-size included) inside a table or an obstacle, no goal may lie inside one, the goals must lie in the field,
 and the gripper start and the object start region must be within the arm's reach (`gripper_reach`). A TOML
 scene is also checked when it loads (`ghgg.envs.checks.load_scene`): G-HGG's obstacle graph must join the start
-region to the goal region. Each failure raises one SceneError line naming the file, the field, what was found
+region to the goal region (for a blocked gripper, whose block is only pushed, round the obstacles, not over them). Each failure raises one SceneError line naming the file, the field, what was found
 and the fix. `ghgg.envs.checks.describe_scene` (``ghgg scenes my_scene.toml``) reports the fields, the graph and
 the check; `ghgg.register_scene("my_scene.toml")` gives the scene a Gymnasium id ``ghgg/<name>-v0``.
 """
