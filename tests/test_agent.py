@@ -343,7 +343,7 @@ def test_normalizer_matches_numpy_with_std_floor():
     ],
 )
 def test_config_validation_names_the_field(kwargs, field):
-    with pytest.raises(ValueError, match=rf"AgentConfig\.{field}: expected .*found"):
+    with pytest.raises(ValueError, match=rf"agent\.{field}: expected .*found .*Fix: e.g. agent\.{field}="):
         AgentConfig(**kwargs)
 
 

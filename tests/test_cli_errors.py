@@ -132,8 +132,7 @@ def run_ghgg(*argv, **env):
 def test_the_process_prints_one_line_and_a_traceback_only_when_asked(tmp_path):
     missing = str(tmp_path / "missing")
     quiet = run_ghgg("eval", missing)
-    assert quiet.returncode == 2 and quiet.stderr == f"ghgg eval: error: {missing} is not a ghgg run directory " \
-                                                     f"(no config.json)\n"
+    assert quiet.returncode == 2 and quiet.stderr == f"ghgg eval: error: {missing} does not exist\n"
     loud = run_ghgg("eval", missing, GHGG_DEBUG="1")
     assert loud.returncode != 0 and "Traceback" in loud.stderr and "RunDirectoryError" in loud.stderr
 
@@ -141,7 +140,7 @@ def test_the_process_prints_one_line_and_a_traceback_only_when_asked(tmp_path):
 def test_a_config_value_of_the_wrong_type_names_the_key(tmp_path, capsys):
     assert main(["train", "--run-dir", str(tmp_path / "run"), "rollout_batch=abc"]) == 2
     line = one_error_line(capsys, "train")
-    assert "rollout_batch: expected an integer, found 'abc'" in line
+    assert "rollout_batch: expected an integer >= 1, found 'abc'. Fix: e.g. rollout_batch=50" in line
     assert not (tmp_path / "run").exists()
 
 

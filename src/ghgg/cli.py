@@ -35,7 +35,9 @@ def limit_threads(threads: int) -> None:
 
 
 def _train(args: argparse.Namespace) -> int:
+    from ghgg.envs.checks import load_scene
     from ghgg.runs.recorder import TrainingRun
+    from ghgg.runs.rundir import run_name
     from ghgg.training.config import TrainConfig, apply_overrides
 
     limit_threads(args.threads)
@@ -51,7 +53,11 @@ def _train(args: argparse.Namespace) -> int:
                   "iterations": args.iterations, "rollout_batch": args.rollout_batch}
         overrides = [f"{k}={v}" for k, v in fields.items() if v is not None] + list(args.overrides)
         config = apply_overrides(config, overrides)
-        run_dir = Path(args.run_dir or f"runs/{Path(config.scene).stem}-{config.method.value}-s{config.seed}")
+        if args.run_dir:
+            run_dir = Path(args.run_dir)
+        else:  # named after the scene (a .toml file's name field, not its file name), as the sweep names runs
+            run_dir = Path("runs") / run_name(load_scene(config.scene).name, config.method.value, config.seed,
+                                                other_fix=", or give --run-dir")
         trainer = TrainingRun.create(config, run_dir, sim_threads=args.threads)
         print(f"run directory: {run_dir}", file=sys.stderr)
     try:

@@ -32,6 +32,8 @@ import jax.numpy as jnp
 import numpy as np
 import optax
 
+from ghgg.core.checks import FieldChecks
+
 __all__ = [
     "AgentConfig",
     "AgentHParams",
@@ -90,35 +92,21 @@ class AgentConfig:
     return_lambda: float = 0.7  # λ: the n-step return's weight is λ^(n-1); read only when return_steps > 1
 
     def __post_init__(self) -> None:
-        if isinstance(self.target_clip, str) and self.target_clip in {c.value for c in TargetClip}:
-            object.__setattr__(self, "target_clip", TargetClip(self.target_clip))  # a string given in Python
         self.validate()
 
     def validate(self) -> None:
-        """Raise ValueError naming the first field outside its allowed range."""
-
-        def bad(name: str, allowed: str, fix: str) -> ValueError:
-            found = getattr(self, name)
-            return ValueError(f"AgentConfig.{name}: expected {allowed}, found {found!r}. Fix: {fix}.")
-
+        """Raise SettingError naming the first field outside its allowed range (a target_clip string given in
+        Python becomes the enum)."""
+        check = FieldChecks(self, "agent")
         for name in ("hidden_size", "hidden_layers", "batch_size", "return_steps"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
-                raise bad(name, "an integer >= 1", f"pass e.g. {name}={getattr(AgentConfig, name)}")
+            check.integer(name, minimum=1)
         for name in ("actor_lr", "critic_lr", "norm_clip", "norm_std_floor"):
-            v = getattr(self, name)
-            if not np.isfinite(v) or v <= 0:
-                raise bad(name, "a finite float > 0", f"pass e.g. {name}={getattr(AgentConfig, name)}")
-        if not 0.0 < self.gamma < 1.0:
-            raise bad("gamma", "a float in the open interval (0, 1)", "pass e.g. gamma=0.98")
-        if not 0.0 <= self.polyak <= 1.0:
-            raise bad("polyak", "a float in [0, 1]", "pass e.g. polyak=0.95 (1.0 freezes the targets)")
-        if not isinstance(self.target_clip, TargetClip):
-            raise bad("target_clip", f"one of {[c.value for c in TargetClip]}", "pass target_clip=next_value")
-        if not 0.0 <= self.return_lambda <= 1.0:
-            raise bad("return_lambda", "a float in [0, 1]", "pass e.g. return_lambda=0.7")
-        if not np.isfinite(self.action_l2) or self.action_l2 < 0:
-            raise bad("action_l2", "a finite float >= 0", "pass e.g. action_l2=1.0 (0 disables it)")
+            check.number(name, low=0, low_open=True)
+        check.number("gamma", low=0, high=1, low_open=True, high_open=True)
+        check.number("polyak", low=0, high=1, fix="e.g. agent.polyak=0.95 (1 freezes the targets)")
+        check.choice("target_clip", TargetClip)
+        check.number("return_lambda", low=0, high=1)
+        check.number("action_l2", low=0, fix="e.g. agent.action_l2=1.0 (0 disables it)")
 
     @property
     def q_min(self) -> float:

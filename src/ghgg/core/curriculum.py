@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING, Protocol
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from ghgg.core.checks import FieldChecks, is_integer
 from ghgg.core.graph import GRAPH_MARGIN, ObstacleGraph, OutOfField
 
 if TYPE_CHECKING:  # the scene model is read, never imported: core sits below ghgg.envs
@@ -73,22 +74,27 @@ class CurriculumConfig:
     graph_neighbourhood: int = 1
 
     def __post_init__(self) -> None:
+        """Raise SettingError naming the first field outside its allowed range (an out_of_field string given in
+        Python becomes the enum). What depends on the scene (the lattice's size) is checked with the scene."""
+        check = FieldChecks(self, "curriculum")
         for name in ("start_distance_weight", "min_object_motion"):
-            if getattr(self, name) < 0:
-                raise ValueError(f"curriculum.{name}: expected >= 0, found {getattr(self, name)}")
-        if self.lipschitz <= 0:
-            raise ValueError(f"curriculum.lipschitz: expected > 0, found {self.lipschitz}")
-        for name in ("pool_size", "max_dis_samples", "stop_check_targets", "graph_neighbourhood"):
-            if getattr(self, name) < 1:
-                raise ValueError(f"curriculum.{name}: expected an integer >= 1, found {getattr(self, name)}")
-        if self.stop_fraction is not None and not 0.0 <= self.stop_fraction <= 1.0:
-            raise ValueError(f"curriculum.stop_fraction: expected a value in [0, 1] or None, found {self.stop_fraction}")
-        if not isinstance(self.out_of_field, OutOfField):  # a string given in Python: parsed here, once
-            try:
-                object.__setattr__(self, "out_of_field", OutOfField(self.out_of_field))
-            except ValueError:
-                raise ValueError(f"curriculum.out_of_field: expected one of {[m.value for m in OutOfField]}, found "
-                                 f"{self.out_of_field!r}") from None
+            check.number(name, low=0)
+        check.number("lipschitz", low=0, low_open=True)
+        for name in ("pool_size", "max_dis_samples", "stop_check_targets"):
+            check.integer(name, minimum=1)
+        check.integer("graph_neighbourhood", minimum=1,
+                      fix="e.g. curriculum.graph_neighbourhood=1 (the authors' 26-neighbourhood), 2 or 3")
+        check.flag("goal_noise")
+        if self.stop_fraction is not None:
+            check.number("stop_fraction", low=0, high=1,
+                         fix="e.g. curriculum.stop_fraction=0.3, 1 (never stop) or none (the scene's)")
+        if self.graph_shape is not None and not (
+                isinstance(self.graph_shape, tuple) and len(self.graph_shape) == 3
+                and all(is_integer(n) and n >= 2 for n in self.graph_shape)):
+            raise check.error("graph_shape", "3 integers >= 2 (n_x x n_y x n_z) or none (the scene's)",
+                              fix="e.g. curriculum.graph_shape=31x31x11")
+        check.number("graph_margin", low=0)
+        check.choice("out_of_field", OutOfField)
 
 
 class Metric(Protocol):

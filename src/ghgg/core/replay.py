@@ -23,6 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ghgg.core.checks import FieldChecks
+
 __all__ = ["EpisodeReplay", "Prioritization", "ReplayConfig", "energy"]
 
 
@@ -45,31 +47,18 @@ class ReplayConfig:
     prioritization: Prioritization = Prioritization.ENERGY  # episode sampling
 
     def __post_init__(self) -> None:
-        if isinstance(self.prioritization, str) and self.prioritization in {p.value for p in Prioritization}:
-            object.__setattr__(self, "prioritization", Prioritization(self.prioritization))  # a string given in Python
         self.validate()
 
     def validate(self) -> None:
-        """Raise ValueError naming the first field outside its allowed range."""
-        c = self.capacity_episodes
-        if isinstance(c, bool) or not isinstance(c, (int, np.integer)) or c < 1:
-            raise ValueError(f"ReplayConfig.capacity_episodes: expected an integer >= 1, found {c!r}.")
-        if not 0.0 <= self.relabel_ratio <= 1.0:
-            raise ValueError(
-                f"ReplayConfig.relabel_ratio: expected a float in [0, 1], found {self.relabel_ratio!r}. "
-                f"Fix: 0.8 is HER's 'future' with k = 4."
-            )
+        """Raise SettingError naming the first field outside its allowed range (a prioritization string given in
+        Python becomes the enum)."""
+        check = FieldChecks(self, "replay")
+        check.integer("capacity_episodes", minimum=1)
+        check.number("relabel_ratio", low=0, high=1, fix="e.g. replay.relabel_ratio=0.8 (HER's 'future' with k = 4)")
         for name in ("energy_clip", "step_time"):
-            v = getattr(self, name)
-            if not np.isfinite(v) or v <= 0:
-                raise ValueError(f"ReplayConfig.{name}: expected a finite float > 0, found {v!r}.")
-        if not np.isfinite(self.gravity) or self.gravity < 0:
-            raise ValueError(f"ReplayConfig.gravity: expected a finite float >= 0, found {self.gravity!r}.")
-        if not isinstance(self.prioritization, Prioritization):
-            raise ValueError(
-                f"ReplayConfig.prioritization: expected one of {[p.value for p in Prioritization]} "
-                f"(a Prioritization), found {self.prioritization!r}."
-            )
+            check.number(name, low=0, low_open=True)
+        check.number("gravity", low=0)
+        check.choice("prioritization", Prioritization)
 
 
 def energy(

@@ -177,7 +177,15 @@ def verify_manifest(directory: Path) -> dict[str, Any]:
     """The manifest's metadata, after checking that every listed file exists with its recorded size and hash."""
     directory = Path(directory)
     manifest = read_json(directory / "manifest.json")
-    for name, expected in manifest.get("files", {}).items():
+    files = manifest.get("files") if isinstance(manifest, dict) else None
+    well_formed = isinstance(files, dict) and is_integer(manifest.get("iteration", 0)) and all(
+        isinstance(name, str) and "/" not in name and isinstance(entry, dict) and is_integer(entry.get("size"))
+        and isinstance(entry.get("sha256"), str) for name, entry in files.items())
+    if not well_formed:
+        raise CheckpointError(f"{directory / 'manifest.json'}: expected an object whose files maps each file name "
+                              f"to its size and sha256, and an integer iteration (as ghgg writes it), found "
+                              f"{_shape(manifest)}; the checkpoint cannot be trusted")
+    for name, expected in files.items():
         path = directory / name
         if not path.is_file():
             raise CheckpointError(f"checkpoint file {path} is missing")
@@ -187,6 +195,17 @@ def verify_manifest(directory: Path) -> dict[str, Any]:
                                   f"with sha256 {expected['sha256'][:12]}…, found {found['size']} bytes with "
                                   f"sha256 {found['sha256'][:12]}…")
     return manifest
+
+
+def is_integer(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _shape(data: Any) -> str:
+    """What a JSON value is, for a message about a file of the wrong shape."""
+    if isinstance(data, dict):
+        return f"an object with keys {sorted(map(str, data))[:8]}"
+    return f"a JSON {type(data).__name__}"
 
 
 # ------------------------------------------------------------------------------------- checkpoint directories

@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from ghgg import __version__
+from ghgg.envs import sim
 from ghgg.envs.checks import load_scene
 from ghgg.envs.scenes import Scene
 from ghgg.runs.checkpoint import (
@@ -62,7 +63,7 @@ from ghgg.runs.rundir import (
     tensorboardx_installed,
     write_text,
 )
-from ghgg.training.config import TrainConfig
+from ghgg.training.config import TrainConfig, check_with_scene
 from ghgg.training.loop import Iteration, LoopState, Trainer, TrainingDiverged
 
 # loop.json holds the LoopState's counters and random streams (agent.npz and curriculum.npz hold the rest)
@@ -188,6 +189,11 @@ class Recorder:
                           f"may no longer be bit-for-bit identical to an uninterrupted one", VersionWarning,
                           stacklevel=5)
         loop = read_json(directory / "loop.json")
+        missing = [name for name in _LOOP_JSON_FIELDS if name not in loop] if isinstance(loop, dict) else None
+        if missing != []:
+            found = f"keys {sorted(loop)}" if isinstance(loop, dict) else f"a JSON {type(loop).__name__}"
+            raise CheckpointError(f"{directory / 'loop.json'}: expected an object with {list(_LOOP_JSON_FIELDS)}, "
+                                  f"found {found}. {recovery_hint(self.run_dir)}")
         state = LoopState(**{name: loop[name] for name in _LOOP_JSON_FIELDS},
                           agent=arrays_to_pytree(trainer.state, read_arrays(directory / "agent.npz"), "agent"),
                           curriculum=read_arrays(directory / "curriculum.npz"))
@@ -233,6 +239,7 @@ class TrainingRun:
         if config.tensorboard and not tensorboardx_installed():
             raise ValueError("tensorboard=true: expected the package tensorboardX, which is not installed. Fix: "
                              "pip install 'ghgg[tensorboard]', or leave tensorboard=false")
+        check_with_scene(config, scene, sim.OBS_DIM, sim.GOAL_DIM, sim.ACTION_DIM)
         trainer = Trainer(config, scene, sim_threads=sim_threads)
         return cls(trainer, run_dir, create_run_dir(run_dir, config, scene), tensorboard=config.tensorboard)
 
@@ -248,6 +255,7 @@ class TrainingRun:
         config, scene = load_run_config(run_dir)
         if iterations is not None:
             config = dataclasses.replace(config, iterations=iterations)
+        check_with_scene(config, scene, sim.OBS_DIM, sim.GOAL_DIM, sim.ACTION_DIM)
         trainer = Trainer(config, scene, sim_threads=sim_threads)
         tensorboard = config.tensorboard
         if tensorboard and not tensorboardx_installed():

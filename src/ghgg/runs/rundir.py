@@ -76,9 +76,17 @@ def config_hash(config: TrainConfig) -> str:
 def load_run_config(run_dir: Path) -> tuple[TrainConfig, Scene]:
     """The config and scene a run directory was created with."""
     run_dir = Path(run_dir)
+    if not run_dir.exists():
+        raise RunDirectoryError(f"{run_dir} does not exist")
     if not (run_dir / "config.json").is_file():
         raise RunDirectoryError(f"{run_dir} is not a ghgg run directory (no config.json)")
     raw = read_json(run_dir / "config.json")
+    if not (isinstance(raw, dict) and isinstance(raw.get("config"), dict)
+            and isinstance(raw.get("scene_definition"), dict)):
+        found = (f"keys {sorted(raw)}" if isinstance(raw, dict) else f"a JSON {type(raw).__name__}")
+        raise CheckpointError(f"{run_dir / 'config.json'}: expected an object with the tables config and "
+                              f"scene_definition (as ghgg writes it), found {found}. Fix: restore the file from a "
+                              f"backup, or start the run again")
     if raw.get("config_format", 1) not in range(1, CONFIG_FORMAT + 1):
         raise CheckpointError(f"{run_dir / 'config.json'}: config format {raw.get('config_format')!r}, this ghgg "
                               f"({__version__}) reads 1-{CONFIG_FORMAT}: it was written by a newer ghgg")
@@ -99,6 +107,18 @@ def set_run_iterations(run_dir: Path, iterations: int) -> None:
 
 
 # ------------------------------------------------------------------------------------------- creation, lock
+
+def run_name(scene_name: str, method: str, seed: int, *, other_fix: str = "") -> str:
+    """A run directory's default name, <scene>-<method>-s<seed>; refused unless it is a plain file name (a scene
+    named "../../escape" would put the run outside the folder it is meant for). other_fix: a second way out."""
+    name = f"{scene_name}-{method}-s{seed}"
+    if Path(name).name != name or "/" in name or "\\" in name or name.startswith(".") or "\0" in name:
+        raise RunDirectoryError(
+            f"scene name {scene_name!r}: expected a plain file name (no '/' or '\\', not starting with '.') to name "
+            f"its run directories after, found one that makes {name!r}. Fix: rename the scene (the name field of "
+            f"its .toml file){other_fix}")
+    return name
+
 
 class RunLock:
     """RUN_DIR/lock, held (flock) while a process trains the run, so that two processes never write one run."""

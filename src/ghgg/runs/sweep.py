@@ -36,7 +36,7 @@ from pathlib import Path
 
 from ghgg.envs.checks import load_scene
 from ghgg.runs.checkpoint import CheckpointError, GhggWarning
-from ghgg.runs.rundir import RunDirectoryError, load_run_config, progress_lines
+from ghgg.runs.rundir import RunDirectoryError, load_run_config, progress_lines, run_name
 from ghgg.training.config import apply_overrides
 
 
@@ -57,7 +57,7 @@ def log_path(run_dir: Path) -> Path:
 def cell_command(scene_name: str, method: str, seed: int, iterations: int, root: Path, overrides: list[str],
                  threads: int = 2) -> tuple[Path, list[str] | None]:
     """(run directory, command) of one run as its directory is now: None when finished, else a new run or a resume."""
-    run_dir = Path(root) / f"{load_scene(scene_name).name}-{method}-s{seed}"
+    run_dir = Path(root) / run_name(load_scene(scene_name).name, method, seed)
     base = [sys.executable, "-m", "ghgg.cli", "train", "--no-progress", "--iterations", str(iterations),
             "--threads", str(threads)]
     if (run_dir / "config.json").exists():

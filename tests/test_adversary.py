@@ -1,0 +1,204 @@
+"""What an adversary broke (issue 40, section 7): each case as it was reported, and what it must do now.
+
+Bad settings are refused in one line that names the setting as typed, before any run directory exists; files of
+the wrong shape are named; two processes never train one run; a reader of a checkpoint being saved sees the old or
+the new one; a sweep's trainers die with it; every interrupt is one line.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import pytest
+
+from ghgg.cli import main
+from ghgg.core.agent import AgentConfig
+from ghgg.core.checks import SettingError
+from ghgg.core.curriculum import CurriculumConfig
+from ghgg.core.replay import ReplayConfig
+from ghgg.envs.scenes import SCENES, scene_to_dict
+from ghgg.runs.checkpoint import CheckpointError
+from ghgg.runs.loading import load_agent
+from ghgg.runs.recorder import TrainingRun
+from ghgg.runs.rundir import RunDirectoryError, load_run_config
+from ghgg.runs.sweep import sweep_commands
+from ghgg.training.config import (
+    TrainConfig,
+    apply_overrides,
+    check_with_scene,
+    config_from_dict,
+)
+
+SCENE = SCENES["FetchPushLabyrinth"].replace(max_episode_steps=10)
+# An iteration in about a second (as tests/test_crash_safety.py's KILL).
+TINY = TrainConfig(
+    scene="FetchPushLabyrinth", method="ghgg", iterations=3, seed=3, episodes_per_iteration=2, rollout_batch=2,
+    updates_per_episode=2, target_update_every=2, warmup_steps=20, eval_episodes=1,
+    normalizer_samples_per_episode=8, agent=AgentConfig(hidden_size=8, hidden_layers=1, batch_size=4),
+    replay=ReplayConfig(capacity_episodes=3),
+    curriculum=CurriculumConfig(pool_size=4, max_dis_samples=10, graph_shape=(14, 19, 3)),
+)
+
+
+def one_error_line(capsys, command: str) -> str:
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"ghgg {command}: error: "), err
+    assert "unexpected" not in err[0] and "Traceback" not in err[0], err
+    return err[0][len(f"ghgg {command}: error: "):]
+
+
+def toml_text(value) -> str:
+    if isinstance(value, dict):
+        return "{ " + ", ".join(f"{k} = {toml_text(v)}" for k, v in value.items()) + " }"
+    if isinstance(value, list):
+        return "[" + ", ".join(toml_text(v) for v in value) + "]"
+    if isinstance(value, bool):
+        return str(value).lower()
+    if isinstance(value, str):
+        return json.dumps(value)
+    return repr(value)
+
+
+def write_scene(path, **changes) -> str:
+    """FetchPush as a .toml scene file, with top-level `changes`."""
+    raw = {**scene_to_dict(SCENES["FetchPush"]), **changes}
+    path.write_text("".join(f"{key} = {toml_text(value)}\n" for key, value in raw.items()))
+    return str(path)
+
+
+# ------------------------------------------------------------------------------------- 6. validation gaps
+
+REFUSED = [
+    # (override, the key the message starts with, what it says was found)
+    ("curriculum.lipschitz=nan", "curriculum.lipschitz: expected a finite number > 0", "found nan"),
+    ("curriculum.start_distance_weight=nan", "curriculum.start_distance_weight: expected a finite number >= 0",
+     "found nan"),
+    ("action_noise_std=nan", "action_noise_std: expected a finite number >= 0", "found nan"),
+    ("action_noise_std=inf", "action_noise_std: expected a finite number >= 0", "found inf"),
+    ("iterations=1e99", "iterations: expected an integer in 1..999999", "found 1e+99"),
+    ("curriculum.min_object_motion=inf", "curriculum.min_object_motion: expected a finite number >= 0", "found inf"),
+    ("seed=-1", "seed: expected an integer >= 0", "found -1"),
+    ("curriculum.graph_shape=31x31", "curriculum.graph_shape: expected 3 integers >= 2", "found 31x31"),
+    ("agent.actor_lr=abc", "agent.actor_lr: expected a finite number > 0", "found 'abc'"),
+    ("curriculum.graph_neighbourhood=100", "curriculum.graph_neighbourhood: expected an integer in 1..10",
+     "found 100"),
+    ("curriculum.graph_shape=1000x1000x1000", "curriculum.graph_shape=1000x1000x1000", "would need"),
+    ("replay.capacity_episodes=1e9", "replay.capacity_episodes=1000000000 × max_episode_steps=100", "would need"),
+    ("curriculum.stop_check_targets=1e9", "curriculum.stop_check_targets=1000000000", "would need"),
+    ("curriculum.pool_size=10", "curriculum.pool_size: expected at least episodes_per_iteration=50", "found 10"),
+]
+
+
+@pytest.mark.parametrize("override, starts, found", REFUSED, ids=[case[0] for case in REFUSED])
+def test_a_bad_setting_is_one_line_naming_it_as_typed_before_a_run_directory_exists(tmp_path, capsys, override,
+                                                                                    starts, found):
+    run_dir = tmp_path / "run"
+    assert main(["train", "--run-dir", str(run_dir), "--no-progress", override]) == 2
+    line = one_error_line(capsys, "train")
+    assert line.startswith(starts) and found in line and "Fix: " in line, line
+    assert not run_dir.exists() and list(tmp_path.iterdir()) == []
+
+
+def test_the_memory_estimate_names_the_number_and_lets_the_defaults_through():
+    check_with_scene(TrainConfig(), SCENES["FetchPushLabyrinth"], 25, 3, 4)  # the paper's recipe fits 23 GiB
+    check_with_scene(TrainConfig(), SCENES["FetchPickAndThrow"], 25, 3, 4, memory=2 ** 30)  # and 1 GiB
+    with pytest.raises(ValueError, match=r"max_episode_steps=100000000 \(the scene's\) × episodes_per_iteration=50: "
+                                         r"the goal matching would need [\d.,]+ TiB of memory \(the run at least "
+                                         r"[\d.,]+ TiB\), more than this machine's 1 GiB\. Fix: .*, or a scene of "
+                                         r"fewer max_episode_steps"):
+        check_with_scene(TrainConfig(), SCENES["FetchPush"].replace(max_episode_steps=100_000_000), 25, 3, 4,
+                         memory=2 ** 30)
+    her = apply_overrides(TrainConfig(), ["method=her"])
+    with pytest.raises(ValueError, match=r"^replay.capacity_episodes=10000 × max_episode_steps=100000000 \(the "
+                                         r"scene's\): the replay buffer would need"):
+        check_with_scene(her, SCENES["FetchPush"].replace(max_episode_steps=100_000_000), 25, 3, 4)
+
+
+def test_every_config_names_its_fields_in_one_style_with_a_fix():
+    cases = [(lambda: AgentConfig(hidden_size=True), "agent.hidden_size: expected an integer >= 1, found True. "
+                                                     "Fix: e.g. agent.hidden_size=256"),
+             (lambda: ReplayConfig(relabel_ratio=float("nan")),
+              "replay.relabel_ratio: expected a number in [0, 1], found nan. Fix: e.g. replay.relabel_ratio=0.8 "
+              "(HER's 'future' with k = 4)"),
+             (lambda: CurriculumConfig(pool_size=0), "curriculum.pool_size: expected an integer >= 1, found 0. "
+                                                     "Fix: e.g. curriculum.pool_size=1000"),
+             (lambda: TrainConfig(warmup_steps=-1), "warmup_steps: expected an integer >= 0, found -1. "
+                                                    "Fix: e.g. warmup_steps=10000")]
+    for make, message in cases:
+        with pytest.raises(SettingError) as caught:
+            make()
+        assert str(caught.value) == message
+    # From config.json as from the command line: the key as typed, not "config.agent.actor_lr".
+    with pytest.raises(SettingError, match=r"^agent\.actor_lr: expected a finite number > 0, found 'abc'\. "
+                                           r"Fix: e.g\. agent\.actor_lr=0\.001$"):
+        config_from_dict(TrainConfig, {"agent": {"actor_lr": "abc"}})
+    assert apply_overrides(TrainConfig(), ["iterations=1e3", "curriculum.graph_shape=31x31x21"]).iterations == 1000
+
+
+def test_a_sweep_refuses_a_scene_whose_name_would_leave_its_root(tmp_path, capsys):
+    scene = write_scene(tmp_path / "escape.toml", name="../../escape")
+    with pytest.raises(RunDirectoryError, match=r"scene name '\.\./\.\./escape': expected a plain file name"):
+        sweep_commands([scene], ["her"], [0], 1, tmp_path / "root", [])
+    assert main(["sweep", "--scenes", scene, "--methods", "her", "--root", str(tmp_path / "root")]) == 2
+    assert "expected a plain file name" in one_error_line(capsys, "sweep")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["escape.toml"]
+
+
+def test_a_toml_scenes_default_run_directory_is_named_after_the_scene(tmp_path, monkeypatch, capsys):
+    scene = write_scene(tmp_path / "my_file.toml", name="MyPush")
+    monkeypatch.chdir(tmp_path)
+    assert main(["train", "--scene", scene, "--method", "her", "--iterations", "1", "--no-progress",
+                 "episodes_per_iteration=2", "rollout_batch=2", "warmup_steps=0", "eval_episodes=1",
+                 "updates_per_episode=1", "target_update_every=1", "agent.hidden_size=8", "agent.hidden_layers=1",
+                 "agent.batch_size=4", "replay.capacity_episodes=4"]) == 0
+    assert (tmp_path / "runs" / "MyPush-her-s0" / "progress.csv").is_file()
+    assert not (tmp_path / "runs" / "my_file-her-s0").exists()
+    assert load_run_config(tmp_path / "runs" / "MyPush-her-s0")[0].scene == scene  # the path, as given
+
+
+@pytest.fixture(scope="module")
+def finished_run(tmp_path_factory):
+    run_dir = tmp_path_factory.mktemp("finished") / "run"
+    run = TrainingRun.create(TINY, run_dir, scene=SCENE)
+    run.run(progress=False)
+    run.close()
+    return run_dir
+
+
+@pytest.fixture
+def run_copy(finished_run, tmp_path):
+    shutil.copytree(finished_run, tmp_path / "run")
+    return tmp_path / "run"
+
+
+@pytest.mark.parametrize("content", ["[]", '{"config": [], "scene_definition": {}}', '"text"', '{"config": {}}'])
+def test_a_config_json_of_the_wrong_shape_is_named(run_copy, capsys, content):
+    (run_copy / "config.json").write_text(content)
+    with pytest.raises(CheckpointError, match=r"config.json: expected an object with the tables config and "
+                                              r"scene_definition"):
+        load_run_config(run_copy)
+    assert main(["eval", str(run_copy), "--episodes", "1"]) == 2
+    assert "config.json: expected an object" in one_error_line(capsys, "eval")
+    assert main(["train", "--resume", str(run_copy)]) == 2
+    assert "config.json: expected an object" in one_error_line(capsys, "train")
+
+
+@pytest.mark.parametrize("content", ["[]", '{"files": []}', '{"files": {"agent.npz": 3}}',
+                                     '{"files": {}, "iteration": "2"}'])
+def test_a_manifest_of_the_wrong_shape_is_named(run_copy, capsys, content):
+    (run_copy / "checkpoint" / "manifest.json").write_text(content)
+    with pytest.raises(CheckpointError, match=r"checkpoint/manifest.json: expected an object whose files maps"):
+        load_agent(run_copy)
+    assert main(["eval", str(run_copy), "--episodes", "1"]) == 2
+    assert "manifest.json: expected an object" in one_error_line(capsys, "eval")
+    assert main(["train", "--resume", str(run_copy)]) == 2
+    assert "manifest.json: expected an object" in one_error_line(capsys, "train")
+
+
+def test_a_path_that_does_not_exist_is_said_not_to_exist(tmp_path, capsys):
+    assert main(["eval", str(tmp_path / "nowhere")]) == 2
+    assert one_error_line(capsys, "eval") == f"{tmp_path / 'nowhere'} does not exist"
+    (tmp_path / "empty").mkdir()
+    assert main(["eval", str(tmp_path / "empty")]) == 2
+    assert "is not a ghgg run directory (no config.json)" in one_error_line(capsys, "eval")
