@@ -212,3 +212,52 @@ def test_a_scene_definition_from_an_older_run_directory_gets_the_settings_of_the
     assert (throw.stop_fraction, throw.graph_shape, throw.max_episode_steps) == (0.9, (51, 51, 7), 10)
     other = old_run("other", SCENES["FetchPickAndThrow"].replace(name="MyBins"))
     assert (other.stop_fraction, other.graph_shape) == (0.3, (31, 31, 11))  # no built-in of that name: defaults
+
+
+# ------------------------------------------------------------------------------------- ranges and start sampling
+
+def test_a_minimum_gripper_distance_no_start_satisfies_is_refused_with_the_largest_that_works():
+    push = SCENES["FetchPush"]  # starts ±0.15 around the gripper's xy: its corners lie 0.212 m away
+    with pytest.raises(SceneError, match=r"^object_min_gripper_distance: 10 m: only 0\.0% of object_start lies that "
+                                         r"far .* at least 1% must\. Use at most 0\.198 m, or move object_start"):
+        push.replace(object_min_gripper_distance=10.0)
+    with pytest.raises(SceneError, match=r"only 0\.8% of object_start"):  # too rarely: ~125 draws per start
+        push.replace(object_min_gripper_distance=0.2)
+    starts = push.replace(object_min_gripper_distance=0.198).sample_object_starts(np.random.default_rng(0), 50)
+    assert np.all(np.linalg.norm(starts[:, :2] - push.gripper_start[:2], axis=1) >= 0.198)
+
+
+def test_redrawing_object_starts_is_bounded():
+    # A scene changed behind validation's back (frozen dataclass): sampling stops with a message, not a hang.
+    scene = SCENES["FetchPush"].replace(name="Unsatisfiable")
+    object.__setattr__(scene, "object_min_gripper_distance", 10.0)
+    with pytest.raises(SceneError, match=r"^object_min_gripper_distance: after 10000 redraws 3 of 3 object starts "
+                                         r"still lay within 10 m"):
+        scene.sample_object_starts(np.random.default_rng(0), 3)
+
+
+# FetchPush's starts of seed 0 as the unbounded loop drew them; the first and third were redrawn (too close).
+EXPECTED_PUSH_STARTS = [[1.4491212829762707, 0.6091756725916393, 0.42500000000000004],
+                        [1.196858290658559, 0.8430810717600817, 0.42500000000000004],
+                        [1.2445966861807678, 0.858053676704966, 0.42500000000000004],
+                        [1.4724217271363305, 0.8438560662364596, 0.42500000000000004]]
+
+
+def test_bounded_redrawing_draws_the_same_starts_as_before():
+    # Seeded results stay bit for bit.
+    starts = SCENES["FetchPush"].sample_object_starts(np.random.default_rng(0), 4)
+    np.testing.assert_array_equal(starts, EXPECTED_PUSH_STARTS)
+
+
+@pytest.mark.parametrize("change, match", [
+    ({"object_mass": 1e-12}, r"^object_mass: 1e-12 kg is too light for MuJoCo's compiler, .* use more than "
+                             r"2\.4e-12 kg"),
+    ({"n_substeps": 10 ** 9}, r"^n_substeps: expected an integer from 1 to 1000, found 1000000000$"),
+    ({"timestep": 0.5}, r"^timestep: expected at most 0\.01 s, found 0\.5$"),
+    ({"max_episode_steps": 10 ** 6}, r"^max_episode_steps: expected an integer from 1 to 10000, found 1000000$"),
+    ({"action_scale": 2.0}, r"^action_scale: expected at most 0\.5 m per step, found 2\.0$"),
+    ({"object_mass": float("inf")}, r"^object_mass: expected a number > 0, found inf$"),
+])
+def test_physics_fields_outside_what_mujoco_builds_and_steps_are_refused(change, match):
+    with pytest.raises(SceneError, match=match):
+        SCENES["FetchPush"].replace(**change)

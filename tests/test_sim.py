@@ -9,7 +9,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from ghgg.envs.scenes import FETCH_PUSH_LABYRINTH, OBJECT_REST_Z, SCENES, GripperMode, GripperWeld
+from ghgg.envs.scenes import FETCH_PUSH_LABYRINTH, OBJECT_REST_Z, SCENES, GripperMode, GripperWeld, SceneError
 from ghgg.envs.sim import FetchBatch, build_model, euler_from_axes, sensor_slices
 from ghgg.envs.sim.model import GRIP_SITE, GRIPPER_BODY, OBJECT_SITE
 
@@ -509,3 +509,19 @@ def test_unstable_simulation_is_reported():
     batch.set_object_positions(np.array([[1e11, 0.0, 0.0]]), env_ids=[1])  # beyond MuJoCo's mjMAXVAL
     with pytest.warns(RuntimeWarning, match=r"envs \[1\]: \['mjWARN_BADQPOS'\]"):
         batch.step(np.zeros((2, 4)))
+
+
+def test_the_lightest_cube_the_validation_accepts_is_the_lightest_mujocos_compiler_builds():
+    from ghgg.envs.scenes.model import MUJOCO_MINVAL
+
+    assert MUJOCO_MINVAL == mujoco.mjMINVAL
+    push = SCENES["FetchPush"]
+    for half_size in (0.025, 0.01):
+        lightest = MUJOCO_MINVAL / (2.0 / 3.0 * half_size ** 2)  # the cube's inertia (2/3) m h² must exceed it
+        build_model(push.replace(object_half_size=half_size, object_mass=lightest * 1.01))
+        too_light = dataclasses.replace(push, object_half_size=half_size)  # validated
+        object.__setattr__(too_light, "object_mass", lightest * 0.99)      # then changed behind validation's back
+        with pytest.raises(ValueError, match="mass and inertia of moving bodies must be larger than mjMINVAL"):
+            build_model(too_light)
+        with pytest.raises(SceneError, match=r"^object_mass: .* too light for MuJoCo's compiler"):
+            push.replace(object_half_size=half_size, object_mass=lightest * 0.99)

@@ -437,6 +437,11 @@ def test_a_typo_inside_a_nested_table_names_the_file_and_the_key_meant(tmp_path)
     ({"timestep": True}, r"timestep: expected a number > 0, found True"),
     ({"max_episode_steps": 2.5}, r"max_episode_steps: expected an integer >= 1, found 2\.5"),
     ({"object_min_gripper_distance": "x"}, r"object_min_gripper_distance: expected a number >= 0, found 'x'"),
+    # Values that passed `ghgg scenes` and then hung or failed in `ghgg train`:
+    ({"object_min_gripper_distance": 10.0}, r"object_min_gripper_distance: 10 m: only 0\.0% of object_start .* "
+                                            r"Use at most 0\.079 m, or move object_start away from the gripper$"),
+    ({"object_mass": 1e-12}, r"object_mass: 1e-12 kg is too light for MuJoCo's compiler"),
+    ({"n_substeps": 1000000000}, r"n_substeps: expected an integer from 1 to 1000, found 1000000000$"),
 ])
 def test_a_malformed_field_gives_one_line_naming_it_and_the_expected_form(tmp_path, change, match):
     one_line_error(write_scene(tmp_path / "m.toml", **change), match)

@@ -27,6 +27,16 @@ OBJECT_HALF_SIZE = 0.025
 OBJECT_REST_Z = TABLE_TOP_Z + OBJECT_HALF_SIZE  # 0.425: centre of the cube resting on the table
 FINGER_MAX_OPENING = 0.05  # m: the Fetch finger joints' range is [0, 0.05]
 
+# MuJoCo's compiler refuses a moving body whose mass or any principal inertia is not above mjMINVAL (mjmodel.h;
+# `ghgg.envs.sim` tests it against mujoco.mjMINVAL). The cube's inertia is (2/3) m h² about each axis.
+MUJOCO_MINVAL = 1e-15
+MAX_SUBSTEPS = 1000  # a reset runs 10 x n_substeps MuJoCo steps, counted in a 32-bit int by mj_step
+MAX_TIMESTEP = 0.01  # s: 5 x the default; MuJoCo softens a contact to last >= 2 timesteps, the walls' 4 ms 5-fold
+MAX_EPISODE_STEPS = 10_000  # the replay buffer holds whole episodes; 100 x the paper's length
+MAX_ACTION_SCALE = 0.5  # m per env step: half the table's length
+MIN_START_ACCEPTANCE = 0.01  # share of object_start that object_min_gripper_distance must leave (see below)
+START_REDRAWS = 10_000  # rounds of redrawing in Scene.sample_object_starts: (1 - 0.01)^10000 ~ 1e-44 to fail
+
 
 class SceneError(ValueError):
     """A scene description is invalid; the message names the field, what was found and what is allowed."""
@@ -198,14 +208,25 @@ class Scene:
 
     def sample_object_starts(self, rng: np.random.Generator, n: int) -> np.ndarray:
         """n initial object centres [n, 3] from object_start, redrawn while closer (xy) to the gripper than
-        object_min_gripper_distance (as Gymnasium-Robotics FetchPush)."""
+        object_min_gripper_distance (as Gymnasium-Robotics FetchPush).
+
+        Validation leaves at least `MIN_START_ACCEPTANCE` of object_start far enough, so the redrawing ends; it
+        is bounded anyway (`START_REDRAWS` rounds), and raises SceneError rather than loop for ever.
+        """
         starts = self.object_start.sample(rng, n)
         gripper_xy = np.asarray(self.gripper_start[:2])
         too_close = np.linalg.norm(starts[:, :2] - gripper_xy, axis=-1) < self.object_min_gripper_distance
-        while np.any(too_close):
+        for _ in range(START_REDRAWS):
+            if not np.any(too_close):
+                return starts
             starts[too_close] = self.object_start.sample(rng, int(too_close.sum()))
             too_close = np.linalg.norm(starts[:, :2] - gripper_xy, axis=-1) < self.object_min_gripper_distance
-        return starts
+        if not np.any(too_close):
+            return starts
+        raise SceneError(f"object_min_gripper_distance: after {START_REDRAWS} redraws {int(too_close.sum())} of "
+                         f"{n} object starts still lay within {self.object_min_gripper_distance:g} m (xy) of "
+                         f"gripper_start {fmt(self.gripper_start)}; lower object_min_gripper_distance or move "
+                         "object_start away from the gripper")
 
     def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray) -> np.ndarray:
         """Sparse reward over any leading axes: 0 where ||achieved - desired|| < threshold, else -1."""
@@ -336,10 +357,53 @@ def _check_reach(scene: Scene) -> None:
                          f"touches a cube{weld_words(weld)}; move or shrink object_start towards the robot")
 
 
+def start_acceptance(scene: Scene) -> tuple[float, float]:
+    """(share of object_start's xy far enough from the gripper start, the largest distance that keeps
+    `MIN_START_ACCEPTANCE` of it), measured on a 201 x 201 grid over the region (a line or a point if flat)."""
+    start = scene.object_start
+    axes = [np.linspace(start.low[a], start.high[a], 201 if start.high[a] > start.low[a] else 1) for a in (0, 1)]
+    grid = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 2)
+    distance = np.linalg.norm(grid - np.asarray(scene.gripper_start[:2], float), axis=-1)
+    share = float(np.mean(distance >= scene.object_min_gripper_distance))
+    return share, float(np.quantile(distance, 1.0 - MIN_START_ACCEPTANCE))
+
+
+def _check_physics_ranges(scene: Scene) -> None:
+    """Refuse values that MuJoCo cannot build or step, or that make a run's arrays absurdly large."""
+    for name, value, limit, unit in (("timestep", scene.timestep, MAX_TIMESTEP, " s"),
+                                     ("action_scale", scene.action_scale, MAX_ACTION_SCALE, " m per step")):
+        if value > limit:
+            raise SceneError(f"{name}: expected at most {limit:g}{unit}, found {value!r}")
+    for name, value, limit in (("n_substeps", scene.n_substeps, MAX_SUBSTEPS),
+                               ("max_episode_steps", scene.max_episode_steps, MAX_EPISODE_STEPS)):
+        if value > limit:
+            raise SceneError(f"{name}: expected an integer from 1 to {limit}, found {value!r}")
+    h, mass = scene.object_half_size, scene.object_mass
+    lightest = MUJOCO_MINVAL / min(1.0, 2.0 / 3.0 * h * h)
+    if mass <= lightest:
+        raise SceneError(f"object_mass: {mass:g} kg is too light for MuJoCo's compiler, which needs the cube's mass "
+                         f"and inertia (2/3 x mass x {h:g}² m²) above {MUJOCO_MINVAL:g}; use more than "
+                         f"{lightest:.3g} kg (the built-in scenes' cube weighs 2 kg)")
+
+
+def _check_min_gripper_distance(scene: Scene) -> None:
+    """Refuse a minimum gripper distance that too few object starts satisfy (they are redrawn until one does)."""
+    if scene.object_min_gripper_distance <= 0:
+        return
+    share, largest = start_acceptance(scene)
+    if share < MIN_START_ACCEPTANCE:
+        raise SceneError(f"object_min_gripper_distance: {scene.object_min_gripper_distance:g} m: only {share:.1%} "
+                         f"of object_start lies that far from gripper_start's {fmt(scene.gripper_start[:2])} in xy, "
+                         f"and a start is redrawn until it does; at least {MIN_START_ACCEPTANCE:.0%} must. Use at "
+                         f"most {math.floor(largest * 1000) / 1000:g} m, or move object_start away from the gripper")
+
+
 def validate_scene(scene: Scene) -> None:
     """Raise SceneError naming the offending field for an inconsistent scene.
 
-    Besides types and ranges: the goal distribution must lie in the field; no object start may put the cube
+    Besides types and ranges (timestep, n_substeps, max_episode_steps and action_scale bounded, the cube heavy
+    enough for MuJoCo's compiler, and `object_min_gripper_distance` leaving at least `MIN_START_ACCEPTANCE` of the
+    object start region to draw from): the goal distribution must lie in the field; no object start may put the cube
     (its half-size included) inside a table or an obstacle, and no goal may lie inside one; the gripper start
     and the object start region must be within the arm's reach (`gripper_reach`). The obstacle graph's
     reachability is checked by `ghgg.envs.checks.check_scene` (when a TOML file loads), since it needs the graph.
@@ -403,5 +467,7 @@ def validate_scene(scene: Scene) -> None:
         corner = goal.support()[np.argmax(outside)]
         raise SceneError(f"goal: the goal distribution reaches {fmt(corner)}, outside the field "
                          f"{_span(field_box.low, field_box.high)}; enlarge `field` or shrink the goal distribution")
+    _check_physics_ranges(scene)
+    _check_min_gripper_distance(scene)
     _check_clear_of_static_boxes(scene)
     _check_reach(scene)
