@@ -202,3 +202,26 @@ def test_a_path_that_does_not_exist_is_said_not_to_exist(tmp_path, capsys):
     (tmp_path / "empty").mkdir()
     assert main(["eval", str(tmp_path / "empty")]) == 2
     assert "is not a ghgg run directory (no config.json)" in one_error_line(capsys, "eval")
+
+
+# ------------------------------------------------------------------------- 8. a non-numeric progress value
+
+def test_resume_refuses_a_progress_value_that_is_no_number_naming_the_line(run_copy, capsys):
+    path = run_copy / "progress.csv"
+    lines = path.read_text().splitlines(keepends=True)
+    fields = lines[2].split(",")
+    fields[3] = "abc"  # test_success of iteration 2
+    path.write_text("".join(lines[:2]) + ",".join(fields) + "".join(lines[3:]))
+    before = {p: p.read_bytes() for p in run_copy.rglob("*") if p.is_file()}
+    with pytest.raises(RunDirectoryError, match=r"progress.csv line 3, column test_success: expected a number, "
+                                                r"found 'abc'\. Fix: write the number back \(nan where it is lost\)"):
+        TrainingRun.resume(run_copy, iterations=4)
+    assert main(["train", "--resume", str(run_copy), "--iterations", "4"]) == 2
+    assert "line 3, column test_success" in one_error_line(capsys, "train")
+    assert {p: p.read_bytes() for p in run_copy.rglob("*") if p.is_file()} == before
+    # The advice works: with nan written back the run resumes (and summaries read it).
+    path.write_text("".join(lines[:2]) + ",".join(fields).replace("abc", "nan") + "".join(lines[3:]))
+    run = TrainingRun.resume(run_copy, iterations=4)
+    run.run(progress=False)
+    run.close()
+    assert len(path.read_text().splitlines()) == 5

@@ -249,10 +249,27 @@ def progress_lines(path: Path) -> list[tuple[int, str]]:
         if len(fields) != len(PROGRESS_COLUMNS) or not fields[0].isdigit() or int(fields[0]) != expected:
             raise RunDirectoryError(
                 f"{path} line {number}: expected the row of iteration {expected} ({len(PROGRESS_COLUMNS)} "
-                f"comma-separated values, the first {expected}), found {line.strip()!r}. Fix: repair or delete "
-                f"that line")
+                f"comma-separated values, the first {expected}), found {line.strip()!r}. Fix: repair that line "
+                f"(rows 1 to the checkpoint's iteration must all be there)")
+        for column, value in zip(PROGRESS_COLUMNS[1:], fields[1:]):
+            if not _is_number(value):
+                raise RunDirectoryError(f"{path} line {number}, column {column}: expected a number, found {value!r}. "
+                                        f"{REPAIR_ROW}")
         rows.append((expected, line if line.endswith("\n") else line + "\r\n"))
     return rows
+
+
+# Deleting a row leaves a gap that a resume refuses (only the checkpoint's own row is kept in it), so the advice for a
+# damaged value is to write one back.
+REPAIR_ROW = "Fix: write the number back (nan where it is lost)"
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
 
 
 def read_progress(run_dir: Path) -> dict[str, np.ndarray]:
@@ -277,14 +294,14 @@ def read_progress(run_dir: Path) -> dict[str, np.ndarray]:
         fields = next(csv.reader([line]))
         if len(fields) != len(columns):
             raise RunDirectoryError(f"{path} line {number}: expected {len(columns)} comma-separated numbers "
-                                    f"({', '.join(columns[:3])}, ...), found {line!r}. Fix: repair or delete "
-                                    f"that line")
+                                    f"({', '.join(columns[:3])}, ...), found {line!r}. Fix: repair that line "
+                                    f"(a resume refuses a missing row)")
         for key, field_ in zip(columns, fields):
             try:
                 values[key].append(float(field_))
             except ValueError:
                 raise RunDirectoryError(f"{path} line {number}, column {key}: expected a number, found "
-                                        f"{field_!r}. Fix: repair or delete that line") from None
+                                        f"{field_!r}. {REPAIR_ROW}") from None
     return {key: np.array(column) for key, column in values.items()}
 
 
