@@ -44,6 +44,14 @@ FAILING = {
     "graph": ["graph", "--scene", "NoSuchScene"],
     "scenes": ["scenes", "NoSuchScene"],
     "video": ["video", "{missing}"],
+    "collect": ["collect", "{missing}", "{missing}-out"],
+    "diagnose paths": ["diagnose", "paths", "{missing}"],
+    "diagnose pick": ["diagnose", "pick", "{missing}"],
+    "diagnose heights": ["diagnose", "heights", "{missing}"],
+    "diagnose matching": ["diagnose", "matching", "{missing}"],
+    "diagnose holds": ["diagnose", "holds", "{missing}.jsonl"],
+    "compare groups": ["compare", "groups", "--group", "a", "{missing}", "--out", "{missing}.png"],
+    "compare schedules": ["compare", "schedules", "{missing}", "--out", "{missing}.png"],
 }
 
 

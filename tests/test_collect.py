@@ -1,51 +1,71 @@
-"""results/collect.py: runs gathered from several places into one results folder, and nothing collected lost."""
+"""`ghgg collect`: runs gathered from several places into one results folder, and nothing collected lost."""
 
 import csv
 import json
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 from test_run_plots import make_run
 
-COLLECT = Path(__file__).resolve().parent.parent / "results" / "collect.py"
+from ghgg.cli import main
 
 
 def collect(*args):
-    return subprocess.run([sys.executable, str(COLLECT), *map(str, args)], capture_output=True, text=True)
+    return main(["collect", *map(str, args)])
 
 
-def test_runs_from_a_root_and_a_single_run_directory_are_summarised_together(tmp_path):
+def test_runs_from_a_root_and_a_single_run_directory_are_summarised_together(tmp_path, capsys):
     make_run(tmp_path / "a", "FetchPushLabyrinth-ghgg-s0", [0.0, 0.5, 1.0])
     single = make_run(tmp_path / "b", "FetchPushLabyrinth-hgg-s0", [0.0, 0.0, 0.0], method="hgg")
     out = tmp_path / "results"
-    done = collect(tmp_path / "a", single, out)
-    assert done.returncode == 0, done.stderr
+    assert collect(tmp_path / "a", single, out) == 0
     summary = json.loads((out / "summary.json").read_text())["scenes"]["FetchPushLabyrinth"]
     assert sorted(summary) == ["ghgg", "hgg"]
     assert (out / "runs" / "FetchPushLabyrinth-hgg-s0" / "progress.csv").is_file()
+    wrote = capsys.readouterr().err.splitlines()
+    assert f"wrote {out / 'runs' / 'FetchPushLabyrinth-hgg-s0'}" in wrote
+    assert f"wrote {out / 'curves.png'}" in wrote and f"wrote {out / 'summary.json'}" in wrote
 
 
-def test_a_collected_run_of_another_configuration_is_not_replaced(tmp_path):
+def test_a_runs_provenance_is_kept_beside_its_progress_and_an_older_run_without_one_is_collected_as_it_is(tmp_path):
+    new = make_run(tmp_path / "runs", "FetchPushLabyrinth-ghgg-s0", [0.0, 0.5])
+    (new / "provenance.json").write_text('{"commit": "abc1234", "host": "node-7"}\n')
+    make_run(tmp_path / "runs", "FetchPushLabyrinth-ghgg-s1", [0.0, 0.5], seed=1)
+    out = tmp_path / "results"
+    assert collect(tmp_path / "runs", out) == 0
+    assert (out / "runs" / "FetchPushLabyrinth-ghgg-s0" / "provenance.json").read_text() == \
+        '{"commit": "abc1234", "host": "node-7"}\n'
+    assert sorted(p.name for p in (out / "runs" / "FetchPushLabyrinth-ghgg-s1").iterdir()) == \
+        ["config.json", "progress.csv"]
+
+
+def test_a_collected_run_of_another_configuration_is_not_replaced(tmp_path, capsys):
     make_run(tmp_path / "old", "FetchPushLabyrinth-ghgg-s0", [0.0, 0.5, 1.0])
     out = tmp_path / "results"
-    assert collect(tmp_path / "old", out).returncode == 0
+    assert collect(tmp_path / "old", out) == 0
     kept = (out / "runs" / "FetchPushLabyrinth-ghgg-s0" / "progress.csv").read_text()
     make_run(tmp_path / "new", "FetchPushLabyrinth-ghgg-s0", [0.0, 0.0, 0.0, 0.0])  # same name, other config
+    capsys.readouterr()
 
-    refused = collect(tmp_path / "new", out)
-    assert refused.returncode != 0 and "another configuration" in refused.stderr
+    assert collect(tmp_path / "new", out) == 2
+    [line] = capsys.readouterr().err.splitlines()
+    assert line.startswith("ghgg collect: error: ") and "another configuration" in line
     assert (out / "runs" / "FetchPushLabyrinth-ghgg-s0" / "progress.csv").read_text() == kept
 
 
-def test_two_runs_of_one_name_are_refused_and_named(tmp_path):
+def test_two_runs_of_one_name_are_refused_and_named(tmp_path, capsys):
     make_run(tmp_path / "a", "FetchPushLabyrinth-ghgg-s0", [0.0, 1.0])
     make_run(tmp_path / "b", "FetchPushLabyrinth-ghgg-s0", [0.0, 1.0])
     make_run(tmp_path / "b", "FetchPushLabyrinth-hgg-s0", [0.0, 0.0], method="hgg")
-    refused = collect(tmp_path / "a", tmp_path / "b", tmp_path / "results")
-    assert refused.returncode != 0
-    assert "ghgg-s0" in refused.stderr and "hgg-s0" not in refused.stderr.replace("ghgg-s0", "")
+    assert collect(tmp_path / "a", tmp_path / "b", tmp_path / "results") == 2
+    err = capsys.readouterr().err
+    assert "ghgg-s0" in err and "hgg-s0" not in err.replace("ghgg-s0", "")
+    assert not (tmp_path / "results").exists()
+
+
+def test_goals_names_a_run_that_is_not_there(tmp_path, capsys):
+    make_run(tmp_path / "a", "FetchPushLabyrinth-ghgg-s0", [0.0, 1.0])
+    assert collect(tmp_path / "a", tmp_path / "results", "--goals", "FetchPushLabyrinth-ghgg-s9") == 2
+    assert "--goals names no run under" in capsys.readouterr().err
     assert not (tmp_path / "results").exists()
 
 
@@ -60,7 +80,9 @@ def test_goal_heights_of_a_pick_scene_are_written_per_iteration_and_kept_after_t
     files["exploration_goals"][: len(files["exploration_goals"]) // 2, 2] = 0.55  # half the goals ask for a lift
     np.savez(second, **files)
     out = tmp_path / "results"
-    assert collect(tmp_path / "runs", out).returncode == 0
+    assert collect(tmp_path / "runs", out, "--goals", "FetchPickNoObstacle-ghgg-s0") == 0
+    assert (out / "goals_FetchPickNoObstacle-ghgg-s0.png").is_file()
+    assert (out / "goals_FetchPickNoObstacle-ghgg-s0_side.png").is_file()  # a free gripper: heights matter
 
     def rows():
         with open(out / "goal_heights.csv", newline="") as handle:
@@ -71,7 +93,9 @@ def test_goal_heights_of_a_pick_scene_are_written_per_iteration_and_kept_after_t
     assert float(first["FetchPickNoObstacle-ghgg-s0", 1]["raised"]) == 0.0
     assert float(first["FetchPickNoObstacle-ghgg-s0", 2]["raised"]) == 0.5
     assert float(first["FetchPickNoObstacle-ghgg-s0", 2]["p90"]) == 0.55
+    with open(out / "goal_regions.csv", newline="") as handle:  # the Labyrinth run's goals, per iteration
+        assert [r["iteration"] for r in csv.DictReader(handle)] == ["1", "2"]
     for path in (run / "goals").glob("*.npz"):
         path.unlink()
-    assert collect(tmp_path / "runs", out).returncode == 0
+    assert collect(tmp_path / "runs", out) == 0
     assert rows() == first

@@ -222,6 +222,67 @@ def _summary(args: argparse.Namespace) -> int:
     return 0
 
 
+def _collect(args: argparse.Namespace) -> int:
+    from ghgg.analysis.collect import collect_runs
+
+    for path in collect_runs(args.runs, args.out, goals=args.goals):
+        _wrote(path)
+    return 0
+
+
+def _diagnose_paths(args: argparse.Namespace) -> int:
+    from ghgg.analysis.diagnostics import labyrinth_episodes
+
+    for row in labyrinth_episodes(args.run_dir, args.iterations):
+        print(json.dumps(row))
+    return 0
+
+
+def _diagnose_pick(args: argparse.Namespace) -> int:
+    from ghgg.analysis.diagnostics import pick_rows
+
+    for row in pick_rows(args.run_dir, every=args.every):
+        print(json.dumps(row), flush=True)
+    return 0
+
+
+def _diagnose_heights(args: argparse.Namespace) -> int:
+    from ghgg.analysis.diagnostics import goal_height_blocks
+
+    for row in goal_height_blocks(args.run_dir, every=args.every):
+        print(json.dumps(row))
+    return 0
+
+
+def _diagnose_matching(args: argparse.Namespace) -> int:
+    from ghgg.analysis.matching import compare_matching
+
+    for row in compare_matching(args.run_dir, tasks=args.tasks, seed=args.seed):
+        print(json.dumps(row), flush=True)
+    return 0
+
+
+def _diagnose_holds(args: argparse.Namespace) -> int:
+    from ghgg.analysis.diagnostics import hold_table
+
+    print(hold_table(args.files))
+    return 0
+
+
+def _compare(args: argparse.Namespace) -> int:
+    from ghgg.analysis.compare import COMPARE_DPI, groups_figure, schedules_figure
+    from ghgg.analysis.plots import save_figure
+
+    if args.command == "compare groups":
+        figure, rows = groups_figure([(label, run_dirs) for label, *run_dirs in args.group])
+    else:
+        figure, rows = schedules_figure(args.run_dirs)
+    save_figure(figure, args.out, dpi=COMPARE_DPI)
+    _wrote(args.out)
+    print(json.dumps(rows, indent=1))
+    return 0
+
+
 def _scenes(args: argparse.Namespace) -> int:
     from ghgg.envs.checks import describe_scene, load_scene
 
@@ -242,7 +303,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help="on an error, show its traceback (also anywhere after the command, or GHGG_DEBUG=1)")
     commands = parser.add_subparsers(dest="command", required=True)
     for add_command in (_add_train, _add_eval, _add_video, _add_sweep, _add_plot, _add_summary, _add_report,
-                        _add_graph, _add_scenes):
+                        _add_graph, _add_scenes, _add_collect, _add_diagnose, _add_compare):
         add_command(commands)
     return parser
 
@@ -422,6 +483,79 @@ def _add_scenes(commands) -> None:
     scenes.add_argument("targets", nargs="*", metavar="SCENE",
                         help="scene names or .toml files: fields, obstacle graph, reachability, reach")
     scenes.set_defaults(func=_scenes)
+
+
+def _add_collect(commands) -> None:
+    collect = commands.add_parser(
+        "collect", help="copy runs' small outputs into a results folder; its curves, summary and tables",
+        description="Copy config.json, progress.csv and provenance.json of every run under RUNS to OUT/runs/<run>/, "
+                    "then write OUT/curves.png and OUT/summary.json from every run there, and the diagnostic "
+                    "tables (see ghgg.analysis.collect).")
+    collect.add_argument("runs", nargs="+", metavar="RUNS", help="sweep roots or run directories")
+    collect.add_argument("out", metavar="OUT", help="the results folder (the last path)")
+    collect.add_argument("--goals", nargs="*", default=[], metavar="RUN",
+                         help="run names whose exploration goals to draw (OUT/goals_<run>.png)")
+    collect.set_defaults(func=_collect)
+
+
+def _add_diagnose(commands) -> None:
+    diagnose = commands.add_parser("diagnose", help="what a run's stored episodes and goals show (JSON lines)",
+                                   description="Diagnostics of a run's replay and goals files; `ghgg diagnose WHAT "
+                                               "--help` gives the options of each.")
+    kinds = diagnose.add_subparsers(dest="diagnosis", required=True, metavar="WHAT")
+    paths = kinds.add_parser("paths", help="FetchPushLabyrinth: block moves, raised episodes' energy, failed ends",
+                             description="Per stored iteration of a FetchPushLabyrinth run: block moved, gripper "
+                                         "height; the raised episodes' share of the EBP energy; where failed "
+                                         "episodes left the block.")
+    paths.add_argument("run_dir", metavar="RUN_DIR")
+    paths.add_argument("--iterations", type=int, nargs=2, metavar=("FIRST", "LAST"),
+                       help="only these stored iterations (default all)")
+    paths.set_defaults(func=_diagnose_paths, command="diagnose paths")
+    pick = kinds.add_parser("pick", help="a pick run: block touched, lifted, held; where failed episodes end",
+                            description="Per stored iteration of a pick run: the share of exploration episodes in "
+                                        "which the block was touched, lifted, held; where failed episodes left it.")
+    pick.add_argument("run_dir", metavar="RUN_DIR")
+    pick.add_argument("--every", type=int, default=1, help="every N-th stored iteration (default 1)")
+    pick.set_defaults(func=_diagnose_pick, command="diagnose pick")
+    heights = kinds.add_parser("heights", help="exploration goals' heights over blocks of iterations",
+                               description="The exploration goals' heights pooled over blocks of iterations.")
+    heights.add_argument("run_dir", metavar="RUN_DIR")
+    heights.add_argument("--every", type=int, default=25, help="iterations per block (default 25)")
+    heights.set_defaults(func=_diagnose_heights, command="diagnose heights")
+    matching = kinds.add_parser("matching", help="the run's matching redone under each metric",
+                                description="Which exploration goals HGG's and G-HGG's costs pick from the run's "
+                                            "newest checkpoint's pool and critic (see ghgg.analysis.matching).")
+    matching.add_argument("run_dir", metavar="RUN_DIR")
+    matching.add_argument("--tasks", type=int, default=50, help="target tasks matched (default 50)")
+    matching.add_argument("--seed", type=int, default=0)
+    matching.set_defaults(func=_diagnose_matching, command="diagnose matching")
+    holds = kinds.add_parser("holds", help="a README's hold table from `ghgg diagnose pick` files",
+                             description="A Markdown table: per file (one run's `ghgg diagnose pick` lines) the "
+                                         "held share per bin of iterations, and where failed episodes end.")
+    holds.add_argument("files", nargs="+", metavar="FILE.jsonl")
+    holds.set_defaults(func=_diagnose_holds, command="diagnose holds")
+
+
+def _add_compare(commands) -> None:
+    compare = commands.add_parser("compare", help="groups of runs, or rollout schedules, on one picture (JSON rows)",
+                                  description="Runs of one scene and method on one picture, with their numbers "
+                                              "as JSON; `ghgg compare WHAT --help` gives the options of each.")
+    kinds = compare.add_subparsers(dest="comparison", required=True, metavar="WHAT")
+    groups = kinds.add_parser("groups", help="groups of runs: median and band per group, and the paper's",
+                              description="Each group's smoothed median over seeds and 25-75 % band, with the "
+                                          "paper's.")
+    groups.add_argument("--group", nargs="+", action="append", required=True, metavar=("LABEL", "RUN_DIR"),
+                        help="a label and its run directories; repeat for each group (at most 4)")
+    groups.add_argument("--out", default=str(OUT / "compare_groups.png"),
+                        help=f"the PNG (default {OUT / 'compare_groups.png'})")
+    groups.set_defaults(func=_compare, command="compare groups")
+    schedules = kinds.add_parser("schedules", help="runs that differ in rollout_batch, each on its own",
+                                 description="Each run's smoothed test success, coloured by its rollout_batch, with "
+                                             "the paper's median.")
+    schedules.add_argument("run_dirs", nargs="+", metavar="RUN_DIR")
+    schedules.add_argument("--out", default=str(OUT / "compare_schedules.png"),
+                           help=f"the PNG (default {OUT / 'compare_schedules.png'})")
+    schedules.set_defaults(func=_compare, command="compare schedules")
 
 
 def main(argv: list[str] | None = None) -> int:

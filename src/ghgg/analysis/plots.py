@@ -64,6 +64,7 @@ __all__ = [
     "plot_goals",
     "plot_graph",
     "plot_scene",
+    "save_figure",
     "scene_figure",
     "view_limits",
     "write_scene_pictures",
@@ -262,7 +263,7 @@ def plot_scene(scene: Scene, path: str | os.PathLike) -> Path:
     figure, axes, handles = scene_figure(scene)
     axes["legend"].legend(handles=handles, loc="upper left", fontsize=7.5, frameon=False,
                           title=_scene_caption(scene), title_fontsize=7.5, alignment="left")
-    return _save(figure, path)
+    return save_figure(figure, path)
 
 
 def _scene_caption(scene: Scene) -> str:
@@ -270,10 +271,11 @@ def _scene_caption(scene: Scene) -> str:
             f"{scene.max_episode_steps} steps, {len(scene.obstacles)} obstacle(s)")
 
 
-def _save(figure: Figure, path: str | os.PathLike) -> Path:
+def save_figure(figure: Figure, path: str | os.PathLike, *, dpi: int = _DPI) -> Path:
+    """Write `figure` to `path` (its folder made if needed) on a white background; returns the path."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(path, dpi=_DPI, facecolor="white")
+    figure.savefig(path, dpi=dpi, facecolor="white")
     return path
 
 
@@ -359,7 +361,7 @@ def plot_graph(graph: ObstacleGraph, path: np.ndarray, out_png: str | os.PathLik
                f"start → goal centre: graph {graph_distance:.3f} m,\nEuclidean {euclidean:.3f} m")
     axes["legend"].legend(handles=handles, loc="upper left", fontsize=7, frameon=False, title=caption,
                           title_fontsize=7.5, alignment="left")
-    return _save(figure, out_png)
+    return save_figure(figure, out_png)
 
 
 def describe_graph(scene: Scene, out_png: str | os.PathLike, **graph_kwargs: Any) -> dict[str, Any]:
@@ -514,7 +516,7 @@ def plot_goals(run_dir: str | os.PathLike, out_png: str | os.PathLike, *, every:
     target goals as faint grey dots, and the stop condition in the title. Iterations after the stop (exploration
     goals = target goals, plain HER) are not coloured; a HER run's exploration goals are its target goals.
     Returns the path."""
-    return _save(goals_figure(run_dir, every=every, view=view), out_png)
+    return save_figure(goals_figure(run_dir, every=every, view=view), out_png)
 
 
 def curves_figure(run_dirs: Sequence[str | os.PathLike], *, paper: bool = True,
@@ -597,7 +599,7 @@ def plot_curves(run_dirs: Sequence[str | os.PathLike], out_png: str | os.PathLik
     (already lightly smoothed), up to the longest run's length. A run directory may also be a folder of runs.
     Returns the path.
     """
-    return _save(curves_figure(run_dirs, paper=paper, smooth=smooth), out_png)
+    return save_figure(curves_figure(run_dirs, paper=paper, smooth=smooth), out_png)
 
 
 # --------------------------------------------------------------------------------------------- many scenes

@@ -1,37 +1,38 @@
 """One run's matching redone under each metric: which exploration goals HGG's and G-HGG's cost would pick from the
 same pool of achieved trajectories and the same critic.
 
-    python results/match_compare.py RUN_DIR [--tasks 50] [--seed 0]
+    ghgg diagnose matching RUN_DIR [--tasks 50] [--seed 0]
 
-Reads the run's newest complete checkpoint (the agent and the trajectory pool; nothing unpickled, a running run's
-directory can be read), draws target tasks from the scene, and matches them, with and without the value term,
-under: the Euclidean distance (HGG); the scene's graph (G-HGG) with each off-field rule; the same field in layers 4
-times closer; the field of the authors' earlier DistanceMesh (all on the scene's lattice with the authors' 26
-neighbours, whatever the run used); and the scene's graph and the one with 4 times closer layers, with edges up to 3
-lattice steps (`curriculum.graph_neighbourhood=3`); and the Euclidean distance between the lattice points that points
-and targets round to, on both lattices. Prints one JSON line per matching: the goals'
-heights and the share of them at raised points, the mean distance and value terms of the chosen points, the pool's
-share of trajectories that raise the block, and how much cheaper the best raised point is than the best one at
-rest, for the mean target.
+:func:`compare_matching` reads the run's newest complete checkpoint (the agent and the trajectory pool; nothing
+unpickled, a running run's directory can be read), draws target tasks from the scene, and matches them, with and
+without the value term, under: the Euclidean distance (HGG); the scene's graph (G-HGG) with each off-field rule; the
+same field in layers 4 times closer; the field of the authors' earlier DistanceMesh (all on the scene's lattice with
+the authors' 26 neighbours, whatever the run used); and the scene's graph and the one with 4 times closer layers,
+with edges up to 3 lattice steps (`curriculum.graph_neighbourhood=3`); and the Euclidean distance between the
+lattice points that points and targets round to, on both lattices. One row per matching: the goals' heights and
+the share of them at raised points, the mean distance and value terms of the chosen points, the pool's share of
+trajectories that raise the block, and how much cheaper the best raised point is than the best one at rest, for
+the mean target.
 """
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
-import json
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
-from collect import GOAL_RAISED_BY as LIFTED  # a point this far above the block's resting height counts as raised
 
+from ghgg.analysis.diagnostics import GOAL_RAISED_BY as LIFTED  # a point this far above the rest height is raised
 from ghgg.core import agent
-from ghgg.runs.checkpoint import read_arrays
 from ghgg.core.curriculum import EuclideanMetric, GoalCurriculum, Method, make_metric, match_goals, trajectory_values
 from ghgg.core.graph import ObstacleGraph, OutOfField
+from ghgg.envs.scenes import Box, Scene
+from ghgg.runs.checkpoint import read_arrays
 from ghgg.runs.loading import load_agent
 from ghgg.runs.rundir import newest_checkpoint
-from ghgg.envs.scenes import Box, Scene
+
+__all__ = ["LatticeRoundedEuclidean", "authors_mesh_scene", "compare_matching"]
 
 
 def authors_mesh_scene(scene: Scene) -> Scene:
@@ -58,15 +59,19 @@ class LatticeRoundedEuclidean:
         return EuclideanMetric().distance(rounded, self.positions[self.graph.nearest_vertex(targets)])
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("run_dir", type=Path)
-    parser.add_argument("--tasks", type=int, default=50, help="target tasks matched (the iteration's episodes)")
-    parser.add_argument("--seed", type=int, default=0)
-    args = parser.parse_args()
+def compare_matching(run_dir: str | Path, tasks: int = 50, seed: int = 0) -> Iterator[dict]:
+    """The run's matching redone under each metric of the module docstring, with and without the value term: one
+    row per matching (see the module docstring for what it gives).
 
-    config, scene, state, iteration = load_agent(args.run_dir)
-    directory, _ = newest_checkpoint(args.run_dir)
+    Args:
+        tasks: target tasks matched (an iteration's episodes).
+        seed: draws the target tasks and `estimate_max_dis`'s samples.
+    """
+    if not isinstance(tasks, int) or tasks < 1:
+        raise ValueError(f"--tasks: expected an integer >= 1, found {tasks!r}")
+    run_dir = Path(run_dir)
+    config, scene, state, iteration = load_agent(run_dir)
+    directory, _ = newest_checkpoint(run_dir)
     curriculum_state = read_arrays(directory / "curriculum.npz")
     rest_height = scene.object_start.center[2]
     gamma = config.agent.gamma
@@ -74,9 +79,9 @@ def main() -> None:
     def value_fn(obs: np.ndarray, goals: np.ndarray) -> np.ndarray:
         return np.asarray(agent.value(state, obs, goals))
 
-    rng = np.random.default_rng(args.seed)
-    object_starts = scene.sample_object_starts(rng, args.tasks)
-    target_goals = scene.goal.sample(rng, args.tasks)
+    rng = np.random.default_rng(seed)
+    object_starts = scene.sample_object_starts(rng, tasks)
+    target_goals = scene.goal.sample(rng, tasks)
 
     obs_dim = curriculum_state["pool.initial_obs"].shape[1]
     saved = GoalCurriculum(scene, Method.HER, config.curriculum, obs_dim=obs_dim, gamma=gamma)  # HER: builds no metric
@@ -106,7 +111,7 @@ def main() -> None:
         curriculum_config = dataclasses.replace(config.curriculum, **changes)
         metric = rounded[name] if name in rounded else make_metric(metric_scene, method, curriculum_config)
         curriculum = GoalCurriculum(scene, method, curriculum_config, obs_dim=obs_dim, gamma=gamma, metric=metric)
-        max_dis = curriculum.estimate_max_dis(np.random.default_rng(args.seed))
+        max_dis = curriculum.estimate_max_dis(np.random.default_rng(seed))
         point_distance = curriculum.metric.distance(trajectories, target_goals)  # [P, T+1, K]
         for with_value in (True, False):
             scale = max_dis * (1 - gamma) / curriculum_config.lipschitz if with_value else 0.0
@@ -120,8 +125,8 @@ def main() -> None:
                           - scale * point_values[:, :, None])  # [P, T+1, K]
             best_lifted = np.where(point_lifted[..., None], point_cost, np.inf).min(axis=(0, 1))  # [K]
             best_resting = np.where(point_lifted[..., None], np.inf, point_cost).min(axis=(0, 1))
-            print(json.dumps({
-                "run": str(args.run_dir), "iteration": iteration, "metric": name, "value_term": with_value,
+            yield {
+                "run": str(run_dir), "iteration": iteration, "metric": name, "value_term": with_value,
                 "max_dis": round(max_dis, 4), "pool_lifted_share": round(pool_lifted, 3),
                 "goal_height_median": round(float(np.median(heights)), 4),
                 "goal_height_p90": round(float(np.quantile(heights, 0.9)), 4),
@@ -130,8 +135,5 @@ def main() -> None:
                 "mean_value_term": round(float(scale * values.mean()), 4),
                 "mean_cost": round(float(cost.mean()), 4),
                 # > 0: for the mean target, the best raised point costs less than the best point at rest
-                "lift_advantage": round(float(np.mean(best_resting - best_lifted)), 4)}))
+                "lift_advantage": round(float(np.mean(best_resting - best_lifted)), 4)}
 
-
-if __name__ == "__main__":
-    main()

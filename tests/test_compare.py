@@ -1,0 +1,47 @@
+"""`ghgg compare groups|schedules`: runs of one setting on one picture, with the numbers read off the curves."""
+
+import json
+
+from test_run_plots import PNG_SIGNATURE, make_run, step
+
+from ghgg.cli import main
+
+
+def test_groups_give_each_groups_first_iterations_and_smoothed_median(tmp_path, capsys):
+    before = [make_run(tmp_path / "before", f"s{seed}", step(8, 120), seed=seed) for seed in (0, 1, 2)]
+    after = [make_run(tmp_path / "after", f"s{seed}", step(4, 120), seed=seed) for seed in (0, 1)]
+    out = tmp_path / "pictures" / "groups.png"
+    assert main(["compare", "groups", "--out", str(out), "--group", "before", *map(str, before),
+                 "--group", "after", *map(str, after)]) == 0
+    captured = capsys.readouterr()
+    first, second = json.loads(captured.out)
+    # A step from 0 to 1 at iteration 8, smoothed over 5 iterations: 0.4 at 7, 0.6 at 8, 0.8 at 9, 1.0 at 10.
+    assert first == {"group": "before", "seeds": [0, 1, 2], "iterations": 120, "first_0.5": 8, "first_0.8": 9,
+                     "first_0.9": 10, "at_100": 1.0}
+    assert second["group"] == "after" and second["first_0.5"] == 4 and second["seeds"] == [0, 1]
+    assert out.read_bytes()[:8] == PNG_SIGNATURE and captured.err.splitlines() == [f"wrote {out}"]
+
+
+def test_groups_of_different_settings_are_refused(tmp_path, capsys):
+    labyrinth = make_run(tmp_path, "labyrinth", [0.0] * 5)
+    obstacle = make_run(tmp_path, "obstacle", [0.0] * 5, scene="FetchPickObstacle")
+    assert main(["compare", "groups", "--out", str(tmp_path / "g.png"), "--group", "a", str(labyrinth),
+                 "--group", "b", str(obstacle)]) == 2
+    assert "every run must share one scene and method" in capsys.readouterr().err
+    assert main(["compare", "groups", "--out", str(tmp_path / "g.png"), "--group", "a"]) == 2
+    assert "--group 'a': give its run directories after the label" in capsys.readouterr().err
+    assert not (tmp_path / "g.png").exists()
+
+
+def test_schedules_give_each_runs_numbers_and_rollout_batch(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    runs = [make_run(tmp_path, "fast", step(3, 10), seed=0), make_run(tmp_path, "slow", step(6, 10), seed=1)]
+    assert main(["compare", "schedules", *map(str, runs)]) == 0
+    captured = capsys.readouterr()
+    fast, slow = json.loads(captured.out)
+    # Raw, it first succeeds at 3; smoothed, iteration 2 averages 1-4 (the window cut at the start): 0.5.
+    assert fast == {"run": "fast", "seed": 0, "rollout_batch": 50, "iterations": 10, "stop_iteration": None,
+                    "first_0.05": 3, "first_0.5": 2, "first_0.8": 4, "first_0.9": 5}
+    assert slow["first_0.05"] == 6 and slow["seed"] == 1
+    assert captured.err.splitlines() == ["wrote out/compare_schedules.png"]
+    assert (tmp_path / "out" / "compare_schedules.png").read_bytes()[:8] == PNG_SIGNATURE
