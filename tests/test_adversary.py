@@ -7,7 +7,9 @@ the new one; a sweep's trainers die with it; every interrupt is one line.
 
 from __future__ import annotations
 
+import errno
 import json
+import os
 import shutil
 
 import pytest
@@ -225,3 +227,25 @@ def test_resume_refuses_a_progress_value_that_is_no_number_naming_the_line(run_c
     run.run(progress=False)
     run.close()
     assert len(path.read_text().splitlines()) == 5
+
+
+# ------------------------------------------------------------------------------------------- 9. disk full
+
+def test_a_full_disk_names_the_file_and_the_checkpoint_kept(run_copy, monkeypatch, capsys):
+    real_fsync = os.fsync
+
+    def fsync(descriptor):
+        if os.readlink(f"/proc/self/fd/{descriptor}").endswith("replay/000004.npz.tmp"):
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return real_fsync(descriptor)
+
+    monkeypatch.setattr(os, "fsync", fsync)
+    assert main(["train", "--resume", str(run_copy), "--iterations", "4", "--no-progress"]) == 2
+    line = one_error_line(capsys, "train")
+    assert line == (f"[Errno 28] No space left on device: {run_copy / 'replay' / '000004.npz'} (saving iteration 4); "
+                    f"the checkpoint of iteration 3 is kept in {run_copy / 'checkpoint'}: free some space, then "
+                    f"resume with `ghgg train --resume {run_copy}`")
+    assert not (run_copy / "replay" / "000004.npz.tmp").exists()  # the half-written file gave its space back
+    monkeypatch.setattr(os, "fsync", real_fsync)
+    assert main(["train", "--resume", str(run_copy), "--no-progress"]) == 0  # as the message says
+    assert len((run_copy / "progress.csv").read_text().splitlines()) == 5

@@ -96,13 +96,21 @@ def sync_directory(directory: Path) -> None:
 
 
 def atomic_write(path: Path, write) -> None:
-    """Write a file through `write(binary handle)` into a temporary file, flushed, then renamed into place."""
+    """Write a file through `write(binary handle)` into a temporary file, flushed, then renamed into place.
+
+    An OSError (a full disk) names `path` (a failed write or flush names no file of its own), and the temporary
+    file is removed, so that the space it took is free again.
+    """
     tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "wb") as handle:
-        write(handle)
-        handle.flush()
-        os.fsync(handle.fileno())
-    os.replace(tmp, path)
+    try:
+        with open(tmp, "wb") as handle:
+            write(handle)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, path)
+    except OSError as error:
+        tmp.unlink(missing_ok=True)
+        raise OSError(error.errno, error.strerror or str(error), str(path)) from error
     sync_directory(path.parent)
 
 

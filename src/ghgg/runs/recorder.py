@@ -100,8 +100,11 @@ class Recorder:
             self._save_best(loop)
         line = progress_line(row)
         self._save_checkpoint(loop, line)
-        with open(self.run_dir / "progress.csv", "a", newline="") as handle:
-            handle.write(line)
+        try:
+            with open(self.run_dir / "progress.csv", "a", newline="") as handle:
+                handle.write(line)
+        except OSError as error:  # a write cut short is restored from the checkpoint on resume
+            raise OSError(error.errno, error.strerror or str(error), str(self.run_dir / "progress.csv")) from error
         # Only now is the oldest saved iteration out of the buffer for good (a kill before the checkpoint
         # resumes from the previous one, which still needs it).
         stale = self.run_dir / "replay" / f"{trainer.first_buffered_iteration() - 1:06d}.npz"
@@ -287,8 +290,24 @@ class TrainingRun:
             kept = (f"the last checkpoint (iteration {done}) is kept in {self.run_dir / 'checkpoint'}" if done else
                     "no checkpoint had been written yet")
             raise TrainingDiverged(f"{error}; {kept}") from None
-        self.recorder.record(self.trainer, iteration)
+        try:
+            self.recorder.record(self.trainer, iteration)
+        except OSError as error:
+            raise OSError(error.errno, f"{error.strerror or error}: {error.filename or self.run_dir} (saving iteration "
+                                       f"{iteration.row['iteration']}); {self._kept_checkpoint()}") from error
         return iteration.row
+
+    def _kept_checkpoint(self) -> str:
+        """What a resume would continue from, after a failed save."""
+        try:
+            found = newest_complete(self.run_dir / "checkpoint")
+        except CheckpointError:
+            found = None
+        if found is None:
+            return f"no complete checkpoint is kept: free some space and start {self.run_dir} again"
+        directory, manifest = found
+        return (f"the checkpoint of iteration {manifest.get('iteration')} is kept in {directory}: free some space, "
+                f"then resume with `ghgg train --resume {self.run_dir}`")
 
     def run(self, progress: bool = True) -> list[dict[str, Any]]:
         """Run the remaining iterations; returns their progress rows."""
