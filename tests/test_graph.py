@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import scipy.sparse.csgraph
 
+from ghgg.analysis.plots import describe_graph
 from ghgg.core.graph import AUTHORS_FAR, GraphError, ObstacleGraph, density_failures, raised_obstacles
 from ghgg.envs.scenes import SCENES, Box, GoalDistribution, GripperMode
 
@@ -273,12 +274,15 @@ def test_density_error_names_obstacle_axis_and_the_grid_that_fixes_it():
     with pytest.raises(GraphError) as error:
         ObstacleGraph(throw, shape=(31, 31, 11))
     message = str(error.value)
-    assert isinstance(error.value, ValueError)
-    # Walls along y (half-thickness 1 cm on x): 0.85 m / (n_x - 1) / 2 < 0.01 needs n_x >= 44.
-    assert "obstacles[0] Box(center=(1.56, 0.75, 0.45)" in message and "on x" in message and "n_x >= 44" in message
-    # Walls along x (1 cm on y): 0.70 m / (n_y - 1) / 2 < 0.01 needs n_y >= 37.
-    assert "obstacles[3]" in message and "on y" in message and "n_y >= 37" in message
-    assert "shape=(44, 37, 11)" in message
+    assert isinstance(error.value, ValueError) and "\n" not in message
+    # Walls along y (half-thickness 1 cm on x): 0.85 m / (n_x - 1) / 2 < 0.01 needs n_x >= 44; walls along x
+    # (1 cm on y): 0.70 m / (n_y - 1) / 2 < 0.01 needs n_y >= 37. Each axis once, its obstacles named.
+    assert message == ("scene 'FetchPickAndThrow': the lattice 31x31x11 is too coarse for the obstacles: on x, "
+                       "obstacles[0], obstacles[1], obstacles[2] (half-sizes down to 0.01 m) not above half the "
+                       "lattice spacing (0.01417 m); on y, obstacles[3], obstacles[4], obstacles[5], obstacles[6], "
+                       "obstacles[7] (half-sizes down to 0.01 m) not above half the lattice spacing (0.01167 m), so "
+                       "they could fall between two lattice points; G-HGG needs curriculum.graph_shape=44x37x11 or "
+                       "finer (or graph_shape = [44, 37, 11] in the scene)")
     assert density_failures(throw, (44, 37, 11)) == []
     assert {(f.axis, f.n_needed) for f in density_failures(throw, (43, 36, 11))} == {(0, 44), (1, 37)}
     ObstacleGraph(throw, shape=(44, 37, 11))  # the suggested grid builds
@@ -361,3 +365,21 @@ def test_spacing_gives_the_shape_and_stats_report_it():
     stats = graph.stats()
     assert stats["n_lattice"] == 51 * 71 * 21 and stats["n_free"] == graph.n_free
     assert {"shape", "spacing", "n_edges", "margin", "cached_rows_mib"} <= set(stats)
+
+
+def test_a_distance_that_is_no_length_is_named_with_the_point_and_the_reason(tmp_path):
+    throw = SCENES["FetchPickAndThrow"]
+    graph = ObstacleGraph(throw)
+    start, centre = np.asarray(throw.object_start.center), np.asarray(throw.goal.region().center)
+    # The bins' centre (1.725, 0.75, 0.40) is where two bin walls cross.
+    assert graph.far_reason(centre) == "inside obstacles[1], obstacles[5] grown by 0.02 m"
+    assert graph.far_reason(start) is None and graph.far_reason((3.0, 0.75, 0.5)) == "outside the field"
+    assert graph.distance_text(start, centre) == ("no graph distance: the goal lies inside obstacles[1], "
+                                                  "obstacles[5] grown by 0.02 m (G-HGG's metric gives it 9999)")
+    assert graph.distance_text(start, throw.goal.points[0]) == "graph 0.628 m"
+    assert graph.distance_text(start, centre, math.inf) == ("no graph path: the start and the goal lie in parts of "
+                                                            "the graph that do not join")
+    assert ObstacleGraph(throw, out_of_field="extend").far_reason(centre) is None  # extend always gives a length
+    result = describe_graph(throw, tmp_path / "throw.png")
+    assert result["graph_distance"] == AUTHORS_FAR and result["graph_distance_text"].startswith(
+        "no graph distance: the goal centre lies inside obstacles[1], obstacles[5]")

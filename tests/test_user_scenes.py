@@ -15,7 +15,7 @@ import pytest
 import ghgg
 from ghgg import cli
 from ghgg.core.graph import GRAPH_MARGIN, ObstacleGraph
-from ghgg.envs.checks import check_scene, load_scene
+from ghgg.envs.checks import check_scene, describe_scene, load_scene
 from ghgg.envs.scenes import (
     REACH_TOLERANCE,
     SCENES,
@@ -240,6 +240,22 @@ def test_an_obstacle_too_thin_for_the_default_lattice_is_reported_with_the_latti
     assert check.shape == (31, 72, 11) and "curriculum.graph_shape=31x72x11" in check.notes[0]
 
 
+def test_too_thin_walls_get_the_same_one_line_from_ghgg_scenes_and_from_ghgg_train(tmp_path, capsys):
+    walls = [{"center": [1.20, 0.80, 0.45], "half_size": [0.15, 0.005, 0.05]},
+             {"center": [1.40, 0.65, 0.45], "half_size": [0.15, 0.004, 0.05]}]
+    path = write_scene(tmp_path / "thin.toml", obstacles=walls)
+    note = ("the lattice 31x31x11 is too coarse for the obstacles: on y, obstacles[0], obstacles[1] (half-sizes down "
+            "to 0.004 m) not above half the lattice spacing (0.01167 m), so they could fall between two lattice "
+            "points; G-HGG needs curriculum.graph_shape=31x89x11 or finer (or graph_shape = [31, 89, 11] in the "
+            "scene)")
+    assert check_scene(load_scene(path)).notes == (note,)
+    assert cli.main(["scenes", path]) == 0 and f"note: {note}\n" in capsys.readouterr().out
+    assert cli.main(["train", "--scene", path, "--method", "ghgg", "--iterations", "1",
+                     "--run-dir", str(tmp_path / "run")]) == 2
+    assert capsys.readouterr().err == f"ghgg train: error: scene 'TwoWalls': {note}\n"
+    assert not (tmp_path / "run").exists()
+
+
 @pytest.mark.parametrize("name", sorted(SCENES))
 def test_every_built_in_scene_passes_the_check(name):
     check = check_scene(SCENES[name])
@@ -372,7 +388,7 @@ def test_ghgg_scenes_describes_a_file_and_reports_a_bad_one_in_one_line(tmp_path
     out = capsys.readouterr().out
     for expected in ("scene TwoWalls: gripper blocked, 80 steps", "obstacles[1]   centre (1.4, 0.65, 0.45)",
                      "graph: lattice 31x31x11", "density: fine", "every goal is joined to every object start",
-                     "graph distance", "reach (", "\nok\n"):
+                     "object start centre -> goal region centre: graph 0.", "reach (", "\nok\n"):
         assert expected in out, (expected, out)
     bad = write_scene(tmp_path / "bad.toml",
                       object_start={"center": [1.3, 0.86, 0.425], "half_size": [0.06, 0.06, 0]})
@@ -456,3 +472,32 @@ def test_the_documented_example_loads(tmp_path):
     path.write_text("\n".join(line[4:] for line in example.splitlines()))  # its comments are TOML comments
     scene = load_scene(path)
     assert scene.name == "MyScene" and check_scene(scene).shape == (31, 31, 11)
+
+
+def test_a_goal_centre_off_the_graph_is_described_in_words_not_as_9999_metres(tmp_path):
+    # A flat goal box on the wall's top (a free gripper lifts the block there): its centre's lattice point lies
+    # inside the wall grown by the margin, where G-HGG's metric gives the authors' 9999.
+    on_top = {"box": {"center": [1.4, 0.65, 0.50], "half_size": [0.05, 0.02, 0.0]}}
+    scene = load_scene(write_scene(tmp_path / "top.toml", goal=on_top, gripper="free"))
+    check = check_scene(scene)
+    assert check.graph_distance == 9999.0
+    text = describe_scene(scene)
+    assert ("object start centre -> goal region centre: no graph distance: the goal region centre lies inside "
+            "obstacles[1] grown by 0.02 m (G-HGG's metric gives it 9999) (straight ") in text
+    assert "9999.000" not in text
+
+
+@pytest.mark.parametrize("half_height, air, words", [
+    (0.0, 1.0, None),
+    (0.1, 1.0, ", z uniform over the box"),
+    (0.1, 0.5, ", z uniform over the box with probability 0.5, else at its lowest z"),
+    (0.1, 0.0, ", always at the box's lowest z"),
+])
+def test_the_goal_boxs_air_probability_is_described_only_where_the_box_has_height(tmp_path, half_height, air, words):
+    goal = {"box": {"center": [1.3, 0.50, 0.425 + half_height], "half_size": [0.1, 0.06, half_height]},
+            "air_probability": air}
+    field = {"center": [1.3, 0.75, 0.6], "half_size": [0.25, 0.35, 0.2]}
+    scene = load_scene(write_scene(tmp_path / "g.toml", goal=goal, field=field, gripper="free"))
+    line = next(line for line in describe_scene(scene).splitlines() if line.startswith("  goal "))
+    assert "probability 1" not in line and "in the air" not in line
+    assert line.endswith(words if words else f"half-size (0.1, 0.06, 0)"), line

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 import os
+import textwrap
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -43,7 +44,7 @@ from matplotlib.patheffects import withStroke
 
 from ghgg.analysis.summary import SMOOTH_WINDOW, curve_groups, load_run, paper_curve
 from ghgg.core.curriculum import Method
-from ghgg.core.graph import ObstacleGraph
+from ghgg.core.graph import AUTHORS_FAR, ObstacleGraph
 from ghgg.envs.scenes import PAPER_SCENES, SHOULDER_XY, TABLE_TOP_Z, Box, Scene, gripper_reach, weld_words
 from ghgg.runs.checkpoint import read_arrays
 from ghgg.runs.rundir import load_run_config
@@ -322,11 +323,13 @@ def draw_path(ax: Axes, path: np.ndarray, *, view: str = "top", color: str = COL
 
 def plot_graph(graph: ObstacleGraph, path: np.ndarray, out_png: str | os.PathLike, *,
                start: np.ndarray, goal: np.ndarray, graph_distance: float,
-               goal_point_paths: Sequence[np.ndarray] = ()) -> Path:
+               goal_point_paths: Sequence[np.ndarray] = (), goal_point_distances: Sequence[float] = ()) -> Path:
     """Write the graph picture: scene views, the start layer of the lattice (top view), the shortest path
     from `start` to `goal` in every view, and the graph's numbers beside the legend.
 
-    `goal_point_paths` (for a discrete goal set) are drawn thinner, one per goal point.
+    `goal_point_paths` (for a discrete goal set) are drawn thinner, one per goal point; `goal_point_distances`
+    (their graph distances) go into the caption as a range. A distance that is no length (the authors' 9999 for
+    a goal centre inside a wall) is captioned in words (`ObstacleGraph.distance_text`).
     """
     scene = graph.scene
     figure, axes, handles = scene_figure(scene, margin=graph.margin)
@@ -355,13 +358,21 @@ def plot_graph(graph: ObstacleGraph, path: np.ndarray, out_png: str | os.PathLik
                                   label="shortest paths to the goal points"))
     euclidean = float(np.linalg.norm(np.asarray(goal) - np.asarray(start)))
     n_x, n_y, n_z = graph.shape
+    distance = graph.distance_text(start, goal, graph_distance, names=_CENTRES)
+    distance = textwrap.fill(f"start → goal centre: {distance},", width=44, subsequent_indent="  ")
     caption = (f"{scene.name}\n"
                f"lattice {n_x}×{n_y}×{n_z}: {graph.n_free:,} of {graph.n_lattice:,} points free,\n"
                f"{graph.n_edges:,} edges, margin {graph.margin * 100:g} cm\n"
-               f"start → goal centre: graph {graph_distance:.3f} m,\nEuclidean {euclidean:.3f} m")
+               f"{distance}\nEuclidean {euclidean:.3f} m")
+    finite = [d for d in goal_point_distances if math.isfinite(d) and d < AUTHORS_FAR]
+    if finite:
+        caption += f"\nstart → goal points: graph {min(finite):.3f}–{max(finite):.3f} m"
     axes["legend"].legend(handles=handles, loc="upper left", fontsize=7, frameon=False, title=caption,
                           title_fontsize=7.5, alignment="left")
     return save_figure(figure, out_png)
+
+
+_CENTRES = ("object start centre", "goal centre")  # what describe_graph measures between
 
 
 def describe_graph(scene: Scene, out_png: str | os.PathLike, **graph_kwargs: Any) -> dict[str, Any]:
@@ -373,8 +384,10 @@ def describe_graph(scene: Scene, out_png: str | os.PathLike, **graph_kwargs: Any
 
     Returns:
         :meth:`ObstacleGraph.stats` plus ``start``, ``goal``, ``graph_distance`` and ``euclidean_distance``
-        (metres), ``path_vertices``, ``png`` and, for a discrete goal set, ``goal_point_graph_distances`` (one
-        per goal point; their paths are drawn too, since the set's centre may be no goal at all).
+        (metres), ``graph_distance_text`` (the distance in words: a length, or why there is none, e.g. the
+        authors' 9999 for a goal centre inside a wall), ``path_vertices``, ``png`` and, for a discrete goal set,
+        ``goal_point_graph_distances`` (one per goal point; their paths are drawn too, since the set's centre may
+        be no goal at all).
     """
     graph = ObstacleGraph(scene, **graph_kwargs)
     start = np.asarray(scene.object_start.center, float)
@@ -388,12 +401,13 @@ def describe_graph(scene: Scene, out_png: str | os.PathLike, **graph_kwargs: Any
         goal_point_paths = [graph.shortest_path(start, point) for point in points]
         result["goal_point_graph_distances"] = [float(d) for d in graph.distance(start, points)]
     plot_graph(graph, path, out_png, start=start, goal=goal, graph_distance=graph_distance,
-                     goal_point_paths=goal_point_paths)
+               goal_point_paths=goal_point_paths, goal_point_distances=result.get("goal_point_graph_distances", ()))
     return {
         **graph.stats(),
         "start": [float(v) for v in start],
         "goal": [float(v) for v in goal],
         "graph_distance": graph_distance,
+        "graph_distance_text": graph.distance_text(start, goal, graph_distance, names=_CENTRES),
         "euclidean_distance": float(np.linalg.norm(goal - start)),
         "path_vertices": int(len(path)),
         **result,

@@ -84,6 +84,8 @@ __all__ = [
     "ObstacleGraph",
     "OutOfField",
     "density_failures",
+    "density_fix",
+    "density_message",
     "graph_obstacles",
     "object_slides",
     "raised_obstacles",
@@ -190,6 +192,35 @@ def raised_obstacles(scene: Scene, slides: bool | None = None) -> tuple[int, ...
                  if half[2] != box.half_size[2])
 
 
+def density_fix(shape: tuple[int, int, int], failures: list[DensityFailure]) -> tuple[int, int, int]:
+    """The coarsest lattice at least as fine as `shape` that satisfies every failure's axis."""
+    fixed = list(shape)
+    for failure in failures:
+        fixed[failure.axis] = max(fixed[failure.axis], failure.n_needed)
+    return tuple(fixed)  # type: ignore[return-value]
+
+
+def density_message(shape: tuple[int, int, int], failures: list[DensityFailure]) -> str:
+    """One line for a lattice too coarse for the obstacles: which, on which axis, and the settings that fix it.
+
+    The same words wherever the check fails: ``ghgg scenes`` (a note) and G-HGG's graph at train time (the error).
+    """
+    by_axis: dict[int, list[DensityFailure]] = {}
+    for failure in failures:
+        by_axis.setdefault(failure.axis, []).append(failure)
+    parts = []
+    for axis, group in sorted(by_axis.items()):
+        names = ", ".join(f"obstacles[{f.obstacle}]" for f in group)
+        half = (f"half-size {group[0].half_size:g} m" if len(group) == 1
+                else f"half-sizes down to {min(f.half_size for f in group):g} m")
+        parts.append(f"on {_AXES[axis]}, {names} ({half}) not above half the lattice spacing "
+                     f"({group[0].spacing / 2:.4g} m)")
+    fixed = density_fix(shape, failures)
+    return (f"the lattice {'x'.join(map(str, shape))} is too coarse for the obstacles: " + "; ".join(parts)
+            + f", so they could fall between two lattice points; G-HGG needs curriculum.graph_shape="
+              f"{'x'.join(map(str, fixed))} or finer (or graph_shape = {list(fixed)} in the scene)")
+
+
 def _dense_enough(half_size: float, extent: float, n: int) -> bool:
     """The authors' criterion: the obstacle half-size must exceed half the spacing."""
     return half_size > extent / (n - 1) / 2
@@ -284,13 +315,7 @@ class ObstacleGraph:
 
         failures = density_failures(scene, self.shape, self.margin, self.slides)
         if failures:
-            fixed = list(self.shape)
-            for failure in failures:
-                fixed[failure.axis] = max(fixed[failure.axis], failure.n_needed)
-            raise GraphError(f"scene {scene.name!r}: the lattice shape {self.shape} is too coarse for the "
-                             "obstacles (density criterion: every obstacle half-size must exceed half the "
-                             "spacing):\n  " + "\n  ".join(f.describe() for f in failures)
-                             + f"\nUse shape={tuple(fixed)} or finer.")
+            raise GraphError(f"scene {scene.name!r}: {density_message(self.shape, failures)}")
 
         nx, ny, nz = self.shape
         self._axes = [np.linspace(self.low[a], self.high[a], self.shape[a]) for a in range(3)]
@@ -433,6 +458,40 @@ class ObstacleGraph:
         if outside_sq.any():
             extra = extra + np.sqrt(outside_sq).astype(self.dtype)
         return vertex, extra, np.zeros(len(points), bool)
+
+    def far_reason(self, point: np.ndarray) -> str | None:
+        """Why `distance` gives `point` the authors' :data:`AUTHORS_FAR` instead of a length, in a few words
+        (``"outside the field"``, ``"inside obstacles[1], obstacles[5] grown by 0.02 m"``); None when it does not
+        (a free lattice point, or ``out_of_field="extend"``, which always gives a length)."""
+        if self.out_of_field is not OutOfField.AUTHORS:
+            return None
+        point = np.asarray(point, float)
+        if np.any(point < self.low - _EPS) or np.any(point > self.high + _EPS):
+            return "outside the field"
+        index = np.clip(np.rint((point - self.low) / self.spacing).astype(int), 0, np.asarray(self.shape) - 1)
+        if not self.blocked[tuple(index)]:
+            return None
+        lattice = self.low + index * self.spacing
+        inside = [f"obstacles[{i}]" for i, (center, half) in enumerate(self._obstacles)
+                  if np.all(np.abs(lattice - center) <= half + self.margin + _EPS)]
+        return f"inside {', '.join(inside)} grown by {self.margin:g} m"
+
+    def distance_text(self, start: np.ndarray, goal: np.ndarray, distance: float | None = None, *,
+                      names: tuple[str, str] = ("start", "goal")) -> str:
+        """``distance(start, [goal])`` in words for people: ``"graph 0.619 m"``, or why there is no length.
+
+        The authors' :data:`AUTHORS_FAR` is G-HGG's cost for a point off the graph, not metres travelled; it
+        is named as such, with the point and the reason (`far_reason`), and ``inf`` as no path at all.
+        """
+        if distance is None:
+            distance = float(self.distance(np.asarray(start, float), np.asarray(goal, float)[None])[0])
+        if math.isfinite(distance) and distance < AUTHORS_FAR:
+            return f"graph {distance:.3f} m"
+        if not math.isfinite(distance):
+            return "no graph path: the start and the goal lie in parts of the graph that do not join"
+        reasons = [f"the {what} lies {reason}" for what, point in zip(names, (start, goal))
+                   if (reason := self.far_reason(point)) is not None]
+        return f"no graph distance: {' and '.join(reasons)} (G-HGG's metric gives it {AUTHORS_FAR:g})"
 
     def nearest_vertex(self, points: np.ndarray) -> np.ndarray:
         """Vertex id each point maps to (clamped into the field, rounded, snapped if blocked): [...] int32."""

@@ -23,6 +23,8 @@ from ghgg.core.graph import (
     GraphError,
     ObstacleGraph,
     density_failures,
+    density_fix,
+    density_message,
     object_slides,
     raised_obstacles,
 )
@@ -88,6 +90,8 @@ class SceneCheck:
         notes: what G-HGG training needs beyond the defaults, or could not be checked.
         raised_obstacles: the obstacles the graph raises to the field's top because the block is only pushed
             (`ghgg.core.graph.graph_obstacles`): a path goes round them, never over them.
+        graph_distance_text: graph_distance in words (`ObstacleGraph.distance_text`): a length, or why there is
+            none; goal_point_texts: the same for each goal point.
     """
 
     default_shape: tuple[int, int, int]
@@ -104,6 +108,8 @@ class SceneCheck:
     goal_reach: tuple[float, float] = (0.0, 0.0)
     notes: tuple[str, ...] = ()
     raised_obstacles: tuple[int, ...] = ()
+    graph_distance_text: str = ""
+    goal_point_texts: tuple[str, ...] = ()
 
 
 _TOUCH = 1e-6  # m: as in the scene validation, a goal touching an obstacle's side is beside it, not on it
@@ -140,8 +146,8 @@ def check_scene(scene: Scene) -> SceneCheck:
     """Check what validation alone cannot: that G-HGG's obstacle graph joins the start and goal regions.
 
     Builds `ghgg.core.graph.ObstacleGraph` on the scene's lattice (`Scene.graph_shape`, made fine enough for the
-    obstacles if the density criterion fails; twice as fine if only that joins the regions), and requires every vertex that an
-    object start or a goal maps to to lie in one connected part of the graph. Also measures the graph
+    obstacles if the density criterion fails; twice as fine if only that joins the regions), and requires every
+    vertex that an object start or a goal maps to to lie in one connected part of the graph. Also measures the graph
     distance from the start centre to the goal centre and how far the goals lie beyond the arm's reach (with the
     scene's gripper weld, `ghgg.envs.scenes.gripper_reach`). A block pushed by a blocked gripper cannot be lifted:
     its graph raises every obstacle to the field's top (`ghgg.core.graph.graph_obstacles`), so a low wall across
@@ -162,15 +168,11 @@ def check_scene(scene: Scene) -> SceneCheck:
     goal_reach = (float(shoulder_distance(far_goal)), gripper_reach(far_goal[2], weld))
     default = scene.graph_shape
     failures = density_failures(scene, default, GRAPH_MARGIN)
-    fine_enough = list(default)
-    for failure in failures:
-        fine_enough[failure.axis] = max(fine_enough[failure.axis], failure.n_needed)
+    fine_enough = density_fix(default, failures)
     density = tuple(f.describe() for f in failures)
     notes = []
-    if failures:
-        notes.append(f"the scene's lattice {_shape(default)} is too coarse for the obstacles; G-HGG needs "
-                     f"curriculum.graph_shape={_shape(fine_enough)} or finer (or graph_shape = "
-                     f"{list(fine_enough)} in the scene)")
+    if failures:  # G-HGG's graph refuses this lattice at train time with the same words
+        notes.append(density_message(default, failures))
     # A block held at the grip site succeeds within distance_threshold of the goal.
     if goal_reach[0] > goal_reach[1] + scene.distance_threshold:
         # With goal points (bins), how many lie out of reach is what tells a carrying task from a throwing one.
@@ -227,10 +229,15 @@ def check_scene(scene: Scene) -> SceneCheck:
     goal_centre = np.asarray(goal.region().center, float)
     point_distances = () if goal.box is not None else tuple(
         float(d) for d in graph.distance(start_centre, np.asarray(goal.points, float)))
+    graph_distance = float(graph.distance(start_centre, goal_centre[None])[0])
     return SceneCheck(
         default_shape=default, density=density, shape=shape, spacing=tuple(float(s) for s in graph.spacing),
         n_lattice=graph.n_lattice, n_free=graph.n_free, n_edges=int(graph.n_edges),
-        graph_distance=float(graph.distance(start_centre, goal_centre[None])[0]),
+        graph_distance=graph_distance,
+        graph_distance_text=graph.distance_text(start_centre, goal_centre, graph_distance,
+                                                names=("object start centre", "goal region centre")),
+        goal_point_texts=tuple(graph.distance_text(start_centre, point, d, names=("object start centre", "point"))
+                               for point, d in zip(np.asarray(goal.points, float), point_distances)),
         euclidean_distance=float(np.linalg.norm(goal_centre - start_centre)),
         goal_point_distances=point_distances, limit_goal=limit_goal, goal_reach=goal_reach, notes=tuple(notes),
         raised_obstacles=graph.raised_obstacles)
@@ -262,7 +269,12 @@ def describe_scene(scene: Scene) -> str:
     lines += [f"  field          {box(scene.field)}",
               f"  object start   {box(scene.object_start)}"]
     if goal.box is not None:
-        lines.append(f"  goal           {box(goal.box)}, in the air with probability {goal.air_probability:g}")
+        # air_probability means something only where the box has height: else every goal is at its one z.
+        p = goal.air_probability
+        air = ("" if goal.box.half_size[2] <= 0 else ", z uniform over the box" if p == 1
+               else ", always at the box's lowest z" if p == 0
+               else f", z uniform over the box with probability {p:g}, else at its lowest z")
+        lines.append(f"  goal           {box(goal.box)}{air}")
     else:
         lines.append(f"  goal           one of {len(goal.points)} points: "
                      + ", ".join(fmt(p) for p in goal.points))
@@ -281,9 +293,9 @@ def describe_scene(scene: Scene) -> str:
         lines.append("  reachability: every goal is joined to every object start through the graph")
         if check.goal_point_distances:  # the points' centre may lie in a wall between them (bins)
             lines.append("  object start centre -> each goal point: "
-                         + ", ".join(f"{d:.3f}" for d in check.goal_point_distances) + " m")
+                         + ", ".join(text.removeprefix("graph ") for text in check.goal_point_texts))
         else:
-            lines.append(f"  object start centre -> goal region centre: graph distance {check.graph_distance:.3f} m "
+            lines.append(f"  object start centre -> goal region centre: {check.graph_distance_text} "
                          f"(straight {check.euclidean_distance:.3f} m)")
     weld = scene.gripper_weld
     lines.append(f"reach (horizontal distance from the shoulder axis {fmt(SHOULDER_XY)} / the arm's reach at that "
