@@ -11,6 +11,7 @@ import pytest
 from ghgg.core.agent import AgentConfig, TargetClip
 from ghgg.core.curriculum import CurriculumConfig, Method
 from ghgg.core.graph import OutOfField
+from ghgg.core.learned_distance import LearnedDistanceConfig
 from ghgg.core.replay import Prioritization, ReplayConfig
 from ghgg.runs.rundir import config_hash
 from ghgg.training.config import PRESETS, TrainConfig, apply_overrides, config_from_dict, config_to_dict
@@ -56,7 +57,8 @@ EARLIER_OTHER_HASH = "b8b92383d04f333d7928bcc0c22d0534efa46bc86f5f1be2d1cb0f7422
 def test_configs_turn_into_the_same_plain_data_and_hash_as_before_the_enums():
     earlier = apply_overrides(TrainConfig(), ["curriculum.out_of_field=extend"])  # the default then
     # fields added since, at the value runs had before
-    added_later = {"curriculum": {"graph_neighbourhood": 1}, "agent": {"return_steps": 1, "return_lambda": 0.7}}
+    added_later = {"curriculum": {"graph_neighbourhood": 1, "learned_distance": dataclasses.asdict(LearnedDistanceConfig())},
+                   "agent": {"return_steps": 1, "return_lambda": 0.7}}
     assert config_to_dict(earlier) == {**EARLIER_DEFAULT, "preset": "paper", "iterations": 300,  # 400 before
                                        **{section: {**EARLIER_DEFAULT[section], **fields}
                                           for section, fields in added_later.items()}}
@@ -76,7 +78,7 @@ def test_method_and_out_of_field_are_parsed_once_into_their_enums():
     assert config.method is Method.HER and config.curriculum.out_of_field is OutOfField.EXTEND
     assert TrainConfig(method="hgg").method is Method.HGG  # a string given in Python too
     assert CurriculumConfig(out_of_field="authors").out_of_field is OutOfField.AUTHORS
-    with pytest.raises(ValueError, match=r"method: expected one of \['her', 'hgg', 'ghgg'\], found 'hger'"):
+    with pytest.raises(ValueError, match=r"method: expected one of \['her', 'hgg', 'ghgg', 'ldhgg'\], found 'hger'"):
         apply_overrides(TrainConfig(), ["method=hger"])
     with pytest.raises(ValueError, match=r"out_of_field: expected one of \['extend', 'authors'\], found 'clip'"):
         apply_overrides(TrainConfig(), ["curriculum.out_of_field=clip"])

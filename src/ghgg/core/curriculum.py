@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import enum
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
@@ -25,6 +25,7 @@ from scipy.optimize import linear_sum_assignment
 
 from ghgg.core.checks import FieldChecks, is_integer
 from ghgg.core.graph import GRAPH_MARGIN, ObstacleGraph, OutOfField
+from ghgg.core.learned_distance import LearnedDistance, LearnedDistanceConfig
 
 if TYPE_CHECKING:  # the scene model is read, never imported: core sits below ghgg.envs
     from ghgg.envs.scenes import Scene
@@ -36,6 +37,7 @@ class Method(enum.Enum):
     HER = "her"  # the target goals themselves
     HGG = "hgg"  # matching with the Euclidean distance
     GHGG = "ghgg"  # matching with the obstacle-graph distance
+    LDHGG = "ldhgg"  # matching with a distance learned from the achieved trajectories (no obstacle geometry)
 
     @classmethod
     def parse(cls, value: str | Method) -> Method:
@@ -72,6 +74,7 @@ class CurriculumConfig:
     # most lattice steps per axis a graph edge spans: 1 is the authors' 26-neighbourhood; 2 or 3 bring slanted paths
     # within 4.9 / 2.5 % of the straight line (ghgg.core.graph), at 3.5 / 9 times the edges
     graph_neighbourhood: int = 1
+    learned_distance: LearnedDistanceConfig = field(default_factory=LearnedDistanceConfig)  # LD-HGG's distance
 
     def __post_init__(self) -> None:
         """Raise SettingError naming the first field outside its allowed range (an out_of_field string given in
@@ -200,14 +203,15 @@ class GoalCurriculum:
     """Chooses exploration goals each iteration; one interface for HER, HGG and G-HGG."""
 
     def __init__(self, scene: Scene, method: Method, config: CurriculumConfig, *, obs_dim: int, gamma: float,
-                 metric: Metric | None = None) -> None:
+                 metric: Metric | None = None, seed: int = 0) -> None:
+        """seed: initialises a learned distance (LD-HGG); the other metrics have no randomness."""
         self.scene = scene
         self.method = method
         self.config = config
         self.gamma = gamma
         self.pool = TrajectoryPool(config.pool_size, scene.max_episode_steps, obs_dim)
         if metric is None and method is not Method.HER:
-            metric = make_metric(scene, method, config)
+            metric = make_metric(scene, method, config, seed)
         self.metric = metric
         self.stop_fraction = None if method is Method.HER else (
             scene.stop_fraction if config.stop_fraction is None else config.stop_fraction)
@@ -240,7 +244,10 @@ class GoalCurriculum:
         if len(self.pool) == 0:  # first iteration: nothing achieved yet
             goals = target_goals.copy()
         else:
-            if self.max_dis is None:
+            if isinstance(self.metric, LearnedDistance):
+                self.metric.fit(self.pool.trajectories[:len(self.pool)], rng)
+                self.max_dis = self.estimate_max_dis(rng)  # the distance changes as it learns
+            elif self.max_dis is None:
                 self.max_dis = self.estimate_max_dis(rng)
             trajectories, pool_obs = self.pool.padded(self.config.pool_size)
             goals, _, _ = match_goals(
@@ -259,21 +266,27 @@ class GoalCurriculum:
         return goals
 
     def state_dict(self) -> dict[str, np.ndarray]:
+        learned = self.metric.state_dict() if isinstance(self.metric, LearnedDistance) else {}
         return {**{f"pool.{k}": v for k, v in self.pool.state_dict().items()},
+                **{f"metric.{k}": v for k, v in learned.items()},
                 "stopped_at": np.array(-1 if self.stopped_at is None else self.stopped_at),
                 "max_dis": np.array(np.nan if self.max_dis is None else self.max_dis)}
 
     def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
         self.pool.load_state_dict({k[5:]: v for k, v in state.items() if k.startswith("pool.")})
+        if isinstance(self.metric, LearnedDistance):
+            self.metric.load_state_dict({k[7:]: v for k, v in state.items() if k.startswith("metric.")})
         stopped_at = int(state["stopped_at"])
         self.stopped_at = None if stopped_at < 0 else stopped_at
         max_dis = float(state["max_dis"])
         self.max_dis = None if np.isnan(max_dis) else max_dis
 
 
-def make_metric(scene: Scene, method: Method, config: CurriculumConfig) -> Metric:
+def make_metric(scene: Scene, method: Method, config: CurriculumConfig, seed: int = 0) -> Metric:
     if method is Method.HGG:
         return EuclideanMetric()
+    if method is Method.LDHGG:
+        return LearnedDistance(config.learned_distance, seed)  # reads nothing of the scene
     graph = ObstacleGraph(scene, shape=config.graph_shape or scene.graph_shape, margin=config.graph_margin,
                           out_of_field=config.out_of_field, neighbourhood=config.graph_neighbourhood)
     graph.prepare_targets()

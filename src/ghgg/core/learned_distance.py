@@ -30,6 +30,8 @@ import jax.numpy as jnp
 import numpy as np
 import optax
 
+from ghgg.core.checks import FieldChecks
+
 __all__ = ["LearnedDistance", "LearnedDistanceConfig", "path_lengths"]
 
 
@@ -44,6 +46,13 @@ class LearnedDistanceConfig:
     updates: int = 100  # Adam steps before each matching
     batch_size: int = 512  # trajectory point pairs per step
     expectile: float = 0.1  # < 0.5 leans towards the shortest path seen between two points
+
+    def __post_init__(self) -> None:
+        check = FieldChecks(self, "curriculum.learned_distance")
+        for name in ("embedding_size", "hidden_size", "hidden_layers", "updates", "batch_size"):
+            check.integer(name, minimum=1)
+        check.number("learning_rate", low=0, low_open=True)
+        check.number("expectile", low=0, high=1, low_open=True, high_open=True)
 
 
 class _Model(NamedTuple):

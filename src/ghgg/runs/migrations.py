@@ -8,15 +8,18 @@ with, and `without_later_defaults` keeps the configuration hash of a run made be
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from typing import Any
 
+from ghgg.core.learned_distance import LearnedDistanceConfig
 from ghgg.envs.scenes import SCENES
 
 # Config fields added after run directories were made, with the value runs had before: left out of the hash at
 # that value, so those run directories keep resuming.
 _ADDED_LATER = {("curriculum", "graph_neighbourhood"): 1, ("agent", "return_steps"): 1, ("agent", "return_lambda"): 0.7,
-                (None, "preset"): "paper"}
+                (None, "preset"): "paper",
+                ("curriculum", "learned_distance"): dataclasses.asdict(LearnedDistanceConfig())}
 
 
 def without_later_defaults(raw: dict[str, Any]) -> dict[str, Any]:

@@ -105,7 +105,7 @@ class Trainer:
         self.replay = EpisodeReplay(config.replay, scene.max_episode_steps, self.env.obs_dim, self.env.goal_dim,
                                     self.env.action_dim, scene.compute_reward)
         self.curriculum = GoalCurriculum(scene, self.method, config.curriculum, obs_dim=self.env.obs_dim,
-                                         gamma=config.agent.gamma)
+                                         gamma=config.agent.gamma, seed=config.seed)
         self.iteration = 0
         self.env_steps = 0
         self.best_success = -1.0
