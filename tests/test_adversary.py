@@ -8,9 +8,12 @@ the new one; a sweep's trainers die with it; every interrupt is one line.
 from __future__ import annotations
 
 import errno
+import fcntl
 import json
 import os
 import shutil
+import subprocess
+import sys
 
 import pytest
 
@@ -249,3 +252,53 @@ def test_a_full_disk_names_the_file_and_the_checkpoint_kept(run_copy, monkeypatc
     monkeypatch.setattr(os, "fsync", real_fsync)
     assert main(["train", "--resume", str(run_copy), "--no-progress"]) == 0  # as the message says
     assert len((run_copy / "progress.csv").read_text().splitlines()) == 5
+
+
+# ------------------------------------------------------------------------------- 1. two processes, one run
+
+def hold_lock_in_another_process(run_dir):
+    """A process holding the run's lock, as a trainer does (returns it after it has the lock)."""
+    child = subprocess.Popen([sys.executable, "-c", "import sys, time\nfrom ghgg.runs.rundir import RunLock\n"
+                              "lock = RunLock(sys.argv[1])\nprint('locked', flush=True)\ntime.sleep(60)", str(run_dir)],
+                             stdout=subprocess.PIPE, text=True)
+    assert child.stdout.readline().strip() == "locked"
+    return child
+
+
+def test_no_file_can_be_deleted_to_let_a_second_process_train_a_run(run_copy, capsys):
+    assert not (run_copy / "lock").exists()  # nothing in a run directory looks like a stale lock
+    child = hold_lock_in_another_process(run_copy)
+    try:
+        for path in sorted(run_copy.iterdir()):  # whatever a user deletes, the lock stays
+            assert path.name != "lock"
+        with pytest.raises(RunDirectoryError, match="is being trained by another process"):
+            TrainingRun.resume(run_copy, iterations=4)
+        assert main(["train", "--resume", str(run_copy), "--iterations", "4"]) == 2
+        assert one_error_line(capsys, "train") == f"{run_copy} is being trained by another process"
+    finally:
+        child.kill()
+        child.wait()
+    run = TrainingRun.resume(run_copy, iterations=4)  # free again once the holder is gone
+    run.run(progress=False)
+    run.close()
+    assert [int(line.split(",")[0]) for line in (run_copy / "progress.csv").read_text().splitlines()[1:]] == [1, 2, 3, 4]
+
+
+def test_the_lock_file_of_an_earlier_ghgg_is_respected_while_held_and_removed_after(run_copy):
+    with open(run_copy / "lock", "w") as earlier:  # an earlier ghgg training the run holds RUN/lock
+        fcntl.flock(earlier, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        with pytest.raises(RunDirectoryError, match=r"being trained by another process \(an earlier ghgg"):
+            TrainingRun.resume(run_copy)
+    TrainingRun.resume(run_copy).close()
+    assert not (run_copy / "lock").exists()
+
+
+def test_a_run_directory_replaced_under_a_trainer_is_not_written_into(run_copy):
+    run = TrainingRun.resume(run_copy, iterations=4)
+    run_copy.rename(run_copy.with_name("moved"))
+    shutil.copytree(run_copy.with_name("moved"), run_copy)
+    before = (run_copy / "progress.csv").read_text()
+    with pytest.raises(RunDirectoryError, match="was replaced by another directory while this process held it"):
+        run.run_iteration()
+    run.close()
+    assert (run_copy / "progress.csv").read_text() == before and not (run_copy / "goals" / "000004.npz").exists()

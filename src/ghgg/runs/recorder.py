@@ -290,6 +290,8 @@ class TrainingRun:
             kept = (f"the last checkpoint (iteration {done}) is kept in {self.run_dir / 'checkpoint'}" if done else
                     "no checkpoint had been written yet")
             raise TrainingDiverged(f"{error}; {kept}") from None
+        if self._lock is not None:
+            self._lock.verify()  # the directory this process locked is still the one it writes into
         try:
             self.recorder.record(self.trainer, iteration)
         except OSError as error:

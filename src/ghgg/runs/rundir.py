@@ -9,7 +9,9 @@ Layout::
     checkpoint/        agent, curriculum, loop state, manifest (sizes, hashes, library versions)
     best/              the agent of the best test success so far (same manifest)
     tensorboard/       TensorBoard events, with tensorboard=true
-    lock               held by the process training the run
+
+The process training a run holds a lock on the directory itself (`RunLock`), so no file in it can be deleted to
+let a second process train it, and nothing is left behind when the process ends.
 
 Crash safety: a new run directory is built under a hidden temporary name and renamed into place
 (`create_run_dir`), so it either exists complete or not at all. Checkpoint directories are replaced by renames
@@ -121,18 +123,79 @@ def run_name(scene_name: str, method: str, seed: int, *, other_fix: str = "") ->
 
 
 class RunLock:
-    """RUN_DIR/lock, held (flock) while a process trains the run, so that two processes never write one run."""
+    """The run directory itself, locked (flock on its own descriptor) while a process trains the run, so that two
+    processes never write one run.
+
+    A lock file could be deleted, and the next process would lock a new file of the same name; the directory cannot
+    be replaced without moving everything in it, and `verify` (before every save) notices even that. A finished run
+    holds nothing that looks stale: the lock ends with the process.
+    """
 
     def __init__(self, run_dir: Path) -> None:
-        self._handle = open(Path(run_dir) / "lock", "w")
+        self.run_dir = Path(run_dir)
         try:
-            fcntl.flock(self._handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            self._descriptor: int | None = os.open(self.run_dir, os.O_RDONLY | os.O_DIRECTORY)
+        except FileNotFoundError:
+            raise RunDirectoryError(f"{run_dir} does not exist") from None
+        try:
+            fcntl.flock(self._descriptor, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
-            self._handle.close()
+            os.close(self._descriptor)
             raise RunDirectoryError(f"{run_dir} is being trained by another process") from None
+        try:
+            self._take_earlier_lock_file()
+            self.verify()
+        except BaseException:
+            self.release()
+            raise
+
+    def _take_earlier_lock_file(self) -> None:
+        """RUN/lock, which earlier ghgg versions locked instead: refused while one of them trains the run, else
+        removed (it would only look stale)."""
+        try:
+            descriptor = os.open(self.run_dir / "lock", os.O_RDONLY)
+        except FileNotFoundError:
+            return
+        try:
+            fcntl.flock(descriptor, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            (self.run_dir / "lock").unlink()
+        except BlockingIOError:
+            raise RunDirectoryError(f"{self.run_dir} is being trained by another process (an earlier ghgg, which "
+                                    f"holds {self.run_dir / 'lock'})") from None
+        finally:
+            os.close(descriptor)
+
+    def renamed(self, run_dir: Path) -> None:
+        """The locked directory now has this name (a rename keeps the lock)."""
+        self.run_dir = Path(run_dir)
+        self.verify()
+
+    def verify(self) -> None:
+        """Raise RunDirectoryError unless the run directory's name still names the locked directory."""
+        try:
+            named = os.stat(self.run_dir)
+        except FileNotFoundError:
+            named = None
+        held = os.fstat(self._descriptor)
+        if named is None or (named.st_dev, named.st_ino) != (held.st_dev, held.st_ino):
+            raise RunDirectoryError(
+                f"{self.run_dir} was {'removed' if named is None else 'replaced by another directory'} while this "
+                f"process held it; stopped before writing into it, so that no two processes write one run. Fix: "
+                f"put the run directory back, or resume the one now there with `ghgg train --resume {self.run_dir}`")
 
     def release(self) -> None:
-        self._handle.close()
+        if self._descriptor is not None:
+            os.close(self._descriptor)
+            self._descriptor = None
+
+
+def run_in_use(run_dir: Path) -> bool:
+    """Whether a process trains the run now (holds its RunLock, or an earlier ghgg's RUN/lock)."""
+    try:
+        RunLock(run_dir).release()
+    except RunDirectoryError:
+        return Path(run_dir).is_dir()
+    return False
 
 
 def refuse_existing(run_dir: Path) -> None:
@@ -170,6 +233,7 @@ def create_run_dir(run_dir: Path, config: TrainConfig, scene: Scene) -> RunLock:
         except OSError:  # another process created run_dir after the check above
             raise RunDirectoryError(f"run directory {run_dir} already exists (created by another process "
                                     f"just now); choose another --run-dir") from None
+        lock.renamed(run_dir)
     except BaseException as error:
         if lock is not None:
             lock.release()  # as the end of a killed process would
@@ -180,19 +244,17 @@ def create_run_dir(run_dir: Path, config: TrainConfig, scene: Scene) -> RunLock:
 
 
 def _remove_abandoned_stagings(run_dir: Path) -> None:
-    """Remove half-built copies of run_dir left by killed creations (their lock is free, or was never taken)."""
+    """Remove half-built copies of run_dir left by killed creations: their lock is free, and the process that made
+    them is gone or is this one (another live one may be between its mkdir and its lock)."""
     for staging in run_dir.parent.glob(f".{run_dir.name}.creating-*"):
-        lock_path = staging / "lock"
-        if not lock_path.exists():
-            pid = staging.name.rsplit("-", 2)[-2]
-            if pid.isdigit() and not _process_alive(int(pid)):
-                shutil.rmtree(staging, ignore_errors=True)
+        pid = staging.name.rsplit("-", 2)[-2]
+        if pid.isdigit() and int(pid) != os.getpid() and _process_alive(int(pid)):
             continue
-        with open(lock_path, "a") as lock:
-            try:
-                fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
-                continue  # being built right now
+        try:
+            lock = RunLock(staging)
+        except RunDirectoryError:
+            continue  # being built right now, or already gone
+        lock.release()
         shutil.rmtree(staging, ignore_errors=True)
 
 
