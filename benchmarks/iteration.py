@@ -25,8 +25,9 @@ import jax
 import numpy as np
 
 from ghgg.core import agent
-from ghgg.training.config import TrainConfig
 from ghgg.runs.recorder import TrainingRun
+from ghgg.training.config import TrainConfig
+from ghgg.training.loop import Trainer
 
 
 def bare_update_ms(trainer: Trainer, repeats: int = 200) -> float:
@@ -61,16 +62,17 @@ def engine_seconds(trainer: Trainer) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--iterations", type=int, default=3, help="timed iterations after one warm-up iteration")
-    parser.add_argument("--method", default="ghgg", choices=["her", "hgg", "ghgg"])
+    parser.add_argument("--method", default="ghgg", choices=["her", "hgg", "ghgg", "ldhgg"])
     args = parser.parse_args()
     # warmup_steps=0: every iteration, the first included, does its 1,000 updates (the first one compiles).
     config = TrainConfig(scene="FetchPushLabyrinth", method=args.method, iterations=args.iterations + 1,
                          warmup_steps=0)
     with tempfile.TemporaryDirectory() as tmp:
-        trainer = TrainingRun.create(config, Path(tmp) / "run")
-        trainer.run_iteration()  # compiles act / update / value
+        run = TrainingRun.create(config, Path(tmp) / "run")
+        trainer = run.trainer
+        run.run_iteration()  # compiles act / update / value
         engine_start = engine_seconds(trainer)
-        rows = [trainer.run_iteration() for _ in range(args.iterations)]
+        rows = [run.run_iteration() for _ in range(args.iterations)]
         physics_s = (engine_seconds(trainer) - engine_start) / args.iterations
         updates = config.episodes_per_iteration * config.updates_per_episode
         bare = bare_update_ms(trainer)
