@@ -302,3 +302,38 @@ def test_a_run_directory_replaced_under_a_trainer_is_not_written_into(run_copy):
         run.run_iteration()
     run.close()
     assert (run_copy / "progress.csv").read_text() == before and not (run_copy / "goals" / "000004.npz").exists()
+
+
+# ------------------------------------------------------------------------ 7. reading a checkpoint being saved
+
+SAVER = """
+import shutil, sys, time
+from pathlib import Path
+from ghgg.runs.checkpoint import read_json, replace_directory, staging_directory, write_manifest
+run, seconds = Path(sys.argv[1]), float(sys.argv[2])
+source = run.with_name("source")
+meta = {k: v for k, v in read_json(source / "manifest.json").items() if k != "files"}
+print("saving", flush=True)
+end, iteration = time.monotonic() + seconds, 100
+while time.monotonic() < end:  # Recorder._save_checkpoint's steps, as fast as they go
+    iteration += 1
+    staging = staging_directory(run / "checkpoint")
+    for name in ("agent.npz", "curriculum.npz", "loop.json"):
+        shutil.copyfile(source / name, staging / name)
+    write_manifest(staging, ["agent.npz", "curriculum.npz", "loop.json"], {**meta, "iteration": iteration})
+    replace_directory(run / "checkpoint")
+print(iteration - 100, flush=True)
+"""
+
+
+def test_a_checkpoint_read_while_it_is_being_saved_is_the_old_or_the_new_one(run_copy):
+    shutil.copytree(run_copy / "checkpoint", run_copy.with_name("source"))
+    saver = subprocess.Popen([sys.executable, "-c", SAVER, str(run_copy), "6"], stdout=subprocess.PIPE, text=True)
+    assert saver.stdout.readline().strip() == "saving"
+    seen = set()
+    while saver.poll() is None:
+        _, _, state, iteration = load_agent(run_copy)  # raised "is not a complete checkpoint" or FileNotFoundError
+        seen.add(iteration)
+    saves = int(saver.stdout.read().split()[-1])
+    assert saver.returncode == 0 and saves > 50 and len(seen) > 5, (saves, seen)
+    assert all(100 < iteration <= 100 + saves for iteration in seen)

@@ -15,13 +15,15 @@ from __future__ import annotations
 
 import hashlib
 import importlib.metadata
+import io
 import json
 import os
 import platform
 import shutil
+import time
 import zipfile
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import jax
 import numpy as np
@@ -131,10 +133,11 @@ def write_arrays(path: Path, arrays: dict[str, np.ndarray]) -> None:
     atomic_write(Path(path), lambda handle: np.savez(handle, **arrays))
 
 
-def read_arrays(path: Path) -> dict[str, np.ndarray]:
-    """All arrays of an .npz file; object arrays are refused (allow_pickle=False)."""
+def read_arrays(path: Path, content: bytes | None = None) -> dict[str, np.ndarray]:
+    """All arrays of an .npz file (or of its `content`, read before); object arrays are refused
+    (allow_pickle=False)."""
     try:
-        with np.load(path, allow_pickle=False) as data:
+        with np.load(path if content is None else io.BytesIO(content), allow_pickle=False) as data:
             return {key: data[key] for key in data.files}
     except FileNotFoundError:
         raise CheckpointError(f"{path} is missing") from None
@@ -185,6 +188,23 @@ def verify_manifest(directory: Path) -> dict[str, Any]:
     """The manifest's metadata, after checking that every listed file exists with its recorded size and hash."""
     directory = Path(directory)
     manifest = read_json(directory / "manifest.json")
+    for name, expected in _manifest_files(directory, manifest).items():
+        path = directory / name
+        if not path.is_file():
+            raise CheckpointError(f"checkpoint file {path} is missing")
+        _check_digest(path, file_digest(path), expected)
+    return manifest
+
+
+def _check_digest(path: Path, found: dict[str, Any], expected: dict[str, Any]) -> None:
+    if found != expected:
+        raise CheckpointError(f"checkpoint file {path} is truncated or corrupt: expected {expected['size']} bytes "
+                              f"with sha256 {expected['sha256'][:12]}…, found {found['size']} bytes with "
+                              f"sha256 {found['sha256'][:12]}…")
+
+
+def _manifest_files(directory: Path, manifest: Any) -> dict[str, dict[str, Any]]:
+    """The manifest's {file name: size and sha256}, its shape checked."""
     files = manifest.get("files") if isinstance(manifest, dict) else None
     well_formed = isinstance(files, dict) and is_integer(manifest.get("iteration", 0)) and all(
         isinstance(name, str) and "/" not in name and isinstance(entry, dict) and is_integer(entry.get("size"))
@@ -193,16 +213,7 @@ def verify_manifest(directory: Path) -> dict[str, Any]:
         raise CheckpointError(f"{directory / 'manifest.json'}: expected an object whose files maps each file name "
                               f"to its size and sha256, and an integer iteration (as ghgg writes it), found "
                               f"{_shape(manifest)}; the checkpoint cannot be trusted")
-    for name, expected in files.items():
-        path = directory / name
-        if not path.is_file():
-            raise CheckpointError(f"checkpoint file {path} is missing")
-        found = file_digest(path)
-        if found != expected:
-            raise CheckpointError(f"checkpoint file {path} is truncated or corrupt: expected {expected['size']} bytes "
-                                  f"with sha256 {expected['sha256'][:12]}…, found {found['size']} bytes with "
-                                  f"sha256 {found['sha256'][:12]}…")
-    return manifest
+    return files
 
 
 def is_integer(value: Any) -> bool:
@@ -271,6 +282,70 @@ def newest_complete(final: Path) -> tuple[Path, dict[str, Any]] | None:
     if not found:
         return None
     return max(found, key=lambda item: item[1].get("iteration", -1))  # max keeps the first of equals: NAME
+
+
+class Snapshot(NamedTuple):
+    """A complete checkpoint as it was read: its directory, manifest and the files' bytes, checked against it."""
+
+    directory: Path
+    manifest: dict[str, Any]
+    files: dict[str, bytes]
+
+
+# A reader that finds no complete checkpoint while a save renames or removes directories looks again; a save takes
+# well under a second, so this many looks 50 ms apart outlast one.
+READ_ATTEMPTS = 100
+READ_PAUSE_S = 0.05
+
+
+def read_newest_complete(final: Path) -> Snapshot | None:
+    """The newest complete checkpoint among NAME, NAME.tmp and NAME.old, read while a training process may be saving
+    a new one: the old or the new one, never an error.
+
+    Each file is read once and its bytes checked against the manifest read with them, so a directory renamed between
+    two reads is noticed, not half-read. When none was complete while the three directories changed (a save going
+    on), it looks again, up to READ_ATTEMPTS times; otherwise the answer is `newest_complete`'s (None, or its error
+    naming the damaged file).
+    """
+    final, staging, old = _siblings(final)
+    for _ in range(READ_ATTEMPTS):
+        before = _directory_states((final, staging, old))
+        found = [snapshot for directory in (final, staging, old) if (snapshot := _read_snapshot(directory))]
+        if found:
+            return max(found, key=lambda snapshot: snapshot.manifest.get("iteration", -1))
+        if _directory_states((final, staging, old)) == before:
+            break
+        time.sleep(READ_PAUSE_S)
+    newest = newest_complete(final)
+    return None if newest is None else _read_snapshot(newest[0])
+
+
+def _directory_states(directories: tuple[Path, ...]) -> tuple[tuple[int, int] | None, ...]:
+    """Identity and last change of each directory (None where absent): a save changes one of them at every step."""
+    states = []
+    for directory in directories:
+        try:
+            stat = os.stat(directory)
+        except OSError:
+            states.append(None)
+            continue
+        states.append((stat.st_ino, stat.st_mtime_ns))
+    return tuple(states)
+
+
+def _read_snapshot(directory: Path) -> Snapshot | None:
+    """The checkpoint in `directory` read whole and checked, or None where it is not (or no longer) complete."""
+    try:
+        manifest = json.loads((directory / "manifest.json").read_bytes())
+        files = {}
+        for name, expected in _manifest_files(directory, manifest).items():
+            content = (directory / name).read_bytes()
+            _check_digest(directory / name, {"size": len(content), "sha256": hashlib.sha256(content).hexdigest()},
+                          expected)
+            files[name] = content
+    except (OSError, ValueError, CheckpointError):
+        return None
+    return Snapshot(Path(directory), manifest, files)
 
 
 def settle(final: Path, chosen: Path | None) -> None:

@@ -11,8 +11,8 @@ import numpy as np
 from ghgg.core import agent
 from ghgg.envs import sim
 from ghgg.envs.scenes import Scene
-from ghgg.runs.checkpoint import arrays_to_pytree, read_arrays
-from ghgg.runs.rundir import load_run_config, newest_checkpoint
+from ghgg.runs.checkpoint import CheckpointError, arrays_to_pytree, read_arrays
+from ghgg.runs.rundir import load_run_config, read_checkpoint
 from ghgg.training.config import TrainConfig
 from ghgg.training.rollout import EVAL_SEED, RolloutMode, rollout
 
@@ -21,13 +21,16 @@ def load_agent(run_dir: Path, which: str = "latest") -> tuple[TrainConfig, Scene
     """A run's config, scene, and the agent state of its newest complete checkpoint/ or best/ with its iteration.
 
     The files' sizes and hashes are checked against the manifest and the arrays read into an `init_agent`
-    template; nothing is unpickled.
+    template; nothing is unpickled. A run being trained may save meanwhile: the agent is the old or the new one.
     """
     config, scene = load_run_config(run_dir)  # first: a directory that is no run is named as such
-    directory, manifest = newest_checkpoint(run_dir, which)
+    snapshot = read_checkpoint(run_dir, which)
     template = agent.init_agent(jax.random.key(0), sim.OBS_DIM, sim.GOAL_DIM, sim.ACTION_DIM, config.agent)
-    state = arrays_to_pytree(template, read_arrays(directory / "agent.npz"), "agent")
-    return config, scene, state, manifest.get("iteration")
+    if "agent.npz" not in snapshot.files:
+        raise CheckpointError(f"{snapshot.directory / 'manifest.json'} lists no agent.npz: not a checkpoint of ghgg")
+    arrays = read_arrays(snapshot.directory / "agent.npz", snapshot.files["agent.npz"])
+    state = arrays_to_pytree(template, arrays, "agent")
+    return config, scene, state, snapshot.manifest.get("iteration")
 
 
 def evaluate_run(run_dir: Path, *, episodes: int = 100, which: str = "latest", seed: int = EVAL_SEED

@@ -40,10 +40,12 @@ from ghgg import __version__
 from ghgg.envs.scenes import Scene, scene_from_dict, scene_to_dict
 from ghgg.runs.checkpoint import (
     CheckpointError,
+    Snapshot,
     atomic_write,
     complete_manifest,
     newest_complete,
     read_json,
+    read_newest_complete,
     write_json,
 )
 from ghgg.runs.migrations import as_written, with_paper_settings, without_later_defaults
@@ -386,6 +388,19 @@ def newest_checkpoint(run_dir: Path, which: str = "latest") -> tuple[Path, dict[
     directory, manifest = found
     check_format(manifest, directory)
     return directory, manifest
+
+
+def read_checkpoint(run_dir: Path, which: str = "latest") -> Snapshot:
+    """The newest complete checkpoint/ ("latest") or best/ ("best") of a run, read whole (`Snapshot`: directory,
+    manifest, the files' bytes) even while the run's trainer saves a new one; its format checked."""
+    if which not in ("latest", "best"):
+        raise ValueError(f"checkpoint: expected 'latest' or 'best', found {which!r}")
+    name = "checkpoint" if which == "latest" else "best"
+    snapshot = read_newest_complete(Path(run_dir) / name)
+    if snapshot is None:
+        raise CheckpointError(f"{run_dir} has no complete {name}/ yet: expected one after its first iteration")
+    check_format(snapshot.manifest, snapshot.directory)
+    return snapshot
 
 
 def check_format(manifest: dict[str, Any], where: Path) -> None:
