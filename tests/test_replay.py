@@ -364,3 +364,22 @@ def test_later_steps_for_the_lambda_return_follow_the_sampled_transition_to_the_
     assert (t == T - 1).any() and (t == T - 2).any()  # both truncations were drawn
     with pytest.raises(ValueError, match="return_steps"):
         buf.sample(np.random.default_rng(5), 1, 4, return_steps=0)
+
+
+def test_actual_goals_are_desired_goals_of_stored_transitions_in_their_share():
+    T = 10  # noqa: N806
+    buf = make_buffer(T, prioritization=Prioritization.UNIFORM, relabel_ratio=0.4, actual_ratio=0.4)
+    obs, ag, dg, action = make_episodes(3, T)
+    buf.store(obs, ag, dg, action)
+    flat = {k: v.reshape(-1, *v.shape[2:]) for k, v in buf.sample(np.random.default_rng(6), 10, 2000).items()}
+    t, ep = flat["obs"][:, 0].astype(int), flat["obs"][:, 1].astype(int)
+    own = np.all(flat["goal"] == dg[ep, t], axis=1)
+    future = np.array([any(np.all(g == ag[e, t_ + 1:], axis=1)) for g, e, t_ in zip(flat["goal"], ep, t)])
+    # desired goals are (5 + episode, step): another transition's has another episode or step
+    stored_desired = {tuple(g) for g in dg.reshape(-1, 3)}
+    actual = ~own & ~future & np.array([tuple(g) in stored_desired for g in flat["goal"]])
+    assert not np.any(~own & ~future & ~actual)  # every goal is one of the three kinds
+    assert abs(future.mean() - 0.4) < 0.02 and abs((actual | own).mean() - 0.6) < 0.02
+    assert abs(actual.mean() - 0.4 * (1 - 1 / (3 * T))) < 0.02  # 1 in 30 draws its own transition's goal
+    with pytest.raises(ValueError, match="replay.actual_ratio"):
+        ReplayConfig(relabel_ratio=0.8, actual_ratio=0.4)

@@ -45,6 +45,10 @@ class ReplayConfig:
     step_time: float = 0.04  # seconds per env step, for velocities in the kinetic energy
     gravity: float = 9.81  # m/s², for the potential energy
     prioritization: Prioritization = Prioritization.ENERGY  # episode sampling
+    # probability that a sampled goal is replaced by the desired goal of a random stored transition (mrl's
+    # "futureactual" mix: the goals the agent itself has been sent to); drawn from the share that HER's "future"
+    # leaves, so relabel_ratio + actual_ratio <= 1
+    actual_ratio: float = 0.0
 
     def __post_init__(self) -> None:
         self.validate()
@@ -59,6 +63,8 @@ class ReplayConfig:
             check.number(name, low=0, low_open=True)
         check.number("gravity", low=0)
         check.choice("prioritization", Prioritization)
+        check.number("actual_ratio", low=0, high=1 - self.relabel_ratio,
+                     fix="e.g. replay.actual_ratio=0 (or one with relabel_ratio + actual_ratio <= 1)")
 
 
 def energy(
@@ -294,7 +300,8 @@ class EpisodeReplay:
         # strictly later achieved goal, *including* the final one ag_T (the HGG code's randint(t+1, T+1)).
         # Example, T = 3, t = 2: t' = 3 always, the goal is the final achieved goal, and since the reward
         # uses ag_{t+1} = ag_3 that transition has reward 0. (t' = t is never drawn.)
-        relabel = rng.random(n) < self.config.relabel_ratio  # [n]
+        coin = rng.random(n)  # [n]
+        relabel = coin < self.config.relabel_ratio
         future_t = rng.integers(t + 1, T + 1)  # [n], in [t+1, T]
 
         # Gather through flat row indices (np.take on axis 0 is much faster than 2-D fancy indexing).
@@ -309,6 +316,10 @@ class EpisodeReplay:
         desired = np.take(self._dg.reshape(-1, self.goal_dim), row_a, axis=0)  # [n, G]
         action = np.take(self._action.reshape(-1, self.action_dim), row_a, axis=0)  # [n, A]
         goal = np.where(relabel[:, None], future_ag, desired)  # [n, G]
+        if self.config.actual_ratio > 0:  # drawn only then: the authors' sampling stays bit for bit
+            actual = (coin >= self.config.relabel_ratio) & (coin < self.config.relabel_ratio + self.config.actual_ratio)
+            other = rng.integers(0, self._size, size=n) * T + rng.integers(0, T, size=n)
+            goal = np.where(actual[:, None], np.take(self._dg.reshape(-1, self.goal_dim), other, axis=0), goal)
         # The reward of (o_t, a_t) is judged on the *next* achieved goal ag_{t+1}, against the (new) goal.
         reward = np.asarray(self.compute_reward(next_ag, goal), dtype=np.float32)  # [n]
 

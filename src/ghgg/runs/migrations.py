@@ -18,7 +18,7 @@ from ghgg.envs.scenes import SCENES
 # Config fields added after run directories were made, with the value runs had before: left out of the hash at
 # that value, so those run directories keep resuming.
 _ADDED_LATER = {("curriculum", "graph_neighbourhood"): 1, ("agent", "return_steps"): 1, ("agent", "return_lambda"): 0.7,
-                (None, "preset"): "paper",
+                (None, "preset"): "paper", ("replay", "actual_ratio"): 0.0,
                 ("curriculum", "learned_distance"): dataclasses.asdict(LearnedDistanceConfig())}
 
 
