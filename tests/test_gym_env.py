@@ -14,7 +14,7 @@ from gymnasium.utils.env_checker import check_env
 
 import ghgg  # registers the ids
 from ghgg.envs.scenes import SCENES
-from ghgg.envs.sim import FetchGoalEnv, env_id, register_envs
+from ghgg.envs.sim import FetchGoalEnv, env_id, gl, register_envs
 
 
 @pytest.mark.parametrize("name", sorted(SCENES))
@@ -76,39 +76,100 @@ def test_seeded_resets_repeat_and_differ():
     env.close()
 
 
-@pytest.mark.skipif(os.environ.get("MUJOCO_GL", "") not in ("", "glfw"), reason="an offscreen GL backend is set")
-def test_render_without_opengl_fails_clearly():
-    env = FetchGoalEnv(SCENES["FetchPush"], render_mode="rgb_array")
-    env.reset(seed=0)
-    try:
-        frame = env.render()
-    except RuntimeError as error:
-        assert "MUJOCO_GL=egl" in str(error)
-    else:  # a display exists after all
-        assert frame.shape == (480, 480, 3)
-    env.close()
+def test_an_opengl_backend_that_makes_no_context_fails_in_one_line_with_the_fix():
+    with pytest.raises(gl.GLUnavailable) as caught:
+        gl.find_gl(("nonsense",))
+    message = str(caught.value)
+    assert "\n" not in message and message.startswith("no offscreen OpenGL context: MUJOCO_GL=nonsense failed (")
+    assert message.endswith(gl.GL_PACKAGES) and isinstance(caught.value, RuntimeError)
 
 
-_RENDER_SCRIPT = """
+# What a user without a display does: no MUJOCO_GL, no DISPLAY, mujoco imported before the env is made.
+_HEADLESS = {key: value for key, value in os.environ.items()
+             if key not in ("MUJOCO_GL", "DISPLAY", "WAYLAND_DISPLAY", "PYOPENGL_PLATFORM")}
+
+_HEADLESS_CHECK = """
+import os, sys, warnings
 import numpy as np, gymnasium as gym, ghgg
 from gymnasium.utils.env_checker import check_env
 env = gym.make("ghgg/FetchPushLabyrinth-v0", render_mode="rgb_array")
+assert "mujoco" in sys.modules and os.environ.get("MUJOCO_GL") == CHOSEN  # unset: too late to choose one now
+with warnings.catch_warnings(record=True) as caught:
+    warnings.simplefilter("always")
+    check_env(env)  # the render checks included
+unexpected = [str(w.message) for w in caught if "different from the unwrapped" not in str(w.message)]
+assert not unexpected, unexpected
 env.reset(seed=0)
 frame = env.render()
 assert frame.shape == (480, 480, 3) and frame.dtype == np.uint8 and frame.std() > 5, (frame.shape, frame.std())
-check_env(env.unwrapped)  # including the render checks
-print("rendered")
+print("rendered with", env.unwrapped._renderer.backend)
+env.close()
 """
 
 
-def test_rgb_array_rendering_with_egl():
-    probe = subprocess.run([sys.executable, "-c", "import mujoco; mujoco.GLContext(8, 8).make_current()"],
-                           env={**os.environ, "MUJOCO_GL": "egl"}, capture_output=True, timeout=60)
-    if probe.returncode != 0:
-        pytest.skip("no EGL on this machine")
-    run = subprocess.run([sys.executable, "-W", "error::UserWarning", "-c", _RENDER_SCRIPT],
-                         env={**os.environ, "MUJOCO_GL": "egl"}, capture_output=True, text=True, timeout=120)
-    assert run.returncode == 0 and "rendered" in run.stdout, run.stderr[-2000:]
+def _offscreen_backend() -> str:
+    try:
+        return gl.find_gl()
+    except gl.GLUnavailable:
+        pytest.skip("no offscreen OpenGL (EGL or OSMesa) on this machine")
+
+
+@pytest.mark.parametrize("user_sets_mujoco_gl", [False, True])
+def test_check_env_with_rgb_array_rendering_passes_headless(user_sets_mujoco_gl):
+    # Without MUJOCO_GL the env finds a backend itself; one the user sets is the one used.
+    backend = _offscreen_backend()
+    env = {**_HEADLESS, "MUJOCO_GL": backend} if user_sets_mujoco_gl else _HEADLESS
+    script = _HEADLESS_CHECK.replace("CHOSEN", repr(backend) if user_sets_mujoco_gl else "None")
+    run = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0 and f"rendered with {backend}" in run.stdout, run.stderr[-2000:]
+
+
+_SAME_FRAMES = """
+import mujoco, numpy as np
+from ghgg.envs.scenes import SCENES
+from ghgg.envs.sim import FetchBatch, gl
+from ghgg.envs.sim.gym_env import CAMERA
+batch = FetchBatch(SCENES["FetchPickAndThrow"], 1, nthread=1)
+batch.reset(seed=3)
+data = batch.get_data(0)
+camera = mujoco.MjvCamera()
+camera.distance, camera.azimuth, camera.elevation = CAMERA["distance"], CAMERA["azimuth"], CAMERA["elevation"]
+camera.lookat[:] = CAMERA["lookat"]
+frames = []
+for renderer in (mujoco.Renderer(batch.model, 240, 320), gl.Renderer(batch.model, 240, 320, backend="BACKEND")):
+    renderer.update_scene(data, camera=camera)
+    frames.append(renderer.render())
+    renderer.close()
+assert frames[0].shape == frames[1].shape == (240, 320, 3) and frames[0].std() > 5
+assert np.array_equal(frames[0], frames[1]), np.abs(frames[0].astype(int) - frames[1]).max()
+print("same")
+"""
+
+
+def test_the_envs_renderer_draws_the_frames_mujocos_renderer_draws():
+    backend = _offscreen_backend()
+    run = subprocess.run([sys.executable, "-c", _SAME_FRAMES.replace("BACKEND", backend)],
+                         env={**_HEADLESS, "MUJOCO_GL": backend}, capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0 and "same" in run.stdout, run.stderr[-2000:]
+
+
+_NO_RENDER_MODE = """
+import os, sys
+import numpy as np, gymnasium as gym, ghgg
+env = gym.make("ghgg/FetchPush-v0")
+env.reset(seed=0)
+env.step(np.zeros(4, np.float32))
+env.close()
+touched = sorted(m for m in sys.modules if m.split(".")[0] == "OpenGL" or m in ("mujoco.egl", "mujoco.osmesa"))
+assert not touched and "MUJOCO_GL" not in os.environ, (touched, os.environ.get("MUJOCO_GL"))
+print("untouched")
+"""
+
+
+def test_without_a_render_mode_no_opengl_is_touched():
+    run = subprocess.run([sys.executable, "-c", _NO_RENDER_MODE], env=_HEADLESS, capture_output=True, text=True,
+                         timeout=300)
+    assert run.returncode == 0 and "untouched" in run.stdout, run.stderr[-2000:]
 
 
 def test_a_registered_scene_of_ones_own_passes_check_env_with_its_time_limit():

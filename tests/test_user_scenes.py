@@ -500,4 +500,4 @@ def test_the_goal_boxs_air_probability_is_described_only_where_the_box_has_heigh
     scene = load_scene(write_scene(tmp_path / "g.toml", goal=goal, field=field, gripper="free"))
     line = next(line for line in describe_scene(scene).splitlines() if line.startswith("  goal "))
     assert "probability 1" not in line and "in the air" not in line
-    assert line.endswith(words if words else f"half-size (0.1, 0.06, 0)"), line
+    assert line.endswith(words if words else "half-size (0.1, 0.06, 0)"), line

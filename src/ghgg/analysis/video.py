@@ -3,7 +3,7 @@
 Frames come from MuJoCo's own renderer (`mujoco.Renderer`) on an offscreen OpenGL context: EGL, or OSMesa where
 EGL cannot make one. MuJoCo fixes its backend from ``MUJOCO_GL`` when it is first imported, and a backend that
 failed cannot be swapped for another in the same process, so `select_gl` tries each candidate in a short
-subprocess and sets ``MUJOCO_GL`` before this process imports mujoco.
+subprocess and sets ``MUJOCO_GL`` before this process imports mujoco (`ghgg.envs.sim.gl`, shared with the env).
 
 Each frame is the scene from Gymnasium's Fetch camera (`ghgg.envs.sim.gym_env.CAMERA`; ``view="top"``: from high
 above the table's far edge, framing the graph field, where the walls of a maze read as a map), with the goal
@@ -20,8 +20,6 @@ from __future__ import annotations
 
 import contextlib
 import os
-import subprocess
-import sys
 import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -33,13 +31,12 @@ import numpy as np
 from ghgg.core import agent
 from ghgg.envs import scripted, sim  # ghgg.envs.sim loads mujoco on the first use of one of its attributes
 from ghgg.envs.scenes import TABLE_TOP_Z, GripperMode, Scene
+from ghgg.envs.sim import gl  # imports no mujoco: select_gl can still choose
 from ghgg.runs.loading import load_agent
 from ghgg.training.rollout import EVAL_SEED
 
-GL_BACKENDS = ("egl", "osmesa")  # offscreen backends, in the order tried
-_GL_PROBE = "import mujoco; c = mujoco.GLContext(16, 16); c.make_current(); c.free()"
-GL_PACKAGES = ("EGL: Debian's libegl1 and libegl-mesa0; OSMesa: Debian's libosmesa6; both need PyOpenGL "
-               "(pip install PyOpenGL, a mujoco dependency)")
+GL_BACKENDS = gl.GL_BACKENDS  # offscreen backends, in the order tried
+GL_PACKAGES = gl.GL_PACKAGES
 BANNER = 32  # banner height (px) under the rendered image; 256 + 32 is a multiple of 16, as H.264 encoders want
 FPS = 25  # real time: one env step is 0.04 s in every built-in scene
 
@@ -54,11 +51,10 @@ def select_gl(candidates: tuple[str, ...] = GL_BACKENDS) -> str:
     A ``MUJOCO_GL`` already set is kept as it is (the user chose it), and so is whatever mujoco chose if it was
     imported before this call (the choice cannot be changed then; `make_renderer` will say if it fails).
     """
-    if os.environ.get("MUJOCO_GL") or "mujoco" in sys.modules:
-        return os.environ.get("MUJOCO_GL", "glfw")
-    name = find_gl(candidates)
-    os.environ["MUJOCO_GL"] = name
-    return name
+    try:
+        return gl.select_gl(candidates)
+    except gl.GLUnavailable as error:
+        raise RenderError(str(error)) from None
 
 
 @contextlib.contextmanager
@@ -75,20 +71,10 @@ def find_gl(candidates: tuple[str, ...] = GL_BACKENDS) -> str:
     Raises:
       RenderError: none does; the one-line message gives each failure and the packages that provide them.
     """
-    failures = []
-    for name in candidates:
-        try:
-            with _quiet_fork():
-                probe = subprocess.run([sys.executable, "-c", _GL_PROBE], env={**os.environ, "MUJOCO_GL": name},
-                                       capture_output=True, text=True, timeout=120)
-        except subprocess.TimeoutExpired:
-            failures.append(f"MUJOCO_GL={name} timed out")
-            continue
-        if probe.returncode == 0:
-            return name
-        last = (probe.stderr.strip().splitlines() or ["no message"])[-1]
-        failures.append(f"MUJOCO_GL={name} failed ({last[:160]})")
-    raise RenderError(f"no offscreen OpenGL context: {'; '.join(failures)}. Install one: {GL_PACKAGES}")
+    try:
+        return gl.find_gl(candidates)
+    except gl.GLUnavailable as error:
+        raise RenderError(str(error)) from None
 
 
 # ---------------------------------------------------------------------------------------------------- policies

@@ -12,6 +12,10 @@ Spaces (float64 observations, float32 actions):
 The bounds are finite (Gymnasium's checker warns on infinite ones) and far outside anything reachable: the
 table is 1.1 m from the origin and a velocity times 0.04 s stays well below a metre.
 
+``render_mode="rgb_array"`` frames come from Gymnasium's Fetch camera on an OpenGL context that `ghgg.envs.sim.gl`
+chooses at the first ``render()``: the backend ``MUJOCO_GL`` names, else on a machine without a display EGL or
+OSMesa, whichever works (no ``MUJOCO_GL`` needed before mujoco is imported). Without a render mode no GL is touched.
+
 ``reward = compute_reward(achieved_goal, desired_goal, info)`` is 0 within ``scene.distance_threshold`` else -1,
 broadcasting over leading axes; ``info["is_success"]`` is a bool. Episodes never terminate; the registered ids
 (``ghgg/<SceneName>-v0``) truncate at ``scene.max_episode_steps`` with Gymnasium's TimeLimit.
@@ -19,7 +23,6 @@ broadcasting over leading axes; ``info["is_success"]`` is a bool. Episodes never
 
 from __future__ import annotations
 
-import warnings
 from typing import Any
 
 import gymnasium as gym
@@ -28,6 +31,7 @@ import numpy as np
 from gymnasium import spaces
 
 from ghgg.envs.scenes import Scene
+from ghgg.envs.sim import gl
 from ghgg.envs.sim.batch import ACTION_DIM, GOAL_DIM, OBS_DIM, FetchBatch
 from ghgg.envs.sim.model import GOAL_SITE, id_of
 
@@ -66,7 +70,7 @@ class FetchGoalEnv(gym.Env):
         self.observation_space = spaces.Dict(
             {"observation": box(OBS_DIM), "achieved_goal": box(GOAL_DIM), "desired_goal": box(GOAL_DIM)})
         self.action_space = spaces.Box(-1.0, 1.0, shape=(ACTION_DIM,), dtype=np.float32)
-        self._renderer: mujoco.Renderer | None = None
+        self._renderer: gl.Renderer | None = None
 
     # ------------------------------------------------------------------------------------------- GoalEnv
 
@@ -101,20 +105,16 @@ class FetchGoalEnv(gym.Env):
         return obs, float(result.reward[0]), False, False, info
 
     def render(self) -> np.ndarray | None:
-        """An (H, W, 3) uint8 frame for render_mode "rgb_array" (needs OpenGL: set MUJOCO_GL=egl headless)."""
+        """An (H, W, 3) uint8 frame for render_mode "rgb_array", on the OpenGL context `gl.Renderer` chooses.
+
+        Raises:
+          RuntimeError (`gl.GLUnavailable`): no OpenGL context can be made here; the message says what to install.
+        """
         if self.render_mode is None:
             gym.logger.warn("render() was called without a render_mode; make the env with render_mode='rgb_array'")
             return None
         if self._renderer is None:
-            try:
-                with warnings.catch_warnings():  # GLFW warns before failing without a display; we raise instead
-                    warnings.simplefilter("ignore")
-                    self._renderer = mujoco.Renderer(self.batch.model, *RENDER_SIZE)
-            except Exception as error:  # noqa: BLE001  (GLFW / EGL / OSMesa each raise their own type)
-                raise RuntimeError(
-                    "rendering needs an OpenGL context and none could be created "
-                    f"({type(error).__name__}: {error}). On a headless machine set MUJOCO_GL=egl (or osmesa) in "
-                    "the environment before mujoco is imported.") from error
+            self._renderer = gl.Renderer(self.batch.model, *RENDER_SIZE)
         model = self.batch.model
         model.site_pos[id_of(model, mujoco.mjtObj.mjOBJ_SITE, GOAL_SITE)] = self.batch.goals[0]
         data = self.batch.get_data(0)
