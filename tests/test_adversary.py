@@ -12,8 +12,11 @@ import fcntl
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
+import time
+from pathlib import Path
 
 import pytest
 
@@ -26,8 +29,13 @@ from ghgg.envs.scenes import SCENES, scene_to_dict
 from ghgg.runs.checkpoint import CheckpointError
 from ghgg.runs.loading import load_agent
 from ghgg.runs.recorder import TrainingRun
-from ghgg.runs.rundir import RunDirectoryError, load_run_config
-from ghgg.runs.sweep import sweep_commands
+from ghgg.runs.rundir import (
+    PROGRESS_COLUMNS,
+    RunDirectoryError,
+    csv_line,
+    load_run_config,
+)
+from ghgg.runs.sweep import completed_iterations, run_grids, sweep_commands
 from ghgg.training.config import (
     TrainConfig,
     apply_overrides,
@@ -337,3 +345,74 @@ def test_a_checkpoint_read_while_it_is_being_saved_is_the_old_or_the_new_one(run
     saves = int(saver.stdout.read().split()[-1])
     assert saver.returncode == 0 and saves > 50 and len(seen) > 5, (saves, seen)
     assert all(100 < iteration <= 100 + saves for iteration in seen)
+
+
+# ------------------------------------------------------------------------------- 4. a sweep and its trainers
+
+TINY_OVERRIDES = ["episodes_per_iteration=2", "rollout_batch=2", "warmup_steps=0", "eval_episodes=1",
+                  "updates_per_episode=1", "target_update_every=1", "agent.hidden_size=8", "agent.hidden_layers=1",
+                  "agent.batch_size=4", "replay.capacity_episodes=4"]
+
+
+def trainers_of(root) -> list[int]:
+    """The pids of the `ghgg train` processes writing under root."""
+    pids = []
+    for entry in os.listdir("/proc"):
+        try:
+            command = (Path("/proc") / entry / "cmdline").read_bytes().split(b"\0")
+        except (OSError, ValueError):
+            continue
+        if entry.isdigit() and b"train" in command and any(str(root).encode() in part for part in command):
+            pids.append(int(entry))
+    return pids
+
+
+def wait_for(condition, seconds: float, what: str):
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        if found := condition():
+            return found
+        time.sleep(0.2)
+    raise AssertionError(f"not within {seconds} s: {what}")
+
+
+@pytest.mark.parametrize("how", [signal.SIGKILL, signal.SIGTERM])
+def test_a_killed_sweeps_trainers_die_with_it(tmp_path, how):
+    root = tmp_path / "root"
+    sweep = subprocess.Popen([sys.executable, "-m", "ghgg.cli", "sweep", "--scenes", "FetchPush", "--methods", "her",
+                              "--seeds", "0", "1", "--iterations", "300", "--jobs", "2", "--root", str(root),
+                              *TINY_OVERRIDES], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        trainers = wait_for(lambda: len(trainers_of(root)) == 2 and trainers_of(root), 60, "two trainers")
+        wait_for(lambda: all(completed_iterations(root / f"FetchPush-her-s{seed}") >= 1 for seed in (0, 1)), 60,
+                 "an iteration of each")
+        sweep.send_signal(how)
+        sweep.wait(timeout=60)
+        wait_for(lambda: not any(Path(f"/proc/{pid}").exists() for pid in trainers), 60, "the trainers gone")
+    finally:
+        sweep.kill()
+        for pid in trainers_of(root):
+            os.kill(pid, signal.SIGKILL)
+
+
+def test_a_sweep_waits_for_a_run_another_process_trains_and_decides_again(tmp_path, capsys):
+    run_dir = tmp_path / "FetchPush-her-s0"
+    run_dir.mkdir()
+    (run_dir / "config.json").write_text("{}")
+    row = [csv_line([i] + [0] * (len(PROGRESS_COLUMNS) - 1)) for i in (1, 2)]
+    (run_dir / "progress.csv").write_text(csv_line(PROGRESS_COLUMNS) + row[0])  # 1 of 2 iterations done
+    # Another process trains it for 3 s and finishes it (re-running the sweep called it "failed (2)").
+    holder = subprocess.Popen([sys.executable, "-c", "import sys, time\nfrom ghgg.runs.rundir import RunLock\n"
+                               "lock = RunLock(sys.argv[1])\nprint('locked', flush=True)\ntime.sleep(3)\n"
+                               "open(sys.argv[1] + '/progress.csv', 'a').write(sys.argv[2])", str(run_dir), row[1]],
+                              stdout=subprocess.PIPE, text=True)
+    assert holder.stdout.readline().strip() == "locked"
+    start = time.monotonic()
+    grid = {"scenes": ["FetchPush"], "methods": ["her"], "seeds": [0], "iterations": 2, "root": tmp_path,
+            "overrides": []}
+    assert run_grids([grid], jobs=1) == 0
+    assert holder.wait() == 0 and time.monotonic() - start >= 2.5
+    out = capsys.readouterr().out
+    assert out.startswith(f"waiting  {run_dir} (another process trains it; decided again when it ends)\n"
+                          f"done     {run_dir}\n")
+    assert "sweep: 1 runs: 0 finished now, 1 already done, 0 failed" in out

@@ -5,6 +5,7 @@ A finished run is skipped and an unfinished one resumed (``--resume``), so a swe
 any time. Two backends run the same commands (`cell_command`):
 
 - local (`run_grids`): at most ``--jobs`` processes at once on this machine, each pinned to its share of the cores;
+  they die with the sweep (however it ends), and a run another process trains is waited for, then decided again;
 - ray (`run_grids_ray`): each run a Ray task asking for the CPUs it uses, on a local Ray instance or a cluster
   (``--address``). The task decides new / resume / done when it starts, on its node, so a task that Ray retries
   after its node died resumes the run from its last checkpoint. ROOT must be a path every node sees.
@@ -36,8 +37,16 @@ from pathlib import Path
 
 from ghgg.envs.checks import load_scene
 from ghgg.runs.checkpoint import CheckpointError, GhggWarning
-from ghgg.runs.rundir import RunDirectoryError, load_run_config, progress_lines, run_name
+from ghgg.runs.rundir import (
+    RunDirectoryError,
+    load_run_config,
+    progress_lines,
+    run_in_use,
+    run_name,
+)
 from ghgg.training.config import apply_overrides
+
+PR_SET_PDEATHSIG = 1  # linux/prctl.h
 
 
 def completed_iterations(run_dir: Path) -> int:
@@ -133,48 +142,102 @@ def run_grids(grids: list[dict], *, jobs: int) -> int:
     """Run the grid with at most `jobs` processes at once; logs go to RUN_DIR.log. Returns 1 if a run failed.
 
     With several jobs, each gets its own share of the CPU cores (pinned to them, its XLA and MuJoCo thread
-    counts set to match), so that the runs do not compete for one another's cores.
+    counts set to match), so that the runs do not compete for one another's cores. The trainers die with the sweep
+    (SIGTERM when it ends, however it ends), and a run that another process trains is waited for, then decided
+    again (finished, or resumed), not counted as failed.
     """
     if jobs < 1:
         raise ValueError(f"--jobs: expected >= 1, found {jobs}")
     cores = sorted(os.sched_getaffinity(0))
     share = max(1, len(cores) // jobs)
     slots = [set(cores[k * share:(k + 1) * share]) if len(cores) >= jobs else set(cores) for k in range(jobs)]
-    cells = [cell for grid in grids for cell in sweep_commands(
-        grid["scenes"], grid["methods"], grid["seeds"], grid["iterations"], grid["root"], grid["overrides"],
-        threads=share)]  # every grid checked before anything starts
+    cells = []
+    for grid in grids:  # every grid checked before anything starts
+        for scene_name, method, seed in list(grid_cells(grid)):
+            args = (scene_name, method, seed, grid["iterations"], grid["root"], grid["overrides"], share)
+            cells.append((args, *cell_command(*args)))
     start = time.monotonic()
     pending = []
-    for run_dir, command in cells:
+    for args, run_dir, command in cells:
         if command is None:
             print(f"done     {run_dir}")
         else:
             run_dir.parent.mkdir(parents=True, exist_ok=True)
-            pending.append((run_dir, command))
+            pending.append((args, run_dir, command))
     skipped = len(cells) - len(pending)
     running: list[tuple[Path, subprocess.Popen, object, set[int]]] = []
+    waited: set[Path] = set()
     failures = 0
-    while pending or running:
-        while pending and len(running) < jobs:
-            run_dir, command = pending.pop(0)
-            slot = next(s for s in slots if all(s is not r[3] for r in running))
-            log = open(log_path(run_dir), "a")
-            print(f"start    {run_dir} ({'resume' if '--resume' in command else 'new'})", flush=True)
-            pin = (lambda: os.sched_setaffinity(0, slot)) if jobs > 1 else None
-            process = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, preexec_fn=pin)
-            running.append((run_dir, process, log, slot))
-        time.sleep(1.0)
-        for item in list(running):
-            run_dir, process, log, _ = item
-            if process.poll() is not None:
-                log.close()
-                running.remove(item)
-                status = "finished" if process.returncode == 0 else f"failed ({process.returncode})"
-                failures += process.returncode != 0
-                print(f"{status:8s} {run_dir} ({completed_iterations(run_dir)} iterations; log {log_path(run_dir)})",
-                      flush=True)
+    try:
+        while pending or running:
+            for item in list(pending):
+                if len(running) >= jobs:
+                    break
+                args, run_dir, command = item
+                if run_in_use(run_dir):
+                    if run_dir not in waited:
+                        print(f"waiting  {run_dir} (another process trains it; decided again when it ends)",
+                              flush=True)
+                        waited.add(run_dir)
+                    continue
+                pending.remove(item)
+                if run_dir in waited:  # the other process may have finished it, or stopped it anywhere
+                    _, command = cell_command(*args)
+                    if command is None:
+                        print(f"done     {run_dir}", flush=True)
+                        skipped += 1
+                        continue
+                slot = next(s for s in slots if all(s is not r[3] for r in running))
+                log = open(log_path(run_dir), "a")
+                print(f"start    {run_dir} ({'resume' if '--resume' in command else 'new'})", flush=True)
+                process = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT,
+                                           preexec_fn=_child_of_the_sweep(slot if jobs > 1 else None))
+                running.append((run_dir, process, log, slot))
+            time.sleep(1.0)
+            for item in list(running):
+                run_dir, process, log, _ = item
+                if process.poll() is not None:
+                    log.close()
+                    running.remove(item)
+                    status = "finished" if process.returncode == 0 else f"failed ({process.returncode})"
+                    failures += process.returncode != 0
+                    print(f"{status:8s} {run_dir} ({completed_iterations(run_dir)} iterations; log "
+                          f"{log_path(run_dir)})", flush=True)
+    finally:  # stopped (an interrupt, an error): the trainers stop with the sweep, at their next safe point
+        _stop_children([process for _, process, _, _ in running])
     print(summary(len(cells), skipped, failures, time.monotonic() - start), flush=True)
     return 1 if failures else 0
+
+
+CHILD_STOP_S = 60  # a trainer stops at the end of its iteration's save; one that takes longer is killed
+
+
+def _stop_children(processes: list[subprocess.Popen]) -> None:
+    for process in processes:
+        if process.poll() is None:
+            process.terminate()
+    deadline = time.monotonic() + CHILD_STOP_S
+    for process in processes:
+        try:
+            process.wait(timeout=max(0.0, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+
+
+def _child_of_the_sweep(cores: set[int] | None):
+    """The `preexec_fn` of a local sweep's trainer: die with the sweep (Linux prctl PDEATHSIG, SIGTERM: the
+    trainer stops at a safe point), pinned to `cores` when given."""
+    parent = os.getpid()
+
+    def setup() -> None:
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, int(signal.SIGTERM))
+        if os.getppid() != parent:  # the sweep died before prctl: nobody would send the signal
+            os.kill(os.getpid(), signal.SIGTERM)
+        if cores is not None:
+            os.sched_setaffinity(0, cores)
+
+    return setup
 
 
 def summary(total: int, skipped: int, failed: int, seconds: float) -> str:
@@ -195,7 +258,7 @@ def _die_with_parent() -> None:
     Otherwise a worker killed on a live node would leave its `ghgg train` running, holding the run's lock, and the
     retried task could not resume the run.
     """
-    ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGKILL))  # 1 = PR_SET_PDEATHSIG
+    ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL))
 
 
 def run_cell(scene_name: str, method: str, seed: int, iterations: int, root: str, overrides: list[str],
@@ -205,6 +268,10 @@ def run_cell(scene_name: str, method: str, seed: int, iterations: int, root: str
     Deciding here rather than when the sweep is submitted is what makes Ray's retry after a lost node a resume.
     """
     run_dir, command = cell_command(scene_name, method, seed, iterations, Path(root), overrides, threads)
+    if run_in_use(run_dir):  # e.g. a trainer of an earlier try whose worker is not gone yet: wait, then decide
+        while run_in_use(run_dir):
+            time.sleep(5.0)
+        run_dir, command = cell_command(scene_name, method, seed, iterations, Path(root), overrides, threads)
     code = 0
     if command is not None:
         run_dir.parent.mkdir(parents=True, exist_ok=True)
