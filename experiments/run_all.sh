@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The training runs behind results/, as one queue (results/plan.toml): safe to re-run, finished runs are
 # skipped and unfinished ones resumed.
-#   nohup bash results/run_all.sh > runs/run_all.log 2>&1 &
+#   nohup bash experiments/run_all.sh > runs/run_all.log 2>&1 &
 # Two runs side by side, each pinned to one core, finish a pair 1.2x sooner than one after the other on this
 # 2-core machine (benchmarks/parallel_runs.py), hence --jobs 2.
 # The queue runs the committed code (HEAD, copied to runs/queue-src/), not the working tree: a run that starts

@@ -115,10 +115,10 @@ def test_sweep_refuses_options_of_the_other_backend(tmp_path, capsys):
 PROJECT = Path(__file__).resolve().parent.parent
 
 
-@pytest.mark.parametrize("plan", ["plan.toml", "paper_grid.toml"])
+@pytest.mark.parametrize("plan", ["results/plan.toml", "experiments/paper_grid.toml"])
 def test_the_projects_queue_reads_and_every_scene_and_override_in_it_is_valid(plan):
     """results/plan.toml is run at the start of every session: a typo there would fail a queue nobody watches."""
-    grids = read_plan(PROJECT / "results" / plan)
+    grids = read_plan(PROJECT / plan)
     for grid in grids:
         scenes = [str(PROJECT / s) if s.endswith(".toml") else s for s in grid["scenes"]]  # relative to the root
         assert list(grid_cells({**grid, "scenes": scenes}))  # loads every scene
@@ -126,9 +126,9 @@ def test_the_projects_queue_reads_and_every_scene_and_override_in_it_is_valid(pl
 
 
 def test_the_paper_grid_makes_every_collected_run_of_the_paper_scenes_with_its_own_configuration():
-    """results/paper_grid.toml is how a reader makes the results again: each run must come out as it was made."""
+    """experiments/paper_grid.toml is how a reader makes the results again: each run must come out as it was made."""
     grid_runs = {}  # run name: [(config without its scene's name or path, scene)], one per grid that makes it
-    for grid in read_plan(PROJECT / "results" / "paper_grid.toml"):
+    for grid in read_plan(PROJECT / "experiments" / "paper_grid.toml"):
         for scene, method, seed in grid_cells(grid):
             cell = [f"scene={scene}", f"method={method}", f"seed={seed}", f"iterations={grid['iterations']}"]
             config = apply_overrides(TrainConfig(), cell + grid["overrides"])

@@ -1,7 +1,7 @@
 """Our learner's losses beside the authors' logs: the actor loss -Q(o, g, pi) + mean(pi^2) and the critic's TD
 loss per iteration, for the settings whose logs are in paper_losses.csv.
 
-    python results/paper_runs/learner_losses.py            # writes learner_losses.png, prints JSON
+    python experiments/paper_runs/learner_losses.py   # writes results/paper_runs/learner_losses.png, prints JSON
 
 The authors' logs hold sums over an iteration's 1,000 updates; paper_losses.csv has them divided by 1,000
 (per-update means, from iteration 3, the first with a full iteration of updates). Ours are the means that
@@ -10,6 +10,7 @@ progress.csv logs. Where the two learners see the same kind of data, the curves 
 
 from __future__ import annotations
 
+import argparse
 import csv
 import json
 from collections import defaultdict
@@ -23,8 +24,8 @@ import numpy as np  # noqa: E402
 
 from ghgg.runs.rundir import read_progress  # noqa: E402
 
-HERE = Path(__file__).resolve().parent
-RESULTS = HERE.parent
+RESULTS = Path(__file__).resolve().parents[2] / "results"
+HERE = RESULTS / "paper_runs"  # the authors' losses and the picture
 SETTINGS = (  # (scene, method, our run directories)
     ("FetchPickNoObstacle", "her", ["pick_noobstacle/runs/FetchPickNoObstacle-her-s0"]),
     ("FetchPickNoObstacle", "hgg", [f"pick_noobstacle/runs/FetchPickNoObstacle-hgg-s{s}" for s in range(3)]),
@@ -62,6 +63,9 @@ def window_mean(run: dict[str, np.ndarray], column: str) -> float:
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--out", type=Path, default=HERE / "learner_losses.png")
+    args = parser.parse_args()
     authors = authors_runs()
     fig, axes = plt.subplots(len(SETTINGS), 2, figsize=(11, 2.6 * len(SETTINGS)), squeeze=False)
     report = []
@@ -92,7 +96,8 @@ def main() -> None:
         })
     fig.suptitle("Our learner beside the authors' logs (zhenshan-bing/G-HGG figures/*/progress.csv)", fontsize=10)
     fig.tight_layout()
-    fig.savefig(HERE / "learner_losses.png", dpi=110)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(args.out, dpi=110)
     print(json.dumps(report, indent=1))
 
 

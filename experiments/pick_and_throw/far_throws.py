@@ -1,9 +1,10 @@
 """How a FetchPickAndThrow agent's blocks get into the far row of bins: over the middle wall in free flight, or by
 a skip off a wall top (results/pick_physics/throw_reach.md found no scripted free-flight throw that gets there).
 
-    python results/pick_and_throw/far_throws.py runs/pick_and_throw/FetchPickAndThrow-ghgg-s0 [--episodes-per-bin 20]
+    python experiments/pick_and_throw/far_throws.py runs/pick_and_throw/FetchPickAndThrow-ghgg-s0 \
+        [--episodes-per-bin 20]
 
-Runs the run's deterministic policy on 20 episodes per far bin (object starts drawn as in results/throw_bins.py,
+Runs the run's deterministic policy on 20 episodes per far bin (object starts drawn as in throw_bins.py,
 seed 0) and prints one JSON object: per episode the goal, success, final block position, the block's highest point,
 its height where it crosses the middle wall's near face (x = 1.715; clearing the wall needs a centre above 0.525),
 and whether it rested on a wall top at some step (centre within 6 mm of 0.525 over the first or middle wall); and

@@ -1,7 +1,8 @@
 """Per bin of FetchPickAndThrow, how a run's deterministic policy does: which bins it fills, and how far it
 carries the block before letting it go.
 
-    python results/throw_bins.py runs/pick_and_throw/FetchPickAndThrow-ghgg-s0 [--episodes-per-bin 20]
+    python experiments/pick_and_throw/throw_bins.py runs/pick_and_throw/FetchPickAndThrow-ghgg-s0 \
+        [--episodes-per-bin 20]
 
 Prints one JSON object: the checkpoint's iteration and, for each of the 8 goal points, the test success over
 that many episodes (object starts drawn as in training), the median final block position, the median of the
@@ -17,12 +18,12 @@ import json
 from pathlib import Path
 
 import numpy as np
-from pick_diagnose import held_steps
 
-from ghgg.training.rollout import RolloutMode, rollout
-from ghgg.runs.loading import load_agent
+from ghgg.analysis.diagnostics import held_steps
 from ghgg.envs.scenes import TABLE_TOP_Z
 from ghgg.envs.sim.batch import FetchBatch
+from ghgg.runs.loading import load_agent
+from ghgg.training.rollout import RolloutMode, rollout
 
 
 def main() -> None:

@@ -10,7 +10,8 @@ step (ghgg.envs.sim.batch.FetchBatch.step), exactly:
   20 x mj_step (2 ms), then the positions / velocities / sensors are recomputed at the new state (mj_forward).
 
 Reset states (qpos, qvel, ctrl, act, mocap pose, warmstart, ...) come from ghgg's FetchBatch.reset(seed=[0..N-1])
-under mujoco 4.1, saved by mujoco_versions_setup.py export together with the XML.
+under mujoco 4.1, saved by mujoco_versions_setup.py export together with the XML. Both files live in
+results/pick_physics/mujoco_versions/ (or $MUJOCO_VERSIONS_DATA, the folder every mode reads and writes).
 
 Modes:
   actions   generate mujoco_versions/actions.npz once (any version; we ran it under 4.1): 200 noisy scripted-grasp
@@ -19,11 +20,11 @@ Modes:
             traj_<tag>.npz (tag = mujoco version, or --tag).
   compare   side-by-side comparison of two runs; writes mujoco_versions.json and prints a table.
 
-    .venv/bin/python       results/pick_physics/mujoco_versions.py actions
-    .venv/bin/python       results/pick_physics/mujoco_versions.py run
-    /tmp/mj237/bin/python  results/pick_physics/mujoco_versions.py run
-    .venv/bin/python       results/pick_physics/mujoco_versions.py run --tag 4.1.0_perturbed_1e-4 --perturb 1e-4
-    .venv/bin/python       results/pick_physics/mujoco_versions.py compare 4.1.0 2.3.7 \
+    .venv/bin/python       experiments/pick_physics/mujoco_versions.py actions
+    .venv/bin/python       experiments/pick_physics/mujoco_versions.py run
+    /tmp/mj237/bin/python  experiments/pick_physics/mujoco_versions.py run
+    .venv/bin/python       experiments/pick_physics/mujoco_versions.py run --tag 4.1.0_perturbed_1e-4 --perturb 1e-4
+    .venv/bin/python       experiments/pick_physics/mujoco_versions.py compare 4.1.0 2.3.7 \
                                --reference 4.1.0_perturbed_1e-9 4.1.0_perturbed_1e-4
 """
 
@@ -31,6 +32,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import time
 from pathlib import Path
@@ -38,8 +40,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-HERE = Path(__file__).resolve().parent
-DATA = HERE / "mujoco_versions"
+RESULTS = Path(__file__).resolve().parents[2] / "results" / "pick_physics"  # where this study's outputs live
+DATA = Path(os.environ.get("MUJOCO_VERSIONS_DATA", RESULTS / "mujoco_versions"))
 XML = DATA / "FetchPickNoObstacle.xml"
 
 N_SUBSTEPS = 20
@@ -86,7 +88,8 @@ def restore(m: mujoco.MjModel, d: mujoco.MjData, resets: dict, i: int, object_qa
 
 def env_step(m: mujoco.MjModel, d: mujoco.MjData, action: np.ndarray, link_pos: slice, link_quat: slice,
              act_qadr: np.ndarray) -> None:
-    """ghgg.envs.sim.batch.FetchBatch.step for one env: mocap = gripper_link pose + 0.05 a[:3], fingers = qpos + a[3]."""
+    """ghgg.envs.sim.batch.FetchBatch.step for one env: mocap = gripper_link pose + 0.05 a[:3],
+    fingers = qpos + a[3]."""
     sd = d.sensordata
     a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
     d.mocap_pos[0] = sd[link_pos] + a[:3] * ACTION_SCALE
@@ -316,7 +319,8 @@ def weld_probe(env: Env, resets: dict) -> dict:
                 env.step(np.array(a, dtype=np.float64))
                 grips.append(env.grip())
                 tilts.append(2 * np.degrees(np.arccos(min(1.0, abs(float(d.xquat[link] @ quat0))))))
-            out[name] = {"step_displacement_mm": (np.linalg.norm(np.diff(grips, axis=0), axis=1) * 1e3).round(3).tolist(),
+            displacement = np.linalg.norm(np.diff(grips, axis=0), axis=1) * 1e3
+            out[name] = {"step_displacement_mm": displacement.round(3).tolist(),
                          "tilt_deg": np.round(tilts, 3).tolist()}
         env.reset(resets, 0)
         rows = np.flatnonzero(d.efc_type[:d.nefc] == int(mujoco.mjtConstraint.mjCNSTR_EQUALITY))
@@ -385,7 +389,8 @@ def run(tag: str | None, perturb: float, closed_n: int, free_n: int, weld: str =
     with np.load(DATA / "actions.npz") as f:
         acts = {k: f[k] for k in f.files}
     stats = {"tag": tag, "mujoco": mujoco.__version__, "python": platform.python_version(),
-             "numpy": np.__version__, "perturb_block_x_m": perturb, "weld": weld, "model": model_info(env.m), "experiments": {}}
+             "numpy": np.__version__, "perturb_block_x_m": perturb, "weld": weld, "model": model_info(env.m),
+             "experiments": {}}
     traj = {}
     for name in ("scripted", "random"):
         start = time.process_time()
@@ -563,7 +568,7 @@ def main() -> None:
     p.add_argument("tags", nargs=2)
     p.add_argument("--reference", nargs="*", default=[], help="runs (tags) of the first version with perturbed "
                    "starts, compared episode by episode with it as a chaos reference")
-    p.add_argument("--out", type=Path, default=HERE / "mujoco_versions.json")
+    p.add_argument("--out", type=Path, default=RESULTS / "mujoco_versions.json")
     args = parser.parse_args()
     if args.mode == "actions":
         make_actions(args.episodes)

@@ -8,14 +8,17 @@ Modes:
               the grip / block / finger trajectories with those the plain stepper (mujoco_versions.py run) wrote
               under mujoco 4.1 (mujoco_versions/traj_4.1.0.npz); writes mujoco_versions/crosscheck.json.
 
-    .venv/bin/python results/pick_physics/mujoco_versions_setup.py export
-    .venv/bin/python results/pick_physics/mujoco_versions_setup.py crosscheck
+    .venv/bin/python experiments/pick_physics/mujoco_versions_setup.py export
+    .venv/bin/python experiments/pick_physics/mujoco_versions_setup.py crosscheck
+
+Both read and write results/pick_physics/mujoco_versions/ (or $MUJOCO_VERSIONS_DATA, as mujoco_versions.py).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import re
 import sys
 import xml.etree.ElementTree as ET
@@ -28,8 +31,8 @@ from ghgg.envs.scenes import FETCH_PICK_NO_OBSTACLE as SCENE
 from ghgg.envs.sim.batch import FetchBatch
 from ghgg.envs.sim.model import build_model, build_spec, fetch_asset_dir
 
-HERE = Path(__file__).resolve().parent
-OUT = HERE / "mujoco_versions"
+OUT = Path(os.environ.get("MUJOCO_VERSIONS_DATA",
+                          Path(__file__).resolve().parents[2] / "results" / "pick_physics" / "mujoco_versions"))
 XML = OUT / "FetchPickNoObstacle.xml"
 N_RESETS = 200
 
@@ -140,8 +143,8 @@ def mjcf_for_mujoco2(scene) -> tuple[str, list[dict]]:
     return xml, edits
 
 
-def export() -> None:
-    OUT.mkdir(exist_ok=True)
+def export(n_resets: int = N_RESETS) -> None:
+    OUT.mkdir(parents=True, exist_ok=True)
     xml, edits = mjcf_for_mujoco2(SCENE)
     XML.write_text(xml)
 
@@ -159,13 +162,13 @@ def export() -> None:
     bad = [n for n in differing if n not in inert]
 
     # Reset states: FetchBatch.reset with env k seeded default_rng(k) (seed list [0..N-1]).
-    batch = FetchBatch(SCENE, N_RESETS, nthread=1)
-    batch.reset(seed=list(range(N_RESETS)))
+    batch = FetchBatch(SCENE, n_resets, nthread=1)
+    batch.reset(seed=list(range(n_resets)))
     fields = ("qpos", "qvel", "ctrl", "act", "mocap_pos", "mocap_quat", "qacc_warmstart", "qfrc_applied",
               "xfrc_applied")
     states = {f: [] for f in fields}
     time = []
-    for i in range(N_RESETS):
+    for i in range(n_resets):
         d = batch.get_data(i)
         for f in fields:
             states[f].append(np.array(getattr(d, f)))
@@ -176,16 +179,16 @@ def export() -> None:
     out["time"] = np.array(time)
     out["object_start"] = out["qpos"][:, obj_adr:obj_adr + 3].copy()
     out["goal"] = batch.goals
-    out["seed"] = np.arange(N_RESETS)
+    out["seed"] = np.arange(n_resets)
     out["weld_eq_data"] = np.array(batch.model.eq_data)  # for the record; the XML carries it
     np.savez_compressed(OUT / "resets.npz", **out)
     (OUT / "export.json").write_text(json.dumps({
-        "mujoco": mujoco.__version__, "xml": str(XML.relative_to(HERE)), "xml_edits": edits,
+        "mujoco": mujoco.__version__, "xml": f"{OUT.name}/{XML.name}", "xml_edits": edits,
         "arrays_compared": compared, "arrays_differing_from_build_model": differing,
         "differing_but_dynamically_inert": inert,
-        "n_resets": N_RESETS, "reset_seeds": "FetchBatch.reset(seed=list(range(N))) -> env k: default_rng(k)",
+        "n_resets": n_resets, "reset_seeds": "FetchBatch.reset(seed=list(range(N))) -> env k: default_rng(k)",
     }, indent=2) + "\n")
-    print(f"wrote {OUT / 'resets.npz'} ({N_RESETS} resets) and export.json; nonzero warmstart in resets: "
+    print(f"wrote {OUT / 'resets.npz'} ({n_resets} resets) and export.json; nonzero warmstart in resets: "
           f"{bool(np.abs(out['qacc_warmstart']).max() > 0)}")
     if bad:
         sys.exit(f"the exported XML does not compile to ghgg's model: {bad}")
@@ -225,9 +228,10 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("mode", choices=("export", "crosscheck"))
     parser.add_argument("--episodes", type=int, default=200, help="crosscheck: episodes per action set")
+    parser.add_argument("--resets", type=int, default=N_RESETS, help=f"export: reset states (default {N_RESETS})")
     args = parser.parse_args()
     if args.mode == "export":
-        export()
+        export(args.resets)
     else:
         crosscheck(args.episodes)
 

@@ -1,8 +1,9 @@
 """How far can a scripted throw get the block on FetchPickAndThrow, under MuJoCo 2.x's stiff weld and under ours?
 
-See throw_reach.md. Every episode is a training episode: ghgg's FetchBatch (mujoco 4.1), its normal reset
-(settled arm, object start drawn as results/throw_bins.py draws them: FETCH_PICK_AND_THROW.sample_object_starts),
-the goal set to one bin's point, exactly 100 steps, success = block within 6 cm of the goal after step 100.
+See results/pick_physics/throw_reach.md. Every episode is a training episode: ghgg's FetchBatch (mujoco 4.1), its
+normal reset (settled arm, object start drawn as ../pick_and_throw/throw_bins.py draws them:
+FETCH_PICK_AND_THROW.sample_object_starts), the goal set to one bin's point, exactly 100 steps, success = block
+within 6 cm of the goal after step 100.
 
 The throw (class `Throw`, batched, each env with its own parameters):
   1. grasp and lift: ghgg.envs.scripted.PickAndPlace, imported unchanged, until it has lifted the block
@@ -30,7 +31,7 @@ only `report` writes into the repository (throw_reach.json).
 
 Exactly what throw_reach.md reports (about 25 minutes of one niced core in all):
 
-    P=results/pick_physics/throw_reach.py; V="nice -n 10 .venv/bin/python"
+    P=experiments/pick_physics/throw_reach.py; V="nice -n 10 .venv/bin/python"
     $V $P sweep --weld mujoco2; $V $P sweep --weld mujoco3
     $V $P refine --weld mujoco2 --bins 5 6
     $V $P bounce --weld mujoco2 --bins 4 5 6 7 --starts 2
@@ -53,7 +54,7 @@ from ghgg.envs.scenes import FETCH_PICK_AND_THROW, GripperWeld
 from ghgg.envs.scripted import GAIN, Phase, PickAndPlace
 from ghgg.envs.sim.batch import FetchBatch
 
-HERE = Path(__file__).resolve().parent
+RESULTS = Path(__file__).resolve().parents[2] / "results" / "pick_physics"  # where throw_reach.json lives
 # Intermediate files (per-episode outcomes of each search, the best_<weld>.json re-runs) go to a scratch folder;
 # only throw_reach.json, the summary `report` writes, belongs in the repository.
 OUT = Path(os.environ.get("THROW_REACH_OUT", "/tmp/throw_reach"))
@@ -249,7 +250,7 @@ def sweep(weld: str, bins: list[int], n_starts: int, seed: int, prefix: str = "s
 
 
 PER_BIN = 20  # evaluation episodes per bin
-EVAL_SEED = 0  # results/throw_bins.py's starts: sample_object_starts(default_rng(0), 160), bin k gets rows 20k..20k+19
+EVAL_SEED = 0  # throw_bins.py's starts: sample_object_starts(default_rng(0), 160), bin k gets rows 20k..20k+19
 HELDOUT_SEED = 2  # a second, unseen set of 20 starts per bin for the chosen parameters
 
 
@@ -438,7 +439,7 @@ def report() -> None:
                               "release_z_median": e["release_z_median"], "release_vx_median": e["release_vx_median"],
                               "lifted": e["lifted"]} for e in b["best_per_bin"]],
         }
-    (HERE / "throw_reach.json").write_text(json.dumps(out, indent=1) + "\n")
+    (RESULTS / "throw_reach.json").write_text(json.dumps(out, indent=1) + "\n")
     print(json.dumps({w: {k: v for k, v in d.items() if k not in ("best_per_bin", "farthest_params_on_20_starts")}
                       for w, d in out["welds"].items()}, indent=1))
     for w, d in out["welds"].items():

@@ -12,7 +12,8 @@ Self-contained (plain mujoco + numpy, no ghgg, no JAX), so that one file runs in
 
 All 160 episodes (20 per bin) run in lockstep, as ghgg's rollout runs them: one policy call on the batch of
 observations per step, then each env's 20 substeps. Reset states are those of FetchBatch under 4.1
-(throw_versions/resets.npz, throw_versions_setup.py export).
+(throw_versions/resets.npz, throw_versions_setup.py export). throw_versions/ is
+results/pick_physics/throw_versions/, or $THROW_VERSIONS_DATA (the folder every mode reads and writes).
 
 Modes:
   run      closed loop: the policy on the installed mujoco; writes throw_versions/run_<tag>.npz and .json
@@ -21,12 +22,12 @@ Modes:
            writes throw_versions/replay_<source>_on_<version>[_perturbed_<m>].npz / .json.
   compare  the per-bin table and paired statistics of an agent's runs; writes throw_versions.json.
 
-    .venv/bin/python      results/pick_physics/throw_versions.py run --agent ghgg-s1
-    /tmp/mj237/bin/python results/pick_physics/throw_versions.py run --agent ghgg-s1
-    .venv/bin/python      results/pick_physics/throw_versions.py run --agent ghgg-s1 --perturb 1e-9
-    .venv/bin/python      results/pick_physics/throw_versions.py run --agent ghgg-s1 --weld mujoco2
-    /tmp/mj237/bin/python results/pick_physics/throw_versions.py replay --source ghgg-s1_4.1.0
-    .venv/bin/python      results/pick_physics/throw_versions.py compare --agents ghgg-s1 hgg-s0
+    .venv/bin/python      experiments/pick_physics/throw_versions.py run --agent ghgg-s1
+    /tmp/mj237/bin/python experiments/pick_physics/throw_versions.py run --agent ghgg-s1
+    .venv/bin/python      experiments/pick_physics/throw_versions.py run --agent ghgg-s1 --perturb 1e-9
+    .venv/bin/python      experiments/pick_physics/throw_versions.py run --agent ghgg-s1 --weld mujoco2
+    /tmp/mj237/bin/python experiments/pick_physics/throw_versions.py replay --source ghgg-s1_4.1.0
+    .venv/bin/python      experiments/pick_physics/throw_versions.py compare --agents ghgg-s1 hgg-s0
 """
 
 from __future__ import annotations
@@ -36,7 +37,6 @@ import hashlib
 import json
 import os
 import platform
-import sys
 import time
 from pathlib import Path
 
@@ -45,20 +45,18 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # one BLAS thread: the same 
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from mujoco_versions import (  # noqa: E402 - the same env step
-    N_SUBSTEPS, STATE_FIELDS, env_step, restore, sensor_range, use_weld,
-)
+# A sibling script, importable as the folder of the script run is on sys.path: the same env step.
+from mujoco_versions import N_SUBSTEPS, STATE_FIELDS, env_step, restore, sensor_range, use_weld  # noqa: E402
 
-HERE = Path(__file__).resolve().parent
-DATA = HERE / "throw_versions"
+RESULTS = Path(__file__).resolve().parents[2] / "results" / "pick_physics"  # where this study's outputs live
+DATA = Path(os.environ.get("THROW_VERSIONS_DATA", RESULTS / "throw_versions"))
 XML = DATA / "FetchPickAndThrow.xml"
 
 STEPS = 100  # FetchPickAndThrow's max_episode_steps
 DISTANCE_THRESHOLD = 0.06  # FetchPickAndThrow's success radius
 TABLE_TOP_Z = 0.40
 REST_Z = 0.425  # the block's centre resting on the table
-RAISED_BY = 0.025  # as results/throw_bins.py (collect.RAISED_BY): lifted above the rest height by this much ...
+RAISED_BY = 0.025  # as ghgg.analysis.diagnostics.RAISED_BY: lifted above the rest height by this much ...
 HELD_WITHIN = 0.03  # ... with the grip site this close to the block's centre: held
 BIN_X = (1.56, 1.725, 1.89)  # the bins' walls (ghgg.envs.scenes._BIN_WALLS): two rows in x ...
 BIN_Y = (0.41, 0.58, 0.75, 0.92, 1.09)  # ... four columns in y; bin k = row * 4 + column, as scene.goal.points
@@ -66,7 +64,8 @@ _EPS4 = np.finfo(np.float64).eps * 4.0
 
 
 def euler_from_axes(axes: np.ndarray) -> np.ndarray:
-    """ghgg.envs.sim.batch.euler_from_axes: Gymnasium's mat2euler of the matrix with columns axes[..., 0:3, 3:6, 6:9]."""
+    """ghgg.envs.sim.batch.euler_from_axes: Gymnasium's mat2euler of the matrix with columns
+    axes[..., 0:3, 3:6, 6:9]."""
     m00, m10 = axes[..., 0], axes[..., 1]
     m01, m11 = axes[..., 3], axes[..., 4]
     m02, m12, m22 = axes[..., 6], axes[..., 7], axes[..., 8]
@@ -185,8 +184,8 @@ def bin_of(points: np.ndarray) -> np.ndarray:
 
 
 def outcomes(grip: np.ndarray, block: np.ndarray, goal: np.ndarray, tilt: np.ndarray | None = None) -> dict:
-    """Per episode: success, landing point and bin, where the block was last held (as throw_bins.py), and the
-    gripper's largest tilt."""
+    """Per episode: success, landing point and bin, where the block was last held (as
+    ../pick_and_throw/throw_bins.py), and the gripper's largest tilt."""
     held = (block[..., 2] > REST_Z + RAISED_BY) & (np.linalg.norm(grip - block, axis=-1) < HELD_WITHIN)
     last = np.array([np.flatnonzero(h)[-1] if h.any() else -1 for h in held])
     last_held = np.where((last >= 0)[:, None], block[np.arange(len(block)), np.maximum(last, 0)], np.nan)
@@ -236,13 +235,11 @@ def _save(name: str, meta: dict, action, grip, block, tilt, warn, resets) -> Non
           f"{[b['success'] for b in meta['bins']]}; warnings in {meta['episodes_with_mujoco_warnings']} episodes")
 
 
-def run(agent: str, weld: str, perturb: float) -> None:
-    resets = load_resets()
-    policy = Policy(DATA / f"policy_{agent}.npz")
+def closed_loop(policy: Policy, resets: dict, weld: str, perturb: float = 0.0, xml: Path = XML) -> tuple:
+    """The policy on every reset of `resets` for STEPS steps: (action, grip, block, tilt, MuJoCo warnings)."""
     n = len(resets["goal"])
-    env = Env(n=n, weld=weld)
+    env = Env(xml, n=n, weld=weld)
     goal = resets["goal"]
-    start = time.process_time()
     obs = env.reset(resets, perturb)
     action = np.empty((n, STEPS, 4), np.float32)
     grip = np.empty((n, STEPS + 1, 3))
@@ -253,11 +250,19 @@ def run(agent: str, weld: str, perturb: float) -> None:
         action[:, t] = policy(obs, goal)
         obs = env.step(action[:, t])
         grip[:, t + 1], block[:, t + 1], tilt[:, t + 1] = obs[:, 0:3], obs[:, 3:6], env.tilt()
+    return action, grip, block, tilt, env.warnings()
+
+
+def run(agent: str, weld: str, perturb: float) -> None:
+    resets = load_resets()
+    policy = Policy(DATA / f"policy_{agent}.npz")
+    start = time.process_time()
+    action, grip, block, tilt, warn = closed_loop(policy, resets, weld, perturb)
     tag = run_tag(agent, mujoco.__version__, weld, perturb)
     _save(f"run_{tag}", {"mode": "closed loop", "tag": tag, "agent": agent, "run": policy.run,
                          "iteration": policy.iteration, "policy_digest": policy.digest(), "weld": weld,
                          "perturb_block_x_m": perturb,
-                         "cpu_s": time.process_time() - start}, action, grip, block, tilt, env.warnings(), resets)
+                         "cpu_s": time.process_time() - start}, action, grip, block, tilt, warn, resets)
 
 
 def replay(source: str, weld: str, perturb: float) -> None:
@@ -430,7 +435,7 @@ def main() -> None:
     p.add_argument("--weld", choices=("native", "mujoco2"), default="native")
     p = sub.add_parser("compare")
     p.add_argument("--agents", nargs="+", required=True)
-    p.add_argument("--out", type=Path, default=HERE / "throw_versions.json")
+    p.add_argument("--out", type=Path, default=RESULTS / "throw_versions.json")
     args = parser.parse_args()
     if args.mode == "run":
         run(args.agent, args.weld, args.perturb)

@@ -5,16 +5,19 @@ Modes:
               made as mujoco_versions_setup.py makes FetchPickNoObstacle's and checked to compile under 4.1 to
               ghgg.envs.sim.build_model's arrays (with the native and with the "mujoco2" weld);
               throw_versions/resets.npz: the MjData state of FetchBatch resets, 20 per bin (object starts drawn as
-              results/throw_bins.py draws them, seed 0), the goal of each reset set to its bin's point.
+              ../pick_and_throw/throw_bins.py draws them, seed 0), the goal of each reset set to its bin's point.
   policy      throw_versions/policy_<name>.npz: a run's actor weights and normaliser statistics as plain float32
               arrays, for the numpy policy of throw_versions.py (reads a *copy* of the run dir).
   crosscheck  ghgg's own rollout (FetchBatch + the JAX agent, deterministic) on the same resets, compared with what
               throw_versions.py run wrote under 4.1: actions, grip and block paths, successes; and the numpy policy
               on ghgg's observations against agent.act. Writes throw_versions/crosscheck_<name>[_<weld>].json.
 
-    .venv/bin/python results/pick_physics/throw_versions_setup.py export
-    .venv/bin/python results/pick_physics/throw_versions_setup.py policy /tmp/throwv/agent_ghgg-s1 --name ghgg-s1
-    .venv/bin/python results/pick_physics/throw_versions_setup.py crosscheck /tmp/throwv/agent_ghgg-s1 --name ghgg-s1
+    .venv/bin/python experiments/pick_physics/throw_versions_setup.py export
+    .venv/bin/python experiments/pick_physics/throw_versions_setup.py policy /tmp/throwv/agent_ghgg-s1 --name ghgg-s1
+    .venv/bin/python experiments/pick_physics/throw_versions_setup.py crosscheck /tmp/throwv/agent_ghgg-s1 \
+        --name ghgg-s1
+
+throw_versions/ is results/pick_physics/throw_versions/, or $THROW_VERSIONS_DATA (as throw_versions.py).
 """
 
 from __future__ import annotations
@@ -30,25 +33,39 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # as throw_versions.py: the 
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ghgg.core import agent  # noqa: E402
 from ghgg.envs.scenes import FETCH_PICK_AND_THROW, GripperWeld  # noqa: E402
 from ghgg.envs.sim.batch import FetchBatch  # noqa: E402
 from ghgg.envs.sim.model import build_model  # noqa: E402
+from ghgg.runs.loading import load_agent  # noqa: E402
+from ghgg.training.rollout import RolloutMode, rollout  # noqa: E402
 
-HERE = Path(__file__).resolve().parent
 # The scene the agents were trained on, with this MuJoCo's weld ("native"; the built-in scene has MuJoCo 2.x's now).
 SCENE = FETCH_PICK_AND_THROW.replace(gripper_weld=GripperWeld.MUJOCO3)
-sys.path.insert(0, str(HERE))
+# Sibling scripts, importable as the folder of the script run is on sys.path.
 from mujoco_versions_setup import compare_models, mjcf_for_mujoco2  # noqa: E402 - the same export as before
 import throw_versions as tv  # noqa: E402 - the plain stepper / numpy policy
 
-OUT = HERE / "throw_versions"
+OUT = tv.DATA
 XML = OUT / "FetchPickAndThrow.xml"
 PER_BIN = 20
-START_SEED = 0  # results/throw_bins.py's default seed: its object starts for 20 episodes per bin are these
+START_SEED = 0  # throw_bins.py's default seed: its object starts for 20 episodes per bin are these
 
 
-def export() -> None:
-    OUT.mkdir(exist_ok=True)
+def reset_states(batch: FetchBatch) -> dict[str, np.ndarray]:
+    """The MjData state of every env of `batch` (its STATE_FIELDS and time), as throw_versions.Env.reset takes it."""
+    states = {f: [] for f in tv.STATE_FIELDS}
+    time = []
+    for i in range(batch.num_envs):
+        d = batch.get_data(i)
+        for f in tv.STATE_FIELDS:
+            states[f].append(np.array(getattr(d, f)))
+        time.append(d.time)
+    return {**{f: np.stack(v) for f, v in states.items()}, "time": np.array(time)}
+
+
+def export(per_bin: int = PER_BIN) -> None:
+    OUT.mkdir(parents=True, exist_ok=True)
     xml, edits = mjcf_for_mujoco2(SCENE)
     XML.write_text(xml)
 
@@ -70,29 +87,21 @@ def export() -> None:
 
     # Reset states: throw_bins.py's object starts, 20 per bin, goals the bins' points.
     points = np.asarray(SCENE.goal.points, float)
-    goals = np.repeat(points, PER_BIN, axis=0)
+    goals = np.repeat(points, per_bin, axis=0)
     starts = SCENE.sample_object_starts(np.random.default_rng(START_SEED), len(goals))
     n = len(goals)
     batch = FetchBatch(SCENE, n, nthread=1)
     batch.reset(object_positions=starts, goals=goals)
-    states = {f: [] for f in tv.STATE_FIELDS}
-    time = []
-    for i in range(n):
-        d = batch.get_data(i)
-        for f in tv.STATE_FIELDS:
-            states[f].append(np.array(getattr(d, f)))
-        time.append(d.time)
-    out = {f: np.stack(v) for f, v in states.items()}
-    out["time"] = np.array(time)
+    out = reset_states(batch)
     out["object_start"] = starts
     out["goal"] = batch.goals
-    out["bin"] = np.repeat(np.arange(len(points)), PER_BIN)
+    out["bin"] = np.repeat(np.arange(len(points)), per_bin)
     out["points"] = points
     np.savez_compressed(OUT / "resets.npz", **out)
     (OUT / "export.json").write_text(json.dumps({
-        "mujoco": mujoco.__version__, "scene": SCENE.name, "xml": str(XML.relative_to(HERE)), "xml_edits": edits,
+        "mujoco": mujoco.__version__, "scene": SCENE.name, "xml": f"{OUT.name}/{XML.name}", "xml_edits": edits,
         "model_check_under_4.1": check, "differing_but_dynamically_inert": sorted(inert),
-        "n_resets": n, "per_bin": PER_BIN, "bins": points.tolist(),
+        "n_resets": n, "per_bin": per_bin, "bins": points.tolist(),
         "object_starts": f"FETCH_PICK_AND_THROW.sample_object_starts(default_rng({START_SEED}), {n}) "
                          "(as results/throw_bins.py)",
         "step_time": SCENE.step_time, "max_episode_steps": SCENE.max_episode_steps,
@@ -104,8 +113,6 @@ def export() -> None:
 
 
 def export_policy(run_dir: Path, name: str) -> None:
-    from ghgg.runs.loading import load_agent
-
     config, scene, state, iteration = load_agent(run_dir)
     if scene.name != SCENE.name:
         sys.exit(f"{run_dir} is a {scene.name} run")
@@ -138,19 +145,18 @@ def _diffs(theirs: np.lib.npyio.NpzFile, meta: dict, action, grip, block) -> dic
 
 
 def crosscheck(run_dir: Path, name: str, weld: str) -> None:
-    """Two checks of the stepper's closed loop (run_<agent>_4.1.0[_mujoco2weld].npz) under 4.1.
+    """Two checks of the stepper's closed loop under 4.1.
 
     1. physics and observation: ghgg's FetchBatch driven by the *numpy* policy must give the stepper's episodes bit
-       for bit (same policy code on both sides, so any difference is the stepper's); with --weld mujoco2 this
-       checks the stepper's weld edit against ghgg's gripper_weld = "mujoco2";
+       for bit (same policy code on both sides, so any difference is the stepper's). On the native weld the
+       stepper's episodes are those `throw_versions.py run` wrote (run_<agent>_4.1.0.npz, from resets.npz); with
+       --weld mujoco2, which checks the stepper's weld edit against ghgg's gripper_weld = "mujoco2", the stepper
+       runs here, from the resets of a mujoco2-weld FetchBatch (its arm settles slightly differently from
+       resets.npz's native settle, so both sides start from its own states);
     2. policy: ghgg's own rollout (agent.act, JAX/XLA) on the same resets. XLA's float32 matrix products round
        differently from numpy's, by up to a few 1e-6 per action; closed loop through contacts amplifies that like
        any tiny perturbation, so here outcomes are compared, and the numpy policy on ghgg's observations.
     """
-    from ghgg.core import agent
-    from ghgg.training.rollout import RolloutMode, rollout
-    from ghgg.runs.loading import load_agent
-
     _, _, state, iteration = load_agent(run_dir)
     policy = tv.Policy(OUT / f"policy_{name}.npz")
     if int(policy.iteration) != iteration:
@@ -159,23 +165,22 @@ def crosscheck(run_dir: Path, name: str, weld: str) -> None:
     starts, goals = resets["object_start"], resets["goal"]
     n = len(goals)
     scene = SCENE if weld == "native" else SCENE.replace(gripper_weld=GripperWeld.MUJOCO2)
-    tag = tv.run_tag(name, mujoco.__version__, weld, 0.0)
-    theirs = np.load(OUT / f"run_{tag}.npz")
-    meta = json.loads((OUT / f"run_{tag}.json").read_text())
-    report = {"mujoco": mujoco.__version__, "run_dir_copy": str(run_dir), "iteration": iteration, "weld": weld,
-              "stepper": f"run_{tag}.npz (throw_versions.py run: plain mj_step + numpy policy)"}
+    report = {"mujoco": mujoco.__version__, "run_dir_copy": str(run_dir), "iteration": iteration, "weld": weld}
 
     with FetchBatch(scene, n, nthread=1) as env:
         obs = env.reset(object_positions=starts, goals=goals)
-        if weld != "native":
-            # A mujoco2-weld FetchBatch settles its arm with that weld, so its resets differ slightly from
-            # resets.npz (the native settle, which every stepper run starts from). Load the native resets'
-            # states into it (private batch state; this is only a check) so that both start alike.
-            with FetchBatch(SCENE, n, nthread=1) as native:
-                native.reset(object_positions=starts, goals=goals)
-                env._batch.state[:] = native.get_states()
-            env._batch.forward(stage=int(mujoco.mjtStage.mjSTAGE_VEL))
-            obs = env.observe()
+        if weld == "native":
+            tag = tv.run_tag(name, mujoco.__version__, weld, 0.0)
+            theirs = dict(np.load(OUT / f"run_{tag}.npz"))
+            meta = json.loads((OUT / f"run_{tag}.json").read_text())
+            report["stepper"] = f"run_{tag}.npz (throw_versions.py run: plain mj_step + numpy policy)"
+        else:
+            own = {**reset_states(env), "goal": goals}
+            s_action, s_grip, s_block, s_tilt, _ = tv.closed_loop(policy, own, weld, xml=XML)
+            theirs = {"action": s_action, **tv.outcomes(s_grip, s_block, goals, s_tilt)}
+            meta = {"sha256_grip": tv.traj_digest(s_grip), "sha256_block": tv.traj_digest(s_block)}
+            report["stepper"] = ("throw_versions.closed_loop --weld mujoco2 here, from this FetchBatch's resets "
+                                 "(plain mj_step + numpy policy)")
         action = np.empty((n, tv.STEPS, 4), np.float32)
         grip = np.empty((n, tv.STEPS + 1, 3))
         block = np.empty((n, tv.STEPS + 1, 3))
@@ -220,9 +225,10 @@ def main() -> None:
     parser.add_argument("run_dir", type=Path, nargs="?", help="policy / crosscheck: a copy of a run dir")
     parser.add_argument("--name", help="policy / crosscheck: short name of the agent, e.g. ghgg-s1")
     parser.add_argument("--weld", choices=("native", "mujoco2"), default="native")
+    parser.add_argument("--per-bin", type=int, default=PER_BIN, help=f"export: resets per bin (default {PER_BIN})")
     args = parser.parse_args()
     if args.mode == "export":
-        export()
+        export(args.per_bin)
     elif args.run_dir is None or args.name is None:
         parser.error(f"{args.mode} needs a run dir and --name")
     elif args.mode == "policy":

@@ -6,25 +6,26 @@ fingertips cannot go) and steps 10 + 1 env steps of 20 substeps with contacts on
 episode (`initial_state`). Plain mujoco and numpy, no ghgg import, so it runs under old MuJoCo wheels too:
 
     python -m venv /tmp/mj237 && /tmp/mj237/bin/pip install mujoco==2.3.7 numpy
-    /tmp/mj237/bin/python results/start_states/authors_setup.py     # writes authors_setup_2.3.7.json
-    .venv/bin/python results/start_states/authors_setup.py          # this MuJoCo: authors_setup_4.1.0.json
+    /tmp/mj237/bin/python experiments/start_states/authors_setup.py     # results/start_states/authors_setup_2.3.7.json
+    .venv/bin/python experiments/start_states/authors_setup.py          # this MuJoCo: authors_setup_4.1.0.json
 
 The model is `results/pick_physics/mujoco_versions/FetchPickNoObstacle.xml`, ghgg's model written out as MJCF that
-MuJoCo 2.3.7 parses (`../pick_physics/mujoco_versions.md`); its robot, table and contacts are those of the
-authors' files. Printed and written: per env step the grip site and the two finger joints' openings, and at the
-end the robot's joint positions and velocities.
+MuJoCo 2.3.7 parses (`results/pick_physics/mujoco_versions.md`); its robot, table and contacts are those of the
+authors' files. Printed and written (into results/start_states/, or the folder --out names): per env step the grip
+site and the two finger joints' openings, and at the end the robot's joint positions and velocities.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
-HERE = Path(__file__).resolve().parent
-XML = HERE.parent / "pick_physics" / "mujoco_versions" / "FetchPickNoObstacle.xml"
+RESULTS = Path(__file__).resolve().parents[2] / "results"
+XML = RESULTS / "pick_physics" / "mujoco_versions" / "FetchPickNoObstacle.xml"
 BASE_SLIDES = {"robot0:slide0": 0.405, "robot0:slide1": 0.48, "robot0:slide2": 0.0}
 OBJECT_QPOS = (1.25, 0.53, 0.4, 1.0, 0.0, 0.0, 0.0)  # their initial_qpos of object0:joint
 # init_center: the table body (1.3, 0.75, 0.2) plus the site's offset; (0, 0.2, 0.2) on the pick scenes with the
@@ -57,10 +58,15 @@ def setup(model: mujoco.MjModel, init_center: tuple[float, float, float]) -> dic
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--out", type=Path, default=RESULTS / "start_states",
+                        help="the folder of authors_setup_<mujoco version>.json (default results/start_states)")
+    args = parser.parse_args()
     model = mujoco.MjModel.from_xml_path(str(XML))
     result = {"mujoco": mujoco.__version__,
               "scenes": {name: setup(model, center) for name, center in INIT_CENTERS.items()}}
-    out = HERE / f"authors_setup_{mujoco.__version__}.json"
+    args.out.mkdir(parents=True, exist_ok=True)
+    out = args.out / f"authors_setup_{mujoco.__version__}.json"
     out.write_text(json.dumps(result, indent=1) + "\n")
     for name, scene in result["scenes"].items():
         last = scene["steps"][-1]

@@ -2,13 +2,15 @@
 
 For each paper scene: 400 seeded resets (seed 1), the overlap of the cube with the fingers or palm at reset
 (`FetchBatch.object_robot_penetration`), then 10 steps of zero actions: how far the cube moves, how fast, how
-high, and whether it leaves the table; for the pick scenes also 10 steps that only open the fingers. Writes start_states.json beside this file.
+high, and whether it leaves the table; for the pick scenes also 10 steps that only open the fingers. Writes
+results/start_states/start_states.json (or the file --out names).
 
-    .venv/bin/python results/start_states/measure.py
+    .venv/bin/python experiments/start_states/measure.py [--resets 400] [--out results/start_states/start_states.json]
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 from pathlib import Path
 
@@ -18,17 +20,19 @@ from ghgg.envs.scenes import PAPER_SCENES, SCENES
 from ghgg.envs.sim import FetchBatch
 
 RESETS, STEPS = 400, 10
+RESULTS = Path(__file__).resolve().parents[2] / "results" / "start_states"
 
 
-def measure(name: str, action: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)) -> dict:
+def measure(name: str, action: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0), resets: int = RESETS
+            ) -> dict:
     scene = SCENES[name]
-    batch = FetchBatch(scene, RESETS)
+    batch = FetchBatch(scene, resets)
     obs = batch.reset(seed=1)
     grip, start = obs["observation"][:, 0:3], obs["achieved_goal"]
     depth = batch.object_robot_penetration()
     path, speed = [], []
     for _ in range(STEPS):
-        o = batch.step(np.tile(action, (RESETS, 1))).observation["observation"]
+        o = batch.step(np.tile(action, (resets, 1))).observation["observation"]
         path.append(o[:, 3:6])
         speed.append(np.linalg.norm(o[:, 14:17] + o[:, 20:23], axis=1) / scene.step_time)  # m/s, world frame
     path, speed = np.array(path), np.array(speed)
@@ -53,13 +57,18 @@ def measure(name: str, action: tuple[float, float, float, float] = (0.0, 0.0, 0.
 
 
 def main() -> None:
-    results = {"resets": RESETS, "zero_action_steps": STEPS, "seed": 1,
-               "scenes": {name: measure(name) for name in PAPER_SCENES},
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--resets", type=int, default=RESETS, help=f"seeded resets per scene (default {RESETS})")
+    parser.add_argument("--out", type=Path, default=RESULTS / "start_states.json")
+    args = parser.parse_args()
+    n = args.resets
+    results = {"resets": n, "zero_action_steps": STEPS, "seed": 1,
+               "scenes": {name: measure(name, resets=n) for name in PAPER_SCENES},
                # Not the start's handling but the Fetch fingers: opening them against the cube flicks it away.
-               "fingers_opened_at_start": {name: measure(name, (0.0, 0.0, 0.0, 1.0))
+               "fingers_opened_at_start": {name: measure(name, (0.0, 0.0, 0.0, 1.0), resets=n)
                                            for name in PAPER_SCENES if SCENES[name].gripper.value == "free"}}
-    out = Path(__file__).with_name("start_states.json")
-    out.write_text(json.dumps(results, indent=1) + "\n")
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(results, indent=1) + "\n")
     print(json.dumps(results, indent=1))
 
 

@@ -1,0 +1,257 @@
+"""The one-off studies in experiments/: each runs, as its README gives it, on something tiny (a few resets or
+episodes, a one-iteration run, a scratch data folder), and the self-contained stepper of the MuJoCo-version studies
+steps exactly as ghgg's FetchBatch does under this MuJoCo."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+from ghgg.core.agent import AgentConfig
+from ghgg.envs.scenes import FETCH_PICK_AND_THROW, GripperWeld
+from ghgg.envs.sim import FetchBatch
+from ghgg.runs.recorder import TrainingRun
+from ghgg.training.config import TrainConfig
+
+ROOT = Path(__file__).resolve().parents[1]
+EXPERIMENTS = ROOT / "experiments"
+RESULTS = ROOT / "results"
+# The throw studies' scene: the agents were trained with this MuJoCo's weld.
+THROW_SCENE = FETCH_PICK_AND_THROW.replace(gripper_weld=GripperWeld.MUJOCO3)
+
+
+def study(script: str, *args, env: dict[str, str] | None = None, timeout: int = 600) -> str:
+    """Run experiments/<script> as its README does (from the repository root); its stdout."""
+    done = subprocess.run([sys.executable, str(EXPERIMENTS / script), *map(str, args)], cwd=ROOT,
+                          env={**os.environ, **(env or {})}, capture_output=True, text=True, timeout=timeout)
+    assert done.returncode == 0, f"{script} {args}: {done.stderr[-3000:]}"
+    return done.stdout
+
+
+def tiny_run(root: Path, scene: str) -> Path:
+    """A trained agent of one tiny HER iteration: all a study that replays a run's policy needs."""
+    run_dir = root / f"{scene}-her-s0"
+    config = TrainConfig(scene=scene, method="her", iterations=1, seed=0, episodes_per_iteration=2, rollout_batch=2,
+                         warmup_steps=0, updates_per_episode=2, target_update_every=2, eval_episodes=2,
+                         agent=AgentConfig(hidden_size=16, batch_size=8))
+    TrainingRun.create(config, run_dir, sim_threads=1).run(progress=False)
+    return run_dir
+
+
+@pytest.fixture(scope="module")
+def throw_run(tmp_path_factory):
+    return tiny_run(tmp_path_factory.mktemp("throw"), "FetchPickAndThrow")
+
+
+# --------------------------------------------------------------------------------- the self-contained stepper
+
+@pytest.fixture(scope="module")
+def stepper(tmp_path_factory):
+    """experiments/pick_physics/throw_versions.py, imported as its sibling scripts import it, and the MJCF of the
+    throw scene as its export writes it."""
+    folder = str(EXPERIMENTS / "pick_physics")
+    sys.path.insert(0, folder)  # the test's import path, as Python sets it for a script run from that folder
+    try:
+        import mujoco_versions_setup
+        import throw_versions
+    finally:
+        sys.path.remove(folder)
+    xml = tmp_path_factory.mktemp("stepper") / "FetchPickAndThrow.xml"
+    xml.write_text(mujoco_versions_setup.mjcf_for_mujoco2(THROW_SCENE)[0])
+    return throw_versions, xml
+
+
+@pytest.mark.parametrize("weld", [GripperWeld.MUJOCO3, GripperWeld.MUJOCO2])
+def test_the_throw_stepper_steps_and_observes_as_fetchbatch_bit_for_bit(stepper, weld):
+    tv, xml = stepper
+    scene = THROW_SCENE.replace(gripper_weld=weld)
+    n = 4
+    with FetchBatch(scene, n, nthread=1) as batch:
+        ours = batch.reset(seed=3)["observation"]
+        states = {field: np.stack([np.array(getattr(batch.get_data(i), field)) for i in range(n)])
+                  for field in tv.STATE_FIELDS}
+        states["time"] = np.array([batch.get_data(i).time for i in range(n)])
+        env = tv.Env(xml, n=n, weld="native" if weld is GripperWeld.MUJOCO3 else "mujoco2")
+        theirs = env.reset(states)
+        assert np.array_equal(theirs, ours)
+        rng = np.random.default_rng(0)
+        for step in range(40):
+            actions = rng.uniform(-1.2, 1.2, (n, 4))  # beyond the action range too: both clip
+            ours, theirs = batch.step(actions).observation["observation"], env.step(actions)
+            assert np.array_equal(theirs, ours), f"step {step}: {np.abs(theirs - ours).max()}"
+
+
+def test_the_stepper_tells_the_welds_apart(stepper):
+    """The comparison above means something only if the two welds step differently."""
+    tv, xml = stepper
+    with FetchBatch(THROW_SCENE, 1, nthread=1) as batch:
+        batch.reset(seed=3)
+        data = batch.get_data(0)
+        states = {field: np.array(getattr(data, field))[None] for field in tv.STATE_FIELDS}
+        states["time"] = np.array([data.time])
+    paths = {}
+    for weld in ("native", "mujoco2"):
+        env = tv.Env(xml, n=1, weld=weld)
+        env.reset(states)
+        for _ in range(20):
+            obs = env.step(np.array([[1.0, 0.0, 0.0, 0.0]]))
+        paths[weld] = obs
+    assert not np.array_equal(paths["native"], paths["mujoco2"])
+
+
+# ---------------------------------------------------------------------------------------- pick_physics studies
+
+def test_mujoco_versions_every_mode_on_a_few_episodes(tmp_path):
+    data = {"MUJOCO_VERSIONS_DATA": str(tmp_path / "mujoco_versions")}
+    study("pick_physics/mujoco_versions_setup.py", "export", "--resets", 3, env=data)
+    assert {p.name for p in (tmp_path / "mujoco_versions").iterdir()} == {
+        "FetchPickNoObstacle.xml", "resets.npz", "export.json"}
+    study("pick_physics/mujoco_versions.py", "actions", "--episodes", 3, env=data)
+    study("pick_physics/mujoco_versions.py", "run", "--closed", 2, "--free", 2, env=data)
+    study("pick_physics/mujoco_versions.py", "run", "--tag", "nudged", "--perturb", 1e-9, "--closed", 2, "--free", 2,
+          env=data)
+    study("pick_physics/mujoco_versions_setup.py", "crosscheck", "--episodes", 3, env=data)
+    crosscheck = json.loads((tmp_path / "mujoco_versions" / "crosscheck.json").read_text())
+    for kind in ("scripted", "random"):  # ghgg's FetchBatch and the plain stepper, bit for bit
+        assert all(crosscheck[kind][f"{key}_bitwise_equal"] for key in ("grip", "block", "fingers")), crosscheck
+    out = tmp_path / "mujoco_versions.json"
+    study("pick_physics/mujoco_versions.py", "compare", mujoco.__version__, "nudged", "--out", out, env=data)
+    compared = json.loads(out.read_text())
+    assert compared["model_mismatches"] == [] and compared["paired"]["free_space"]["episodes"] == 2
+
+
+@pytest.mark.skipif(not Path(os.environ.get("MUJOCO237_PYTHON", "/tmp/mj237/bin/python")).is_file(),
+                    reason="needs a Python with mujoco==2.3.7 at $MUJOCO237_PYTHON or /tmp/mj237/bin/python "
+                           "(results/pick_physics/mujoco_versions.md gives the two lines that make one)")
+def test_mujoco_versions_runs_under_mujoco_2_3_7(tmp_path):
+    data = {"MUJOCO_VERSIONS_DATA": str(tmp_path / "mujoco_versions")}
+    study("pick_physics/mujoco_versions_setup.py", "export", "--resets", 2, env=data)
+    study("pick_physics/mujoco_versions.py", "actions", "--episodes", 2, env=data)
+    old = os.environ.get("MUJOCO237_PYTHON", "/tmp/mj237/bin/python")
+    done = subprocess.run([old, str(EXPERIMENTS / "pick_physics" / "mujoco_versions.py"), "run", "--closed", "2",
+                           "--free", "2"], cwd=ROOT, env={**os.environ, **data}, capture_output=True, text=True,
+                          timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert (tmp_path / "mujoco_versions" / "stats_2.3.7.json").is_file()
+
+
+def test_throw_versions_every_mode_on_one_reset_per_bin(tmp_path, throw_run):
+    data = {"THROW_VERSIONS_DATA": str(tmp_path / "throw_versions")}
+    study("pick_physics/throw_versions_setup.py", "export", "--per-bin", 1, env=data)
+    study("pick_physics/throw_versions_setup.py", "policy", throw_run, "--name", "tiny", env=data)
+    study("pick_physics/throw_versions.py", "run", "--agent", "tiny", env=data)
+    study("pick_physics/throw_versions.py", "run", "--agent", "tiny", "--weld", "mujoco2", env=data)
+    study("pick_physics/throw_versions.py", "replay", "--source", f"tiny_{mujoco.__version__}", env=data)
+    study("pick_physics/throw_versions.py", "reach", env=data)
+    for weld in ("native", "mujoco2"):
+        study("pick_physics/throw_versions_setup.py", "crosscheck", throw_run, "--name", "tiny", "--weld", weld,
+              env=data)
+    for name in ("crosscheck_tiny.json", "crosscheck_tiny_mujoco2.json"):  # FetchBatch = the stepper, bit for bit
+        check = json.loads((tmp_path / "throw_versions" / name).read_text())["fetchbatch_with_numpy_policy"]
+        assert check["action_bitwise_equal"] and check["grip_bitwise_equal"] and check["block_bitwise_equal"], name
+    out = tmp_path / "throw_versions.json"
+    study("pick_physics/throw_versions.py", "compare", "--agents", "tiny", "--out", out, env=data)
+    compared = json.loads(out.read_text())
+    assert compared["episodes"] == 8 and set(compared["crosschecks_under_4.1"]) == {"tiny", "tiny_mujoco2"}
+
+
+def test_throw_reach_probe(tmp_path):
+    printed = study("pick_physics/throw_reach.py", "probe", "--weld", "mujoco2",
+                    env={"THROW_REACH_OUT": str(tmp_path)})
+    assert printed.startswith("64 episodes in ") and len(printed.splitlines()) == 17
+
+
+def test_draw_pictures_the_scripted_pick_and_place(tmp_path):
+    study("pick_physics/draw.py", "--seeds", 2, "--out", tmp_path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "FetchPickAndThrow.png", "FetchPickAndThrow_mujoco3_weld.png", "FetchPickNoObstacle.png",
+        "FetchPickObstacle.png", "scripted.json"]
+    scripted = json.loads((tmp_path / "scripted.json").read_text())
+    assert all(entry["seeds"] == [0, 1] and len(entry["success"]) == 2 for entry in scripted.values())
+    committed = json.loads((RESULTS / "pick_physics" / "scripted.json").read_text())
+    for name, entry in scripted.items():  # seeds 0 and 1 do as they did in the committed ten
+        assert entry["success"] == committed[name]["success"][:2], name
+
+
+# ------------------------------------------------------------------------------------------- other studies
+
+def test_start_states_measure_on_a_few_resets(tmp_path):
+    out = tmp_path / "start_states.json"
+    study("start_states/measure.py", "--resets", 24, "--out", out)
+    measured = json.loads(out.read_text())
+    assert measured["resets"] == 24 and set(measured["scenes"]) == {
+        "FetchPushLabyrinth", "FetchPickObstacle", "FetchPickNoObstacle", "FetchPickAndThrow"}
+
+
+def test_authors_setup_reproduces_its_committed_result_under_this_mujoco(tmp_path):
+    study("start_states/authors_setup.py", "--out", tmp_path)
+    name = f"authors_setup_{mujoco.__version__}.json"
+    committed = RESULTS / "start_states" / name
+    if not committed.is_file():
+        pytest.skip(f"no committed {name} to compare with")
+    assert json.loads((tmp_path / name).read_text()) == json.loads(committed.read_text())
+
+
+def test_throw_bins_and_far_throws_on_a_tiny_run(throw_run):
+    bins = json.loads(study("pick_and_throw/throw_bins.py", throw_run, "--episodes-per-bin", 1))
+    assert bins["episodes_per_bin"] == 1 and len(bins["bins"]) == 8
+    far = json.loads(study("pick_and_throw/far_throws.py", throw_run, "--episodes-per-bin", 1))
+    assert far["episodes"] == 4 and len(far["episodes_detail"]) == 4  # the four far bins
+
+
+def test_throw_bins_refuses_a_run_of_a_scene_without_bins(tmp_path):
+    run = tiny_run(tmp_path, "FetchPush")
+    done = subprocess.run([sys.executable, str(EXPERIMENTS / "pick_and_throw" / "throw_bins.py"), str(run)],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 2 and "whose goals are a box, not bins" in done.stderr
+
+
+def test_same_policy_both_welds_on_a_tiny_run(tmp_path):
+    run = tiny_run(tmp_path, "FetchPickNoObstacle")
+    rows = [json.loads(line) for line in study("pick_noobstacle/same_policy_both_welds.py", run, "--episodes", 2)
+            .splitlines()]
+    assert [(row["goals"], row["mode"]) for row in rows] == [
+        ("targets", "explore"), ("targets", "deterministic"), ("under_targets", "explore"),
+        ("under_targets", "deterministic")]
+    assert all(set(row) >= {"mujoco2", "mujoco3"} for row in rows)
+
+
+def test_learner_losses_draws_the_committed_picture_again(tmp_path):
+    out = tmp_path / "learner_losses.png"
+    report = json.loads(study("paper_runs/learner_losses.py", "--out", out))
+    assert [(entry["scene"], entry["method"]) for entry in report][:2] == [
+        ("FetchPickNoObstacle", "her"), ("FetchPickNoObstacle", "hgg")]
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_run_all_queues_results_plan_from_a_copy_of_the_committed_code(tmp_path):
+    """experiments/run_all.sh, run in a scratch checkout with a stand-in Python that prints what it is asked."""
+    if shutil.which("git") is None:
+        pytest.skip("needs git")
+    checkout = tmp_path / "checkout"
+    (checkout / "experiments").mkdir(parents=True)
+    (checkout / "results").mkdir()
+    (checkout / "src").mkdir()
+    shutil.copy(EXPERIMENTS / "run_all.sh", checkout / "experiments" / "run_all.sh")
+    (checkout / "results" / "plan.toml").write_text("# the queue\n")
+    (checkout / "src" / "marker.py").write_text("")
+    git = ["git", "-c", "user.name=t", "-c", "user.email=t@t"]
+    for command in (["init", "-q"], ["add", "."], ["commit", "-q", "-m", "c"]):
+        subprocess.run([*git, *command], cwd=checkout, check=True)
+    fake = tmp_path / "python"
+    fake.write_text("#!/bin/sh\necho \"$PYTHONPATH $*\"\n")
+    fake.chmod(0o755)
+    done = subprocess.run(["bash", str(checkout / "experiments" / "run_all.sh")], env={**os.environ, "PYTHON": str(fake)},
+                          capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.splitlines()[-1] == (f"{checkout}/runs/queue-src/src -m ghgg.cli sweep --plan "
+                                            "runs/queue-src/results/plan.toml --jobs 2")
+    assert (checkout / "runs" / "queue-src" / "results" / "plan.toml").read_text() == "# the queue\n"
