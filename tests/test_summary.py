@@ -248,3 +248,38 @@ def test_a_last_line_still_being_written_is_left_out(tmp_path):
     path = run / "progress.csv"
     path.write_text(path.read_text() + "4,200,20000,0.")  # no line end yet
     assert summary.load_run(run).iterations.tolist() == [1, 2, 3]
+
+
+def test_the_summary_lists_the_commits_and_machines_that_made_the_runs(tmp_path, capsys):
+    first = make_run(tmp_path, "ghgg-s0", [0.0, 0.5], seed=0)
+    (first / "provenance.json").write_text(json.dumps({"commit": "abc1234", "host": "node-7", "cpu": "x86 [avx2]"}))
+    second = make_run(tmp_path, "ghgg-s1", [0.0, 0.5], seed=1)
+    (second / "provenance.json").write_text(json.dumps({"commit": "def5678", "dirty": True, "host": "node-7",
+                                                        "cpu": "x86 [avx2]"}))
+    make_run(tmp_path, "ghgg-s2", [0.0, 0.5], seed=2)  # an older run: no provenance.json
+    make_run(tmp_path, "hgg-s0", [0.0, 0.0], method="hgg")
+    (tmp_path / "hgg-s0" / "provenance.json").write_text(json.dumps({"commit": "abc1234"}))  # no machine recorded
+    assert main(["summary", str(tmp_path)]) == 0
+    captured = capsys.readouterr()
+    result = json.loads(captured.out)
+    ghgg = result["scenes"]["FetchPushLabyrinth"]["ghgg"]
+    assert ghgg["seeds"] == [0, 1, 2]
+    assert ghgg["commits"] == ["abc1234", "def5678 + uncommitted changes", "not recorded"]
+    assert ghgg["machines"] == ["node-7 (x86 [avx2])", "node-7 (x86 [avx2])", "not recorded"]
+    made_by = result["made_by"]
+    assert made_by["commits"] == {"abc1234": [str(first), str(tmp_path / "hgg-s0")],
+                                  "def5678 + uncommitted changes": [str(second)],
+                                  "not recorded": [str(tmp_path / "ghgg-s2")]}
+    assert list(made_by["machines"]) == ["node-7 (x86 [avx2])", "not recorded"]  # "not recorded" last
+    assert made_by["machines"]["not recorded"] == [str(tmp_path / "ghgg-s2"), str(tmp_path / "hgg-s0")]
+    assert captured.err.splitlines() == [
+        "commits: abc1234: 2 runs; def5678 + uncommitted changes: 1 run; not recorded: 1 run",
+        "machines: node-7 (x86 [avx2]): 2 runs; not recorded: 2 runs"]
+
+
+def test_a_damaged_provenance_file_is_named(tmp_path, capsys):
+    run = make_run(tmp_path, "run", [0.0, 0.5])
+    (run / "provenance.json").write_text("{not json")
+    assert main(["summary", str(run)]) == 2
+    [line] = capsys.readouterr().err.splitlines()
+    assert line.startswith("ghgg summary: error: ") and f"{run / 'provenance.json'}: not JSON" in line

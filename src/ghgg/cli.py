@@ -218,6 +218,9 @@ def _summary(args: argparse.Namespace) -> int:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         Path(args.out).write_text(text + "\n")
         _wrote(args.out)
+    for kind, made in result.get("made_by", {}).items():  # the runs' code and machines at a glance
+        counts = "; ".join(f"{value}: {len(runs)} run{'s' if len(runs) != 1 else ''}" for value, runs in made.items())
+        print(f"{kind}: {counts}", file=sys.stderr)
     print(text)
     return 0
 

@@ -26,6 +26,11 @@ Command line::
     ghgg summary --paper            # the paper's numbers for all twelve settings
 
 A RUN_DIR that holds no config.json but folders with one (e.g. a sweep root) stands for those runs.
+
+Which code and machine made each run comes from its provenance.json (written by runs made since it was
+introduced): the git commit (``commit``, marked "+ uncommitted changes" where ``dirty`` is true) and the machine
+(``host`` and ``cpu``). A run without the file, or without one of the fields, gives "not recorded"; the summary
+lists them per setting (aligned with the seeds) and, in ``made_by``, every commit and machine with its runs.
 """
 
 from __future__ import annotations
@@ -48,6 +53,8 @@ from ghgg.runs.rundir import RunDirectoryError, load_run_config, read_progress
 
 __all__ = [
     "METHODS",
+    "NOT_RECORDED",
+    "PROVENANCE_FILE",
     "SMOOTH_WINDOW",
     "THRESHOLDS",
     "CurveGroup",
@@ -62,6 +69,7 @@ __all__ = [
     "paper_curves",
     "paper_numbers",
     "paper_summary",
+    "read_provenance",
     "summarize",
     "write_summary",
 ]
@@ -75,6 +83,8 @@ METHODS = ("ghgg", "hgg", "her")
 SCENE_ORDER = ("FetchPushLabyrinth", "FetchPickObstacle", "FetchPickNoObstacle", "FetchPickAndThrow",
                "FetchPush", "FetchPickAndPlace")
 _TOLERANCE = 1e-9  # a smoothed 0.8 may come out as 0.7999999999999999
+PROVENANCE_FILE = "provenance.json"
+NOT_RECORDED = "not recorded"
 
 
 # ----------------------------------------------------------------------------------------------- curves
@@ -136,6 +146,8 @@ class RunCurve:
     test_success: np.ndarray  # [n]
     env_steps: np.ndarray  # [n]
     stop_iteration: int  # iteration at which the stop condition fired (goals_stopped), 0: never
+    commit: str = NOT_RECORDED  # the code that made the run (`read_provenance`)
+    machine: str = NOT_RECORDED  # the machine that made it
 
 
 @dataclass
@@ -193,8 +205,33 @@ class CurveGroup:
         return any(n > self.completed for n in self.lengths)
 
 
+def read_provenance(run_dir: str | Path) -> dict[str, str]:
+    """{"commit", "machine"} of a run from its provenance.json, each `NOT_RECORDED` where the file (older runs) or
+    the field is missing.
+
+    Raises:
+        RunDirectoryError: the file is there but is not a JSON object.
+    """
+    path = Path(run_dir) / PROVENANCE_FILE
+    if not path.is_file():
+        return {"commit": NOT_RECORDED, "machine": NOT_RECORDED}
+    try:
+        recorded = json.loads(path.read_text())
+    except ValueError as error:
+        raise RunDirectoryError(f"{path}: not JSON ({error})") from None
+    if not isinstance(recorded, dict):
+        raise RunDirectoryError(f"{path}: expected a JSON object, found {type(recorded).__name__}")
+    commit = str(recorded.get("commit") or NOT_RECORDED)
+    if commit != NOT_RECORDED and recorded.get("dirty"):
+        commit += " + uncommitted changes"
+    host, cpu = recorded.get("host"), recorded.get("cpu")
+    machine = f"{host} ({cpu})" if host and cpu else str(host or cpu or NOT_RECORDED)
+    return {"commit": commit, "machine": machine}
+
+
 def load_run(run_dir: str | Path) -> RunCurve:
-    """Read a run directory's config.json and progress.csv (see `ghgg.runs.rundir`)."""
+    """Read a run directory's config.json, progress.csv and provenance.json (see `ghgg.runs.rundir`,
+    `read_provenance`)."""
     run_dir = Path(run_dir)
     config, scene = load_run_config(run_dir)
     progress = read_progress(run_dir)  # a missing or damaged file is an error naming it (and the line)
@@ -205,7 +242,8 @@ def load_run(run_dir: str | Path) -> RunCurve:
         planned_iterations=int(config.iterations), iterations=iterations,
         test_success=np.asarray(progress.get("test_success", []), float),
         env_steps=np.asarray(progress.get("env_steps", []), float),
-        stop_iteration=int(stopped[-1]) if len(stopped) and math.isfinite(stopped[-1]) else 0)
+        stop_iteration=int(stopped[-1]) if len(stopped) and math.isfinite(stopped[-1]) else 0,
+        **read_provenance(run_dir))
 
 
 def find_runs(paths: Iterable[str | Path]) -> list[Path]:
@@ -310,8 +348,10 @@ def summarize(run_dirs: Iterable[str | Path], *, smooth: int = SMOOTH_WINDOW) ->
     Returns::
 
         {"ghgg_version", "smoothing": {...}, "thresholds": [0.5, 0.8, 0.9],
+         "made_by": {"commits": {commit: [run_dir, ...]}, "machines": {machine: [run_dir, ...]}},
          "scenes": {scene: {method: {
              "runs", "seeds", "run_dirs",                       # one entry per run, in seed order
+             "commits", "machines",                             # per run, from provenance.json (or "not recorded")
              "iterations_completed",                            # iterations every run has (min over seeds)
              "iterations_per_seed", "iterations_planned",       # per run: progress.csv rows, config.iterations
              "first_iteration": {"0.5": int | None, ...},       # first iteration the smoothed median reaches it
@@ -332,6 +372,8 @@ def summarize(run_dirs: Iterable[str | Path], *, smooth: int = SMOOTH_WINDOW) ->
             "runs": len(group.runs),
             "seeds": group.seeds,
             "run_dirs": [str(r.run_dir) for r in group.runs],
+            "commits": [r.commit for r in group.runs],
+            "machines": [r.machine for r in group.runs],
             "iterations_completed": group.completed,
             "iterations_per_seed": group.lengths,
             "iterations_planned": [r.planned_iterations for r in group.runs],
@@ -341,8 +383,12 @@ def summarize(run_dirs: Iterable[str | Path], *, smooth: int = SMOOTH_WINDOW) ->
                           **curve_stats(r.iterations, r.test_success, smooth)} for r in group.runs],
             "paper": _paper_stats(scene, method, smooth, group.completed),
         }
+    runs = [run for group in groups.values() for run in group.runs]
+    made_by = {kind: {value: [str(r.run_dir) for r in runs if getattr(r, attribute) == value]
+                      for value in sorted({getattr(r, attribute) for r in runs}, key=lambda v: (v == NOT_RECORDED, v))}
+               for kind, attribute in (("commits", "commit"), ("machines", "machine"))}
     return {"ghgg_version": __version__, "smoothing": _smoothing(smooth), "thresholds": list(THRESHOLDS),
-            "scenes": scenes}
+            "made_by": made_by, "scenes": scenes}
 
 
 def paper_numbers(*, smooth: int = SMOOTH_WINDOW) -> dict[str, Any]:
