@@ -71,7 +71,7 @@ def test_the_block_is_carried_by_the_grasp_not_pushed():
 def test_scripted_throw_fills_the_near_bins():
     """Under the scene's MuJoCo 2.x weld the arm stops short of the first wall: the script throws the block in."""
     scene = THROW
-    assert scene.gripper_weld is GripperWeld.MUJOCO2
+    assert scene.physics.gripper_weld is GripperWeld.MUJOCO2
     points = np.asarray(scene.goal.points)
     near = points[points[:, 0] < 1.7]
     goals = near[np.arange(len(SEEDS)) % len(near)]

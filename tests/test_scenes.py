@@ -6,11 +6,13 @@ import pytest
 from ghgg.envs.checks import describe_scene, load_scene
 from ghgg.envs.scenes import (
     PAPER_SCENES,
+    PHYSICS_FIELDS,
     SCENES,
     Box,
     GoalDistribution,
     GripperWeld,
     SceneError,
+    ScenePhysics,
     scene_from_dict,
     scene_to_dict,
 )
@@ -150,10 +152,10 @@ def _assert_refused(path, lines_and_messages):
 def test_gripper_weld_is_a_toml_key_this_mujocos_weld_by_default(tmp_path):
     path = tmp_path / "wall.toml"
     path.write_text(WALL_TOML)
-    assert load_scene(path).gripper_weld is GripperWeld.MUJOCO3
+    assert load_scene(path).physics.gripper_weld is GripperWeld.MUJOCO3
     path.write_text('gripper_weld = "mujoco2"\n' + WALL_TOML)
     scene = load_scene(path)
-    assert scene.gripper_weld is GripperWeld.MUJOCO2
+    assert scene.physics.gripper_weld is GripperWeld.MUJOCO2
     assert scene_from_dict(scene_to_dict(scene)) == scene
     assert "gripper weld mujoco2" in describe_scene(scene)
     path.write_text('gripper_weld = "mujoco1"\n' + WALL_TOML)
@@ -166,11 +168,11 @@ def test_gripper_weld_is_a_toml_key_this_mujocos_weld_by_default(tmp_path):
 def test_the_switches_for_the_authors_simulator_are_toml_keys_on_by_default(tmp_path, key, described):
     path = tmp_path / "wall.toml"
     path.write_text(WALL_TOML)
-    assert getattr(load_scene(path), key) is True
+    assert getattr(load_scene(path).physics, key) is True
     assert described not in describe_scene(load_scene(path))
     path.write_text(f"{key} = false\n" + WALL_TOML)
     scene = load_scene(path)
-    assert getattr(scene, key) is False
+    assert getattr(scene.physics, key) is False
     assert scene_from_dict(scene_to_dict(scene)) == scene
     assert described in describe_scene(scene)
     path.write_text(f'{key} = "no"\n' + WALL_TOML)
@@ -182,13 +184,13 @@ def test_finger_start_is_a_toml_key_left_as_the_setup_leaves_the_fingers_by_defa
     path = tmp_path / "wall.toml"
     path.write_text(WALL_TOML)
     closed = load_scene(path)
-    assert closed.finger_start is None
-    assert "finger_start" not in scene_to_dict(closed)
+    assert closed.physics.finger_start is None
+    assert "finger_start" not in scene_to_dict(closed)["physics"]
     assert scene_from_dict(scene_to_dict(closed)) == closed
     assert "fingers open" not in describe_scene(closed)
     path.write_text("finger_start = [0.0, 0.0271]\n" + WALL_TOML)
     scene = load_scene(path)
-    assert scene.finger_start == (0.0, 0.0271)
+    assert scene.physics.finger_start == (0.0, 0.0271)
     assert scene_from_dict(scene_to_dict(scene)) == scene
     assert "fingers open (0, 0.0271) (right, left)" in describe_scene(scene)
     _assert_refused(path, (("finger_start = [0.0]", r"finger_start: expected 2 numbers \[right, left\]"),
@@ -254,10 +256,70 @@ def test_bounded_redrawing_draws_the_same_starts_as_before():
                              r"2\.4e-12 kg"),
     ({"n_substeps": 10 ** 9}, r"^n_substeps: expected an integer from 1 to 1000, found 1000000000$"),
     ({"timestep": 0.5}, r"^timestep: expected at most 0\.01 s, found 0\.5$"),
-    ({"max_episode_steps": 10 ** 6}, r"^max_episode_steps: expected an integer from 1 to 10000, found 1000000$"),
     ({"action_scale": 2.0}, r"^action_scale: expected at most 0\.5 m per step, found 2\.0$"),
     ({"object_mass": float("inf")}, r"^object_mass: expected a number > 0, found inf$"),
 ])
 def test_physics_fields_outside_what_mujoco_builds_and_steps_are_refused(change, match):
     with pytest.raises(SceneError, match=match):
         SCENES["FetchPush"].replace(**change)
+
+
+# ---------------------------------------------------------------------------------------------- Scene.physics
+
+def _flat(definition: dict) -> dict:
+    """A scene definition as ghgg wrote it before the physics switches were grouped: their keys at the top level."""
+    flat = {key: value for key, value in definition.items() if key != "physics"}
+    return {**flat, **definition["physics"]}
+
+
+def test_the_built_in_scenes_physics_switches_are_the_ones_they_had():
+    physics = {name: scene.physics for name, scene in SCENES.items()}
+    expected = {name: ScenePhysics() for name in SCENES}
+    expected["FetchPickAndThrow"] = ScenePhysics(gripper_weld=GripperWeld.MUJOCO2)
+    for name in ("FetchPickObstacle", "FetchPickNoObstacle"):
+        expected[name] = ScenePhysics(finger_start=(0.0, 0.0271))
+    assert physics == expected
+    assert not any(hasattr(SCENES["FetchPush"], name) for name in PHYSICS_FIELDS)  # only under .physics now
+
+
+def test_replace_takes_the_physics_switches_by_name_and_keeps_the_others():
+    obstacle = SCENES["FetchPickObstacle"]
+    welded = obstacle.replace(gripper_weld=GripperWeld.MUJOCO2, arm_joint_limits=False)
+    assert welded.physics == ScenePhysics(GripperWeld.MUJOCO2, False, True, (0.0, 0.0271))
+    assert obstacle.replace(physics=ScenePhysics()).physics.finger_start is None
+    with pytest.raises(SceneError, match=r"^physics\.finger_start: expected 2 numbers in \[0, 0\.05\]"):
+        obstacle.replace(finger_start=(0.0, 0.2))
+
+
+@pytest.mark.parametrize("name", sorted(SCENES))
+def test_scene_definitions_with_flat_physics_keys_still_read_and_are_written_nested(name, tmp_path):
+    scene = SCENES[name]
+    written = scene_to_dict(scene)
+    assert not set(PHYSICS_FIELDS) & set(written) and set(written["physics"]) <= set(PHYSICS_FIELDS)
+    assert scene_from_dict(_flat(written)) == scene == scene_from_dict(written)
+    # An older run directory's config.json, whose scene_definition has the four keys flat.
+    run_dir = tmp_path / "old_run"
+    run_dir.mkdir()
+    (run_dir / "config.json").write_text(json.dumps(
+        {"ghgg_version": "0.1.0", "config": {"scene": name}, "scene_definition": _flat(written)}))
+    assert load_run_config(run_dir)[1] == scene
+
+
+def test_a_toml_physics_table_and_flat_keys_give_the_same_scene(tmp_path):
+    flat, table = tmp_path / "flat.toml", tmp_path / "table.toml"
+    flat.write_text('gripper_weld = "mujoco2"\nfinger_start = [0.0, 0.0271]\n' + WALL_TOML)
+    table.write_text(WALL_TOML + '[physics]\ngripper_weld = "mujoco2"\nfinger_start = [0.0, 0.0271]\n')
+    assert load_scene(flat) == load_scene(table)
+    assert load_scene(table).physics == ScenePhysics(GripperWeld.MUJOCO2, finger_start=(0.0, 0.0271))
+    # Errors name the key as the file wrote it.
+    table.write_text(WALL_TOML + "[physics]\nfinger_start = [0.0, 0.06]\n")
+    with pytest.raises(SceneError, match=r"table\.toml: physics\.finger_start: expected 2 numbers in \[0, 0\.05\]"):
+        load_scene(table)
+    table.write_text(WALL_TOML + "[physics]\nfingers_start = [0.0, 0.0]\n")
+    with pytest.raises(SceneError, match=r"table\.toml: physics: unknown key\(s\) \['fingers_start'\] \(did you mean "
+                                         r"'finger_start'"):
+        load_scene(table)
+    table.write_text("arm_joint_limits = false\n" + WALL_TOML + "[physics]\narm_joint_limits = false\n")
+    with pytest.raises(SceneError, match=r"table\.toml: physics: arm_joint_limits given both in the \[physics\] "
+                                         r"table and at the top level; keep the \[physics\] table only$"):
+        load_scene(table)

@@ -324,7 +324,7 @@ def test_the_mujoco2_weld_holds_the_gripper_orientation_stiffly_and_changes_only
     actions = np.concatenate([np.tile([0.0, 0.0, -1.0, 1.0], (6, 1)), rng.uniform(-1, 1, (60, 4))])[:, None]
     tilt, weld_d, states = {}, {}, {}
     for weld in GripperWeld:
-        batch = FetchBatch(dataclasses.replace(SCENES["FetchPickNoObstacle"], gripper_weld=weld), 1, nthread=1)
+        batch = FetchBatch(SCENES["FetchPickNoObstacle"].replace(gripper_weld=weld), 1, nthread=1)
         batch.reset(seed=3)
         gripper = batch.model.body(GRIPPER_BODY).id
         start = batch.get_data(0).xquat[gripper].copy()
@@ -343,7 +343,7 @@ def test_the_mujoco2_weld_holds_the_gripper_orientation_stiffly_and_changes_only
     # The same state (with contacts) under both models: every row but the weld's is regularised alike.
     regularisers = []
     for weld in GripperWeld:
-        model = build_model(dataclasses.replace(SCENES["FetchPickNoObstacle"], gripper_weld=weld))
+        model = build_model(SCENES["FetchPickNoObstacle"].replace(gripper_weld=weld))
         data = mujoco.MjData(model)
         mujoco.mj_setState(model, data, states[GripperWeld.MUJOCO3], mujoco.mjtState.mjSTATE_INTEGRATION)
         mujoco.mj_forward(model, data)
@@ -377,8 +377,9 @@ def test_the_fingers_start_where_the_scene_says_and_a_zero_command_keeps_them_th
     """finger_start = (0, 0.0271): every reset starts with the left finger open, as the authors' setup leaves it;
     the observation's finger entries (9:11, right then left) show it, and ctrl = qpos + 0 holds it."""
     scene = SCENES["FetchPickNoObstacle"]
-    assert scene.finger_start == SCENES["FetchPickObstacle"].finger_start == (0.0, 0.0271)  # the authors' start
-    assert SCENES["FetchPickAndThrow"].finger_start is None
+    # The authors' start.
+    assert scene.physics.finger_start == SCENES["FetchPickObstacle"].physics.finger_start == (0.0, 0.0271)
+    assert SCENES["FetchPickAndThrow"].physics.finger_start is None
     batch = FetchBatch(scene, 2, nthread=1)
     far = np.array([[1.45, 0.80, OBJECT_REST_Z]] * 2)  # the cube clear of the fingers
     for seed in (0, 1):
@@ -431,7 +432,7 @@ def test_without_a_forward_pass_after_each_step_positions_are_seen_as_mujoco_py_
 def test_a_forward_pass_after_each_step_is_the_default_and_a_blocked_gripper_always_has_one():
     """Default: positions observed after the last substep. A blocked gripper's step ends with a forward pass
     (its fingers reset), so forward_after_step = false changes nothing there."""
-    assert SCENES["FetchPickNoObstacle"].forward_after_step is True
+    assert SCENES["FetchPickNoObstacle"].physics.forward_after_step is True
     observations = []
     for forward in (True, False):
         batch = FetchBatch(FETCH_PUSH_LABYRINTH.replace(forward_after_step=forward), 2, nthread=1)

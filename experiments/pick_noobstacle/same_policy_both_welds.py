@@ -32,7 +32,7 @@ def outcomes(run_dir: Path, loaded: tuple, goal_kind: str, mode: RolloutMode, ep
     config, scene, state, iteration = loaded
     row = {}
     for weld in GripperWeld:
-        weld_scene = dataclasses.replace(scene, gripper_weld=weld)
+        weld_scene = scene.replace(gripper_weld=weld)
         rng = np.random.default_rng(SEED)  # the same tasks and noise under both welds
         starts, goals = weld_scene.sample_object_starts(rng, episodes), weld_scene.goal.sample(rng, episodes)
         if goal_kind == "under_targets":

@@ -82,9 +82,9 @@ COLORS = {
     "gripper": "#111111", "reach": "#b03a2e",
     "free": "#8a8f99", "removed": "#e08a8a", "path": "#ef6c00",
 }
-METHOD_COLORS = {"ghgg": "#1f6fc5", "hgg": "#e8740c", "her": "#2e9e44"}
+METHOD_COLORS = {"ghgg": "#1f6fc5", "hgg": "#e8740c", "her": "#2e9e44", "ldhgg": "#8e44ad"}
 """Fixed colour of each method in the curve plots (any other method: grey)."""
-METHOD_LABELS = {"ghgg": "G-HGG", "hgg": "HGG", "her": "HER"}
+METHOD_LABELS = {"ghgg": "G-HGG", "hgg": "HGG", "her": "HER", "ldhgg": "LD-HGG"}
 _LABELS = "xyz"
 _DPI = 150
 
@@ -190,7 +190,7 @@ def draw_scene(ax: Axes, scene: Scene, *, view: str = "top", legend: bool = True
                linewidths=0.6, zorder=7)
 
     (x0, x1), (y0, y1) = view_limits(scene, view)
-    reach = gripper_reach(TABLE_TOP_Z + scene.object_half_size, scene.gripper_weld)
+    reach = gripper_reach(TABLE_TOP_Z + scene.object_half_size, scene.physics.gripper_weld)
     show_reach = top and _circle_crosses_box(SHOULDER_XY, reach, (x0, y0), (x1, y1))
     if show_reach:  # above everything, also the goals that goals_figure scatters over the scene (zorder 8-10)
         ax.add_patch(Circle(SHOULDER_XY, reach, fill=False, edgecolor=COLORS["reach"], linestyle=(0, (2, 1.5)),
@@ -225,7 +225,7 @@ def draw_scene(ax: Axes, scene: Scene, *, view: str = "top", legend: bool = True
                           label="gripper start"))
     if show_reach:
         handles.append(Line2D([], [], color=COLORS["reach"], linestyle=(0, (2, 1.5)), linewidth=1.4,
-                              label=f"arm's reach at the table{weld_words(scene.gripper_weld)}"))
+                              label=f"arm's reach at the table{weld_words(scene.physics.gripper_weld)}"))
     if legend:
         ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7, frameon=False)
     return handles

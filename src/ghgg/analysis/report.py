@@ -47,7 +47,7 @@ JUDGED_THRESHOLDS = (0.8, 0.9)
 RESULTS_START = "<!-- results table: made by `ghgg report`, do not edit by hand -->"
 RESULTS_END = "<!-- end of results table -->"
 MARKS = {"reproduced": "✓", "not reproduced": "✗", "pending": "…"}
-METHOD_NAMES = {"ghgg": "G-HGG", "hgg": "HGG", "her": "HER"}
+METHOD_NAMES = {"ghgg": "G-HGG", "hgg": "HGG", "her": "HER", "ldhgg": "LD-HGG"}
 
 
 @dataclass(frozen=True)

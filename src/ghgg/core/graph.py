@@ -40,10 +40,8 @@ Mapping a point to the graph (:meth:`ObstacleGraph.distance`, :meth:`ObstacleGra
 - ``out_of_field="extend"``: a point outside the field costs the Euclidean distance from the point to the field
   box plus the graph distance of the point clamped into the box, so a lifted, thrown or fallen object costs a
   little more than its projection, not 9999. The clamped point can snap across an obstacle that reaches the
-  field's face: on FetchPickObstacle a block falling off the table beside the wall's end, (1.58, 0.70, 0.35),
-  is 0.42 m from the goal (1.30, 0.55, 0.425) behind the wall, nearer than a block resting on the near side at
-  (1.30, 0.85) (0.52 m), so such points were picked as exploration goals
-  (``results/pick_obstacle/extend_field/``).
+  field's face, so a block fallen off the table beside a wall's end may cost less than one resting on the
+  wall's near side.
 
 Both sides are mapped the same way, so ``distance(p, [t]) = extra(p) + D[v(t), v(p)] + extra(t)`` with
 ``extra`` = out-of-field distance + snapping distance (zero for a point whose lattice point is free and

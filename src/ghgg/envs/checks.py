@@ -161,7 +161,7 @@ def check_scene(scene: Scene) -> SceneCheck:
     if object_slides(scene):
         _check_goals_off_obstacle_tops(scene)
     support = goal.support()
-    weld = scene.gripper_weld
+    weld = scene.physics.gripper_weld
     beyond = shoulder_distance(support) - np.array([gripper_reach(z, weld) for z in support[:, 2]])
     far_goal = support[np.argmax(beyond)]
     limit_goal = tuple(float(v) for v in far_goal)
@@ -258,12 +258,13 @@ def describe_scene(scene: Scene) -> str:
     goal = scene.goal
     lines = [f"scene {scene.name}: gripper {scene.gripper.value}, {scene.max_episode_steps} steps per episode, "
              f"success within {scene.distance_threshold:g} m, cube half-size {scene.object_half_size:g} m, "
-             f"gripper weld {scene.gripper_weld.value}"
-             + ("" if scene.arm_joint_limits else ", arm joints unlimited")
-             + ("" if scene.forward_after_step else ", positions observed one substep old (mujoco-py)"),
+             f"gripper weld {scene.physics.gripper_weld.value}"
+             + ("" if scene.physics.arm_joint_limits else ", arm joints unlimited")
+             + ("" if scene.physics.forward_after_step else ", positions observed one substep old (mujoco-py)"),
              f"  (G-)HGG        stop fraction {scene.stop_fraction:g}, G-HGG lattice {_shape(scene.graph_shape)}",
              f"  gripper start  {fmt(scene.gripper_start)}"
-             + ("" if scene.finger_start is None else f", fingers open {fmt(scene.finger_start)} (right, left)")]
+             + ("" if scene.physics.finger_start is None
+                else f", fingers open {fmt(scene.physics.finger_start)} (right, left)")]
     lines += [f"  tables[{i}]      {box(b)}" for i, b in enumerate(scene.tables)]
     lines += [f"  obstacles[{i}]   {box(b)}" for i, b in enumerate(scene.obstacles)]
     lines += [f"  field          {box(scene.field)}",
@@ -297,7 +298,7 @@ def describe_scene(scene: Scene) -> str:
         else:
             lines.append(f"  object start centre -> goal region centre: {check.graph_distance_text} "
                          f"(straight {check.euclidean_distance:.3f} m)")
-    weld = scene.gripper_weld
+    weld = scene.physics.gripper_weld
     lines.append(f"reach (horizontal distance from the shoulder axis {fmt(SHOULDER_XY)} / the arm's reach at that "
                  f"height{weld_words(weld)}): gripper start {float(shoulder_distance(scene.gripper_start)):.3f} / "
                  f"{gripper_reach(scene.gripper_start[2], weld):.3f} m; goal nearest the limit "

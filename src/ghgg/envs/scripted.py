@@ -132,7 +132,7 @@ class PickAndPlace:
         # at the best height, not the goal's: a block let go over a goal on a surface may be held at any height.
         # With this MuJoCo's weld that leaves the far bins of FetchPickAndThrow (8-11 cm beyond the reach at their
         # height) to the carry, whose drop from the reach limit fills them; the throw was tuned for MUJOCO2.
-        best_reach = max(gripper_reach(z, scene.gripper_weld) for z in np.linspace(self.rest_z, 1.4, 100))
+        best_reach = max(gripper_reach(z, scene.physics.gripper_weld) for z in np.linspace(self.rest_z, 1.4, 100))
         self.throw_beyond = best_reach + scene.distance_threshold
         self.windup = np.array([SHOULDER_XY[0] + WINDUP_X, SHOULDER_XY[1], THROW_Z])
         self.phase = np.full(num_envs, Phase.RAISE, dtype=np.int64)

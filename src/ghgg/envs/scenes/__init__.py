@@ -30,13 +30,6 @@ A user scene is a TOML file, loaded with `ghgg.envs.checks.load_scene("path.toml
     max_episode_steps = 100
     stop_fraction = 0.3                    # HGG's and G-HGG's δ_stop (optional; default 0.3)
     graph_shape = [31, 31, 11]             # G-HGG's lattice n_x, n_y, n_z (optional; default 31 x 31 x 11)
-    gripper_weld = "mujoco3"               # or "mujoco2", MuJoCo 2.x's stiffer weld (optional; default "mujoco3")
-    arm_joint_limits = true                # false: the arm's joints unlimited, as MuJoCo 2.0 read the authors'
-                                           # robot.xml (optional; default true)
-    forward_after_step = true              # false: observe positions one substep old, as mujoco-py's MjSim.step
-                                           # left them (optional; default true)
-    finger_start = [0.0, 0.0271]           # the fingers' openings (right, left; 0 closed, 0.05 open) at every
-                                           # reset (optional; default: closed, as the setup leaves them)
     gripper_start = [1.30, 0.95, 0.50]
     tables = [{ center = [1.3, 0.75, 0.2], half_size = [0.25, 0.35, 0.2] }]
     obstacles = [{ center = [1.3, 0.75, 0.475], half_size = [0.25, 0.04, 0.075] }]
@@ -44,14 +37,23 @@ A user scene is a TOML file, loaded with `ghgg.envs.checks.load_scene("path.toml
     object_start = { center = [1.3, 0.95, 0.425], half_size = [0.06, 0.06, 0.0] }
     [goal]
     box = { center = [1.3, 0.55, 0.425], half_size = [0.2, 0.1, 0.0] }   # or: points = [[x, y, z], ...]
+    [physics]                              # how the simulator follows the authors' (optional; `ScenePhysics`)
+    gripper_weld = "mujoco3"               # or "mujoco2", MuJoCo 2.x's stiffer weld (default "mujoco3")
+    arm_joint_limits = true                # false: the arm's joints unlimited, as MuJoCo 2.0 read the authors'
+                                           # robot.xml (default true)
+    forward_after_step = true              # false: observe positions one substep old, as mujoco-py's MjSim.step
+                                           # left them (default true)
+    finger_start = [0.0, 0.0271]           # the fingers' openings (right, left; 0 closed, 0.05 open) at every
+                                           # reset (default: closed, as the setup leaves them)
 
 Every Scene is validated (`validate_scene`): besides types and ranges, no object start may put the cube (its
 half-size included) inside a table or an obstacle, no goal may lie inside one, the goals must lie in the field,
 and the gripper start and the object start region must be within the arm's reach (`gripper_reach`). A TOML
 scene is also checked when it loads (`ghgg.envs.checks.load_scene`): G-HGG's obstacle graph must join the start
-region to the goal region (for a blocked gripper, whose block is only pushed, round the obstacles, not over them). Each failure raises one SceneError line naming the file, the field, what was found
-and the fix. `ghgg.envs.checks.describe_scene` (``ghgg scenes my_scene.toml``) reports the fields, the graph and
-the check; `ghgg.register_scene("my_scene.toml")` gives the scene a Gymnasium id ``ghgg/<name>-v0``.
+region to the goal region (for a blocked gripper, whose block is only pushed, round the obstacles, not over
+them). Each failure raises one SceneError line naming the file, the field, what was found and the fix.
+`ghgg.envs.checks.describe_scene` (``ghgg scenes my_scene.toml``) reports the fields, the graph and the check;
+`ghgg.register_scene("my_scene.toml")` gives the scene a Gymnasium id ``ghgg/<name>-v0``.
 """
 
 from ghgg.envs.scenes.builtin import (
@@ -78,7 +80,9 @@ from ghgg.envs.scenes.model import (
     GoalDistribution,
     GripperMode,
     GripperWeld,
+    PHYSICS_FIELDS,
     Scene,
+    ScenePhysics,
     SceneError,
     Vec3,
     fmt,
@@ -90,8 +94,8 @@ from ghgg.envs.scenes.toml import scene_from_dict, scene_to_dict
 __all__ = [
     "AUTHORS_FINGER_START", "AUTHORS_START", "FETCH_PICK_AND_PLACE", "FETCH_PICK_AND_THROW", "FETCH_PICK_NO_OBSTACLE",
     "FETCH_PICK_OBSTACLE", "FETCH_PUSH", "FETCH_PUSH_LABYRINTH", "FINGER_MAX_OPENING", "MAIN_TABLE", "OBJECT_HALF_SIZE",
-    "OBJECT_REST_Z", "PAPER_FIELD", "PAPER_SCENES", "REACH_TOLERANCE", "SCENES", "SHOULDER_XY",
+    "OBJECT_REST_Z", "PAPER_FIELD", "PAPER_SCENES", "PHYSICS_FIELDS", "REACH_TOLERANCE", "SCENES", "SHOULDER_XY",
     "STANDARD_GRIPPER_START", "TABLE_TOP_Z", "Box", "GoalDistribution", "GripperMode", "GripperWeld", "Scene",
-    "SceneError", "Vec3", "fmt", "gripper_reach", "scene_from_dict", "scene_to_dict", "shoulder_distance",
-    "validate_scene", "weld_words",
+    "ScenePhysics", "SceneError", "Vec3", "fmt", "gripper_reach", "scene_from_dict", "scene_to_dict",
+    "shoulder_distance", "validate_scene", "weld_words",
 ]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from ghgg.envs.scenes.model import OBJECT_REST_Z, Box, GoalDistribution, GripperMode, GripperWeld, Scene
+from ghgg.envs.scenes.model import OBJECT_REST_Z, Box, GoalDistribution, GripperMode, GripperWeld, Scene, ScenePhysics
 
 MAIN_TABLE = Box((1.30, 0.75, 0.20), (0.25, 0.35, 0.20))
 PAPER_FIELD = Box((1.30, 0.75, 0.60), (0.25, 0.35, 0.20))
@@ -26,17 +26,16 @@ AUTHORS_START = {
 
 # The fingers' opening (right, left) that the authors' `_env_setup` leaves on the pick scenes whose gripper starts
 # at the table's far side: it drags the fingertips 2 cm along the table while pressing them down, and friction
-# pulls the left finger open (MuJoCo 2.3.2 and 2.3.7 alike; results/start_states/authors_setup.py). On
-# FetchPickAndThrow the arm comes straight in and the finger opens by less than 1 mm: closed here.
+# pulls the left finger open (measured by running their setup under MuJoCo 2.3). On FetchPickAndThrow the arm
+# comes straight in and the finger stays closed.
 AUTHORS_FINGER_START = (0.0, 0.0271)
 
 
 def _paper_scene(name: str, **fields: Any) -> Scene:
     """The four paper scenes share the table and the start noise U(-0.06, 0.06) around the authors' gripper.
 
-    The cube often starts overlapping the resting fingers (43 % of resets by more than 2 mm; the authors' files
-    give 36-57 %); MuJoCo's soft contact pushes it out during the first steps, as in the authors' simulator
-    (measured in results/start_states/: it slides at most 10 cm, never rises 1 cm, never leaves the table).
+    Starts that overlap the resting fingers are kept, as the authors' were: MuJoCo's soft contact pushes the cube
+    out during the first steps, as in the authors' simulator, so the start distribution is theirs.
     """
     gripper_start, start_xy = AUTHORS_START[name]
     defaults = dict(
@@ -67,13 +66,13 @@ FETCH_PICK_OBSTACLE = _paper_scene(
     "FetchPickObstacle",
     obstacles=(Box((1.30, 0.75, 0.475), (0.25, 0.04, 0.075)),),
     goal=GoalDistribution(box=Box((1.30, 0.55, 0.40), (0.20, 0.10, 0.0))),
-    finger_start=AUTHORS_FINGER_START,
+    physics=ScenePhysics(finger_start=AUTHORS_FINGER_START),
 )
 
 FETCH_PICK_NO_OBSTACLE = _paper_scene(
     "FetchPickNoObstacle",
     goal=GoalDistribution(box=Box((1.30, 0.55, 0.70), (0.20, 0.10, 0.0))),
-    finger_start=AUTHORS_FINGER_START,
+    physics=ScenePhysics(finger_start=AUTHORS_FINGER_START),
 )
 
 _BIN_WALLS = tuple(Box((x, 0.75, 0.45), (0.01, 0.35, 0.05)) for x in (1.56, 1.725, 1.89)) + tuple(
@@ -89,11 +88,9 @@ FETCH_PICK_AND_THROW = _paper_scene(
     distance_threshold=0.06,
     stop_fraction=0.9,
     graph_shape=(51, 51, 7),
-    # The authors' simulator's weld. With this MuJoCo's, the tipping gripper reaches over the near bins and the
-    # block is carried there, not thrown: agents then fill all eight bins, and score 0.06-0.14 under MuJoCo 2.x
-    # (results/pick_physics/throw_versions.md). Under 2.x's weld every bin lies beyond the reach and needs a
-    # throw, as in the authors' runs (results/pick_and_throw/).
-    gripper_weld=GripperWeld.MUJOCO2,
+    # The authors' simulator's weld: under it every bin lies beyond the arm's reach and needs a throw, as in the
+    # authors' runs. With this MuJoCo's, the tipping gripper reaches over the near bins and carries the block there.
+    physics=ScenePhysics(gripper_weld=GripperWeld.MUJOCO2),
 )
 
 # Gymnasium-Robotics FetchPush-v4 / FetchPickAndPlace-v4: the gripper starts at about (1.34, 0.75, 0.53),

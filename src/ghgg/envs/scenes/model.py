@@ -32,7 +32,6 @@ FINGER_MAX_OPENING = 0.05  # m: the Fetch finger joints' range is [0, 0.05]
 MUJOCO_MINVAL = 1e-15
 MAX_SUBSTEPS = 1000  # a reset runs 10 x n_substeps MuJoCo steps, counted in a 32-bit int by mj_step
 MAX_TIMESTEP = 0.01  # s: 5 x the default; MuJoCo softens a contact to last >= 2 timesteps, the walls' 4 ms 5-fold
-MAX_EPISODE_STEPS = 10_000  # the replay buffer holds whole episodes; 100 x the paper's length
 MAX_ACTION_SCALE = 0.5  # m per env step: half the table's length
 MIN_START_ACCEPTANCE = 0.01  # share of object_start that object_min_gripper_distance must leave (see below)
 START_REDRAWS = 10_000  # rounds of redrawing in Scene.sample_object_starts: (1 - 0.01)^10000 ~ 1e-44 to fail
@@ -54,20 +53,56 @@ class GripperWeld(enum.Enum):
 
     MUJOCO3: this MuJoCo's weld (3.0 on): its rotation rows are regularised with the welded body's rotational
     inverse weight. MUJOCO2: the weld of MuJoCo 2.x, the authors' simulator (mujoco-py): the translational
-    weight on all six rows, which holds the Fetch gripper's orientation about 16 times as stiffly (under random
-    actions it tilts by up to 2–3° instead of 10–20°; ``results/pick_physics/mujoco_versions.md``). It changes
-    nothing in how G-HGG learns FetchPickNoObstacle (``results/pick_noobstacle/mujoco2_weld/``). With this
-    MuJoCo's weld, though, the gripper tips over by up to about 60° when the arm stretches out and reaches about 0.2 m
-    farther (`gripper_reach`); on FetchPickAndThrow that decides which bins can be reached without a throw
-    (``results/pick_physics/throw_versions.md``), and the built-in FetchPickAndThrow uses MUJOCO2.
+    weight on all six rows, which holds the Fetch gripper's orientation far more stiffly. Under this MuJoCo's weld
+    the gripper tips when the arm stretches out and so reaches farther (`gripper_reach` has a table per weld),
+    which decides which of FetchPickAndThrow's bins can be reached without a throw; the built-in FetchPickAndThrow
+    uses MUJOCO2.
     """
 
     MUJOCO3 = "mujoco3"
     MUJOCO2 = "mujoco2"
 
 
-# The Scene's enum fields: their values in TOML and JSON (`scene_from_dict`, `scene_to_dict`).
-_ENUM_FIELDS = (("gripper", GripperMode), ("gripper_weld", GripperWeld))
+# The enum fields of Scene and ScenePhysics: their values in TOML and JSON (`scene_from_dict`, `scene_to_dict`).
+_ENUM_FIELDS = (("gripper", GripperMode),)
+_PHYSICS_ENUM_FIELDS = (("gripper_weld", GripperWeld),)
+
+
+@dataclass(frozen=True)
+class ScenePhysics:
+    """How the simulator reproduces the authors' (MuJoCo 2.x under mujoco-py), apart from the task itself.
+
+    Each switch changes the simulation of the same scene, never what is asked of the agent; the defaults are this
+    MuJoCo's and Gymnasium-Robotics', and a scene names the authors' where its results depend on them.
+
+    Attributes:
+        gripper_weld: the mocap weld's rotational stiffness, this MuJoCo's or MuJoCo 2.x's (`GripperWeld`).
+        arm_joint_limits: whether the ranges of the robot's joints (torso lift, head, shoulder, elbow, wrist flex)
+            are enforced, as Gymnasium-Robotics' robot.xml says (``limited="true"``). The authors' robot.xml gives
+            the same ranges without ``limited``, which MuJoCo 2.0 read as unlimited: False builds that. The
+            fingers keep their limits either way. The torso's start (0) lies below its range (0.0386), so with
+            limits it rises about 1 cm in an episode; without, it stays put.
+        forward_after_step: whether a step ends with a forward pass, so that the positions it observes (grip site,
+            object, object rotation) and the gripper_link pose the next action's mocap is anchored on describe
+            the state after its last substep. The authors' mujoco-py ``MjSim.step`` ended without one, leaving the
+            positions its last substep had computed before integrating, one substep (2 ms) old: False does that.
+            Joint positions and velocities stay current either way, as mujoco-py read them from qpos and qvel. A
+            blocked gripper's step ends with a forward pass anyway (Gymnasium's `_step_callback`), in both.
+        finger_start: the finger joints' positions (right, left; m, 0 closed to 0.05 open) that every episode
+            starts from, or None to keep them as the gripper's setup leaves them (closed, within 0.2 mm). The
+            authors' `_env_setup` drags the gripper along the table while pressing it down, and the table's
+            friction pulls the left finger open on the pick scenes whose gripper starts at the table's far side
+            (`AUTHORS_FINGER_START`). A blocked gripper's fingers are closed after every step.
+    """
+
+    gripper_weld: GripperWeld = GripperWeld.MUJOCO3
+    arm_joint_limits: bool = True
+    forward_after_step: bool = True
+    finger_start: tuple[float, float] | None = None
+
+
+PHYSICS_FIELDS = tuple(f.name for f in dataclasses.fields(ScenePhysics))
+"""The names of ScenePhysics' fields, which `Scene.replace` and scene files also take at the top level."""
 
 
 @dataclass(frozen=True)
@@ -156,23 +191,8 @@ class Scene:
         stop_fraction: δ_stop of HGG and G-HGG: goal generation stops for good once more than this fraction of
             the exploration goals lies within the threshold of fresh target goals.
         graph_shape: G-HGG's lattice, points per axis (n_x, n_y, n_z) over `field`.
-        gripper_weld: the mocap weld's rotational stiffness, this MuJoCo's or MuJoCo 2.x's (`GripperWeld`).
-        arm_joint_limits: whether the ranges of the robot's joints (torso lift, head, shoulder, elbow, wrist flex)
-            are enforced, as Gymnasium-Robotics' robot.xml says (``limited="true"``). The authors' robot.xml gives
-            the same ranges without ``limited``, which MuJoCo 2.0 read as unlimited: False builds that. The
-            fingers keep their limits either way. The torso's start (0) lies below its range (0.0386), so with
-            limits it rises about 1 cm in an episode; without, it stays put.
-        forward_after_step: whether a step ends with a forward pass, so that the positions it observes (grip site,
-            object, object rotation) and the gripper_link pose the next action's mocap is anchored on describe
-            the state after its last substep. The authors' mujoco-py ``MjSim.step`` ended without one, leaving the
-            positions its last substep had computed before integrating, one substep (2 ms) old: False does that.
-            Joint positions and velocities stay current either way, as mujoco-py read them from qpos and qvel. A
-            blocked gripper's step ends with a forward pass anyway (Gymnasium's `_step_callback`), in both.
-        finger_start: the finger joints' positions (right, left; m, 0 closed to 0.05 open) that every episode
-            starts from, or None to keep them as the gripper's setup leaves them (closed, within 0.2 mm). The
-            authors' `_env_setup` drags the gripper along the table while pressing it down, and the table's
-            friction pulls the left finger open: 2.7 cm at the end of it under MuJoCo 2.3.7 on the pick scenes'
-            start (results/start_states/). A blocked gripper's fingers are closed after every step.
+        physics: the simulator's fidelity switches (`ScenePhysics`: gripper weld, arm joint limits, the forward
+            pass after a step, the fingers' start), which change how the scene is simulated, not the task.
     """
 
     name: str
@@ -193,10 +213,7 @@ class Scene:
     object_mass: float = 2.0
     stop_fraction: float = 0.3
     graph_shape: tuple[int, int, int] = (31, 31, 11)
-    gripper_weld: GripperWeld = GripperWeld.MUJOCO3
-    arm_joint_limits: bool = True
-    forward_after_step: bool = True
-    finger_start: tuple[float, float] | None = None
+    physics: ScenePhysics = ScenePhysics()
 
     def __post_init__(self) -> None:
         validate_scene(self)
@@ -239,7 +256,11 @@ class Scene:
         return distance < self.distance_threshold
 
     def replace(self, **changes: Any) -> Scene:
-        """A copy with some fields changed (validated again)."""
+        """A copy with some fields changed (validated again); `ScenePhysics`' fields may be given by their own
+        names (``scene.replace(gripper_weld=GripperWeld.MUJOCO2)``), into `physics`."""
+        physics = {name: changes.pop(name) for name in PHYSICS_FIELDS if name in changes}
+        if physics:
+            changes["physics"] = dataclasses.replace(changes.get("physics", self.physics), **physics)
         return dataclasses.replace(self, **changes)
 
 
@@ -336,7 +357,7 @@ def _check_clear_of_static_boxes(scene: Scene) -> None:
 
 def _check_reach(scene: Scene) -> None:
     """Refuse a gripper start or an object start region the arm cannot reach (see `gripper_reach`)."""
-    weld = scene.gripper_weld
+    weld = scene.physics.gripper_weld
     gripper = np.asarray(scene.gripper_start, float)
     distance, reach = float(shoulder_distance(gripper)), gripper_reach(gripper[2], weld)
     if distance > reach + REACH_TOLERANCE:
@@ -369,15 +390,14 @@ def start_acceptance(scene: Scene) -> tuple[float, float]:
 
 
 def _check_physics_ranges(scene: Scene) -> None:
-    """Refuse values that MuJoCo cannot build or step, or that make a run's arrays absurdly large."""
+    """Refuse values that MuJoCo cannot build or step (an episode too long for memory is the run's check,
+    `ghgg.training.config.check_with_scene`, which knows the run's sizes)."""
     for name, value, limit, unit in (("timestep", scene.timestep, MAX_TIMESTEP, " s"),
                                      ("action_scale", scene.action_scale, MAX_ACTION_SCALE, " m per step")):
         if value > limit:
             raise SceneError(f"{name}: expected at most {limit:g}{unit}, found {value!r}")
-    for name, value, limit in (("n_substeps", scene.n_substeps, MAX_SUBSTEPS),
-                               ("max_episode_steps", scene.max_episode_steps, MAX_EPISODE_STEPS)):
-        if value > limit:
-            raise SceneError(f"{name}: expected an integer from 1 to {limit}, found {value!r}")
+    if scene.n_substeps > MAX_SUBSTEPS:
+        raise SceneError(f"n_substeps: expected an integer from 1 to {MAX_SUBSTEPS}, found {scene.n_substeps!r}")
     h, mass = scene.object_half_size, scene.object_mass
     lightest = MUJOCO_MINVAL / min(1.0, 2.0 / 3.0 * h * h)
     if mass <= lightest:
@@ -398,10 +418,27 @@ def _check_min_gripper_distance(scene: Scene) -> None:
                          f"most {math.floor(largest * 1000) / 1000:g} m, or move object_start away from the gripper")
 
 
+def _check_physics_switches(physics: Any) -> None:
+    if not isinstance(physics, ScenePhysics):
+        raise SceneError(f"physics: expected a ScenePhysics, found {physics!r}")
+    for name, kind in _PHYSICS_ENUM_FIELDS:
+        if not isinstance(getattr(physics, name), kind):
+            raise SceneError(f"physics.{name}: expected one of {[m.value for m in kind]}, "
+                             f"found {getattr(physics, name)!r}")
+    for name in ("arm_joint_limits", "forward_after_step"):
+        if not isinstance(getattr(physics, name), bool):
+            raise SceneError(f"physics.{name}: expected true or false, found {getattr(physics, name)!r}")
+    fingers = physics.finger_start
+    if fingers is not None and not (isinstance(fingers, tuple) and len(fingers) == 2
+            and all(_is_number(q) and 0.0 <= q <= FINGER_MAX_OPENING for q in fingers)):
+        raise SceneError(f"physics.finger_start: expected 2 numbers in [0, {FINGER_MAX_OPENING}] (the right and "
+                         f"left finger's opening, m), found {fingers!r}")
+
+
 def validate_scene(scene: Scene) -> None:
     """Raise SceneError naming the offending field for an inconsistent scene.
 
-    Besides types and ranges (timestep, n_substeps, max_episode_steps and action_scale bounded, the cube heavy
+    Besides types and ranges (timestep, n_substeps and action_scale bounded, the cube heavy
     enough for MuJoCo's compiler, and `object_min_gripper_distance` leaving at least `MIN_START_ACCEPTANCE` of the
     object start region to draw from): the goal distribution must lie in the field; no object start may put the cube
     (its half-size included) inside a table or an obstacle, and no goal may lie inside one; the gripper start
@@ -452,14 +489,7 @@ def validate_scene(scene: Scene) -> None:
     if not (isinstance(shape, tuple) and len(shape) == 3
             and all(isinstance(n, int) and not isinstance(n, bool) and n >= 2 for n in shape)):
         raise SceneError(f"graph_shape: expected 3 integers >= 2 (lattice points n_x, n_y, n_z), found {shape!r}")
-    for name in ("arm_joint_limits", "forward_after_step"):
-        if not isinstance(getattr(scene, name), bool):
-            raise SceneError(f"{name}: expected true or false, found {getattr(scene, name)!r}")
-    fingers = scene.finger_start
-    if fingers is not None and not (isinstance(fingers, tuple) and len(fingers) == 2
-            and all(_is_number(q) and 0.0 <= q <= FINGER_MAX_OPENING for q in fingers)):
-        raise SceneError(f"finger_start: expected 2 numbers in [0, {FINGER_MAX_OPENING}] (the right and left "
-                         f"finger's opening, m), found {fingers!r}")
+    _check_physics_switches(scene.physics)
 
     field_box = scene.field
     outside = ~field_box.contains(goal.support(), margin=1e-9)

@@ -6,9 +6,22 @@ import dataclasses
 import difflib
 from typing import Any
 
-from ghgg.envs.scenes.model import _ENUM_FIELDS, Box, GoalDistribution, Scene, SceneError, Vec3, _is_vec3
+from ghgg.envs.scenes.model import (
+    _ENUM_FIELDS,
+    _PHYSICS_ENUM_FIELDS,
+    PHYSICS_FIELDS,
+    Box,
+    GoalDistribution,
+    Scene,
+    ScenePhysics,
+    SceneError,
+    Vec3,
+    _is_vec3,
+)
 
-_SCENE_KEYS = {f.name for f in dataclasses.fields(Scene)}
+# The physics switches go in a [physics] table, or flat among the scene's keys as before they were grouped (older
+# run directories' config.json and TOML files have them so).
+_SCENE_KEYS = {f.name for f in dataclasses.fields(Scene)} | set(PHYSICS_FIELDS)
 _REQUIRED_KEYS = {"name", "tables", "field", "object_start", "goal", "gripper", "gripper_start"}
 _BOX_KEYS = {"center", "half_size"}
 _GOAL_KEYS = {"box", "points", "air_probability"}
@@ -60,8 +73,38 @@ def _goal(raw: Any) -> GoalDistribution:
         air_probability=raw.get("air_probability", 1.0))  # validate_scene checks it
 
 
+def _physics(raw: dict[str, Any]) -> tuple[ScenePhysics, str]:
+    """The ScenePhysics of a scene's plain data, from its ``physics`` table or its flat keys (not both), and the
+    prefix its errors' names take (``physics.`` for the table, none for flat keys, named as the user wrote them)."""
+    flat = {key: raw[key] for key in PHYSICS_FIELDS if key in raw}
+    if "physics" not in raw:
+        table, prefix = flat, ""
+    else:
+        table, prefix = raw["physics"], "physics."
+        if not isinstance(table, dict):
+            raise SceneError(f"physics: expected a table of {list(PHYSICS_FIELDS)}, found {table!r}")
+        if flat:
+            raise SceneError(f"physics: {', '.join(sorted(flat))} given both in the [physics] table and at the top "
+                             "level; keep the [physics] table only")
+        _unknown(table, set(PHYSICS_FIELDS), "physics")
+    values = dict(table)
+    for name, kind in _PHYSICS_ENUM_FIELDS:
+        if name in table:
+            options = [m.value for m in kind]
+            if table[name] not in options:
+                raise SceneError(f"{prefix}{name}: expected one of {options}, found {table[name]!r}")
+            values[name] = kind(table[name])
+    if "finger_start" in table:  # validate_scene checks the entries
+        if not (isinstance(table["finger_start"], list) and len(table["finger_start"]) == 2):
+            raise SceneError(f"{prefix}finger_start: expected 2 numbers [right, left], found {table['finger_start']!r}")
+        values["finger_start"] = tuple(table["finger_start"])
+    return ScenePhysics(**values), prefix
+
+
 def scene_from_dict(raw: dict[str, Any], where: str | None = None) -> Scene:
     """Build and validate a Scene from plain data (as parsed from TOML).
+
+    The `ScenePhysics` switches may be a ``physics`` table or flat keys (older files and run directories).
 
     Raises:
         SceneError: naming the field (``obstacles[0].center: ...``), prefixed with ``where`` (e.g. the file).
@@ -73,7 +116,8 @@ def scene_from_dict(raw: dict[str, Any], where: str | None = None) -> Scene:
         missing = sorted(_REQUIRED_KEYS - set(raw))
         if missing:
             raise SceneError(f"scene: missing key(s) {missing}")
-        values = dict(raw)
+        values = {key: value for key, value in raw.items() if key not in PHYSICS_FIELDS}
+        values["physics"], physics_prefix = _physics(raw)
         values["tables"] = _boxes(raw["tables"], "tables")
         values["obstacles"] = _boxes(raw.get("obstacles", []), "obstacles")
         values["field"] = _box(raw["field"], "field")
@@ -86,13 +130,17 @@ def scene_from_dict(raw: dict[str, Any], where: str | None = None) -> Scene:
                     raise SceneError(f"{name}: expected one of {options}, found {raw[name]!r}")
                 values[name] = kind(raw[name])
         values["gripper_start"] = _vec3(raw["gripper_start"], "gripper_start")
-        for key, length, form in (("finger_start", 2, "2 numbers [right, left]"),
-                                  ("graph_shape", 3, "3 integers [n_x, n_y, n_z]")):
-            if key in raw:  # validate_scene checks the entries
-                if not (isinstance(raw[key], list) and len(raw[key]) == length):
-                    raise SceneError(f"{key}: expected {form}, found {raw[key]!r}")
-                values[key] = tuple(raw[key])
-        return Scene(**values)
+        if "graph_shape" in raw:  # validate_scene checks the entries
+            if not (isinstance(raw["graph_shape"], list) and len(raw["graph_shape"]) == 3):
+                raise SceneError(f"graph_shape: expected 3 integers [n_x, n_y, n_z], found {raw['graph_shape']!r}")
+            values["graph_shape"] = tuple(raw["graph_shape"])
+        try:
+            return Scene(**values)
+        except SceneError as error:  # the validation names physics.<key>: name it as the data does
+            message = str(error)
+            if message.startswith("physics.") and not physics_prefix:
+                raise SceneError(message[len("physics."):]) from None
+            raise
     except SceneError as error:
         if where is None:
             raise
@@ -119,8 +167,12 @@ def scene_to_dict(scene: Scene) -> dict[str, Any]:
         raw[name] = getattr(scene, name).value
     raw["gripper_start"] = list(scene.gripper_start)
     raw["graph_shape"] = list(scene.graph_shape)
-    if scene.finger_start is None:
-        del raw["finger_start"]  # TOML has no null; a missing key reads back as None
+    physics = {f.name: getattr(scene.physics, f.name) for f in dataclasses.fields(ScenePhysics)}
+    for name, _ in _PHYSICS_ENUM_FIELDS:
+        physics[name] = physics[name].value
+    if scene.physics.finger_start is None:
+        del physics["finger_start"]  # TOML has no null; a missing key reads back as None
     else:
-        raw["finger_start"] = list(scene.finger_start)
+        physics["finger_start"] = list(scene.physics.finger_start)
+    raw["physics"] = physics
     return raw

@@ -63,7 +63,7 @@ ACTION_DIM = 4
 INITIAL_QPOS = {"robot0:slide0": 0.405, "robot0:slide1": 0.48, "robot0:slide2": 0.0}
 # Gymnasium-Robotics' fixed end-effector rotation, added to the body quaternion (then normalised).
 GRIPPER_ROTATION = np.array([1.0, 0.0, 1.0, 0.0])
-# The position sensors whose values mujoco-py's MjSim.step left one substep old (`Scene.forward_after_step`).
+# The position sensors whose values mujoco-py's MjSim.step left one substep old (`ScenePhysics.forward_after_step`).
 LAGGING_SENSORS = ("grip_pos", "object_pos", "object_axes", "gripper_link_pos", "gripper_link_quat")
 SETUP_STEPS = 10  # env steps that drive the gripper to scene.gripper_start at construction (`_env_setup`)
 MAX_OBJECT_DRAWS = 1000  # rejection-sampling limit for object_min_gripper_distance
@@ -193,7 +193,7 @@ class FetchBatch:
         # Without a forward pass after a step (mujoco-py), these positions are read as the last substep left them.
         self._lagging_columns = np.concatenate([np.arange(self._slices[name].start, self._slices[name].stop)
                                                 for name in LAGGING_SENSORS])
-        self._lags = self._free_gripper and not self.scene.forward_after_step
+        self._lags = self._free_gripper and not self.scene.physics.forward_after_step
         self._lagging_values: np.ndarray | None = None  # (N, columns) once a step has left them lagging
         self._step_time = self.scene.step_time
         self._initial_state = self._settle()  # (nstate,)
@@ -242,10 +242,11 @@ class FetchBatch:
         finally:
             m.opt.disableflags = flags
         mujoco.mj_forward(m, d)
-        # The reset state: the settled robot, its fingers at scene.finger_start if given; object at the start centre
+        # The reset state: the settled robot, its fingers at scene.physics.finger_start if given; object at the start
+        # centre
         # at rest; warmstart and controls zeroed as mj_resetData leaves them (a step overwrites the controls before
         # they act).
-        for joint, opening in zip(FINGER_JOINTS, self.scene.finger_start or ()):
+        for joint, opening in zip(FINGER_JOINTS, self.scene.physics.finger_start or ()):
             d.qpos[m.jnt_qposadr[id_of(m, mujoco.mjtObj.mjOBJ_JOINT, joint)]] = opening
         d.qpos[self._obj_qadr:self._obj_qadr + 7] = (*self.scene.object_start.center, 1.0, 0.0, 0.0, 0.0)
         d.qvel[self._obj_dadr:self._obj_dadr + 6] = 0.0

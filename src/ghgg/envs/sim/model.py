@@ -12,7 +12,8 @@ Differences from Gymnasium-Robotics' model, each explained where it is made:
 - obstacles are rigid (stiff contact, `OBSTACLE_SOLREF` / `OBSTACLE_SOLIMP`); tables keep the default contact;
 - the floor-base contact is excluded (the base is fixed by its damped slides; saves ~10 % of the physics time);
 - the mocap weld's relative pose is identity, as Gymnasium's ``reset_mocap_welds`` sets it at run time;
-- with ``scene.arm_joint_limits`` False the arm's joints are unlimited, as MuJoCo 2.0 read the authors' robot.xml.
+- with ``scene.physics.arm_joint_limits`` False the arm's joints are unlimited, as MuJoCo 2.0 read the authors'
+  robot.xml.
 
 Sensor layout (``SENSORS``, in sensordata order; ``sensor_slices(model)`` gives the index ranges):
 
@@ -101,7 +102,7 @@ def build_spec(scene: Scene) -> mujoco.MjSpec:
     # The base stands on three slides damped at 1e11 N s/m (fixed in effect); its 4 floor contacts only add 16
     # constraint rows per substep (~10 % of the physics time) and hold nothing up that the damping does not.
     spec.add_exclude(bodyname1="world", bodyname2="robot0:base_link")
-    if not scene.arm_joint_limits:
+    if not scene.physics.arm_joint_limits:
         for joint in spec.joints:
             if joint.name.startswith("robot0:") and joint.name not in FINGER_JOINTS:
                 joint.limited = mujoco.mjtLimited.mjLIMITED_FALSE
@@ -141,8 +142,8 @@ def build_model(scene: Scene) -> mujoco.MjModel:
     """Compile `scene` into an MjModel (timestep scene.timestep, warmstart on, Newton solver as in the assets).
 
     The mocap weld's relative pose is set to identity, as Gymnasium-Robotics' ``reset_mocap_welds`` does, so the
-    gripper_link body frame follows the mocap pose exactly. With ``scene.gripper_weld`` MUJOCO2 the weld holds the
-    gripper's orientation as MuJoCo 2.x's did (`ghgg.envs.scenes.GripperWeld`).
+    gripper_link body frame follows the mocap pose exactly. With ``scene.physics.gripper_weld`` MUJOCO2 the weld
+    holds the gripper's orientation as MuJoCo 2.x's did (`ghgg.envs.scenes.GripperWeld`).
 
     Args:
       scene: the task description.
@@ -154,7 +155,7 @@ def build_model(scene: Scene) -> mujoco.MjModel:
     for i in range(model.neq):
         if model.eq_type[i] == mujoco.mjtEq.mjEQ_WELD:
             model.eq_data[i, :7] = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)
-            if scene.gripper_weld is GripperWeld.MUJOCO2:
+            if scene.physics.gripper_weld is GripperWeld.MUJOCO2:
                 # MuJoCo 2.x regularised all six weld rows with the bodies' translational inverse weight (fixed in
                 # 3.0, google-deepmind/mujoco#1483). The rotational weight enters only the constraint regulariser,
                 # and no other row of the Fetch model reads these bodies' (tests/test_sim.py checks).
