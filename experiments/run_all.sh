@@ -15,4 +15,4 @@ mkdir -p runs/
 rm -rf runs/queue-src && mkdir runs/queue-src
 git archive HEAD src results/plan.toml | tar -x -C runs/queue-src
 echo "queue code: $(git rev-parse --short HEAD)"
-PYTHONPATH="$PWD/runs/queue-src/src" $PYTHON -m ghgg.cli sweep --plan runs/queue-src/results/plan.toml --jobs "${JOBS:-2}"
+GHGG_SOURCE_COMMIT="$(git rev-parse HEAD)" PYTHONPATH="$PWD/runs/queue-src/src" $PYTHON -m ghgg.cli sweep --plan runs/queue-src/results/plan.toml --jobs "${JOBS:-2}"

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import pytest
 
+from ghgg.analysis.summary import read_provenance
 from ghgg.cli import main
 from ghgg.core.agent import AgentConfig
 from ghgg.core.checks import SettingError
@@ -344,7 +345,8 @@ def test_a_checkpoint_read_while_it_is_being_saved_is_the_old_or_the_new_one(run
         seen.add(iteration)
     saves = int(saver.stdout.read().split()[-1])
     assert saver.returncode == 0 and saves > 50 and len(seen) > 5, (saves, seen)
-    assert all(100 < iteration <= 100 + saves for iteration in seen)
+    # The copied run's own checkpoint (iteration 3) until the first save is in place, then one of the saved ones.
+    assert all(100 < iteration <= 100 + saves or iteration == TINY.iterations for iteration in seen), seen
 
 
 # ------------------------------------------------------------------------------- 4. a sweep and its trainers
@@ -416,3 +418,68 @@ def test_a_sweep_waits_for_a_run_another_process_trains_and_decides_again(tmp_pa
     assert out.startswith(f"waiting  {run_dir} (another process trains it; decided again when it ends)\n"
                           f"done     {run_dir}\n")
     assert "sweep: 1 runs: 0 finished now, 1 already done, 0 failed" in out
+
+
+# ------------------------------------------------------------------------------------- 7.2 interrupts
+
+def train_process(run_dir) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "ghgg.cli", "train", "--scene", "FetchPush", "--method", "her",
+                             "--iterations", "300", "--no-progress", "--run-dir", str(run_dir), *TINY_OVERRIDES],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+
+
+@pytest.mark.parametrize("how, when", [(signal.SIGINT, 1.0), (signal.SIGTERM, 2.5), (signal.SIGHUP, "training"),
+                                       (signal.SIGINT, "training")])
+def test_an_interrupt_at_any_moment_is_one_line_and_leaves_a_run_that_resumes(tmp_path, how, when):
+    run_dir = tmp_path / "run"
+    process = train_process(run_dir)
+    try:
+        if when == "training":
+            wait_for(lambda: completed_iterations(run_dir) >= 1, 120, "an iteration")
+        else:  # start-up, past Python's own (~0.3 s): importing JAX, building the scene, creating the run directory
+            time.sleep(when)
+        process.send_signal(how)
+        _, err = process.communicate(timeout=120)
+    finally:
+        process.kill()
+    name = signal.Signals(how).name
+    assert process.returncode == 128 + how, err
+    lines = err.strip().splitlines()
+    assert lines and lines[-1].startswith(f"ghgg train: interrupted ({name})"), err
+    assert "Traceback" not in err and "Exception ignored" not in err, err
+    if (run_dir / "config.json").is_file():  # the hint only where there is something to resume, and it resumes
+        assert lines[-1] == f"ghgg train: interrupted ({name}); resume with `ghgg train --resume {run_dir}`", err
+        done = completed_iterations(run_dir)
+        assert main(["train", "--resume", str(run_dir), "--iterations", str(done + 1), "--no-progress"]) == 0
+        assert completed_iterations(run_dir) == done + 1
+    else:
+        assert lines[-1] == f"ghgg train: interrupted ({name})", err
+        assert not run_dir.exists()
+
+
+# ------------------------------------------------------------------------------------- 5. what made a run
+
+def test_a_run_records_the_commit_and_machine_that_made_it_and_each_that_resumed_it(run_copy, monkeypatch):
+    recorded = json.loads((run_copy / "provenance.json").read_text())
+    assert recorded["cores"] == os.cpu_count() and recorded["cpu"] == recorded["versions"]["cpu"]
+    assert {"python", "jax", "jaxlib", "mujoco", "numpy"} <= set(recorded["versions"])
+    commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, cwd=Path(__file__).parent)
+    if commit.returncode == 0:  # tests run from a checkout: its commit, and a bool for uncommitted changes
+        assert recorded["commit"] == commit.stdout.strip() and isinstance(recorded["dirty"], bool)
+    assert [session["from_iteration"] for session in recorded["sessions"]] == [0]
+    monkeypatch.setenv("GHGG_SOURCE_COMMIT", "0123abcd" * 5)  # an exported copy of a commit, as the queue runs
+    assert main(["train", "--resume", str(run_copy), "--iterations", "4", "--no-progress"]) == 0
+    recorded = json.loads((run_copy / "provenance.json").read_text())
+    assert [(s["from_iteration"], s["commit"], s["dirty"]) for s in recorded["sessions"]][1:] == [
+        (3, "0123abcd" * 5, False)]
+    assert recorded["commit"] != "0123abcd" * 5  # the top level stays the creator
+    assert read_provenance(run_copy)["machine"] == f"{recorded['host']} ({recorded['cpu']})"
+
+
+def test_a_damaged_provenance_file_is_named_before_a_resume_changes_anything(run_copy, capsys):
+    (run_copy / "provenance.json").write_text("[1, 2]")
+    before = (run_copy / "progress.csv").read_text()
+    assert main(["train", "--resume", str(run_copy), "--iterations", "4", "--no-progress"]) == 2
+    assert one_error_line(capsys, "train") == (f"{run_copy / 'provenance.json'}: expected an object with a list "
+                                               "'sessions'; delete it to start it again")
+    assert (run_copy / "progress.csv").read_text() == before

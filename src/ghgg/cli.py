@@ -46,6 +46,7 @@ def _train(args: argparse.Namespace) -> int:
                 or args.run_dir or args.preset != "paper"):
             raise ValueError("--resume continues a run with the configuration in its config.json; only "
                              "--iterations may be given with it")
+        args.run_directory = Path(args.resume)  # what an interrupt's message offers to resume
         trainer = TrainingRun.resume(Path(args.resume), iterations=args.iterations, sim_threads=args.threads)
     else:
         config = TrainConfig()
@@ -58,6 +59,8 @@ def _train(args: argparse.Namespace) -> int:
         else:  # named after the scene (a .toml file's name field, not its file name), as the sweep names runs
             run_dir = Path("runs") / run_name(load_scene(config.scene).name, config.method.value, config.seed,
                                                 other_fix=", or give --run-dir")
+        if not run_dir.exists():  # what an interrupt's message offers to resume, once this command made it
+            args.run_directory = run_dir
         trainer = TrainingRun.create(config, run_dir, sim_threads=args.threads)
         print(f"run directory: {run_dir}", file=sys.stderr)
     try:
@@ -563,54 +566,80 @@ def _add_compare(commands) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """The `ghgg` command. Every error is one line on stderr and a non-zero exit status (2; 1 for an unexpected
-    one); `--debug` anywhere on the command line, or GHGG_DEBUG=1, shows its traceback instead."""
-    from ghgg.runs.checkpoint import CheckpointError, GhggWarning
-    from ghgg.runs.rundir import RunDirectoryError
-    from ghgg.training.loop import TrainingDiverged
+    one); `--debug` anywhere on the command line, or GHGG_DEBUG=1, shows its traceback instead.
 
+    SIGINT, SIGTERM and SIGHUP end every command with one line and the status 128 + the signal (130, 143, 129),
+    at the first moment no run file is half-written (`ghgg.runs.interrupts`), with the resume hint only when a
+    run directory exists to resume.
+    """
+    import signal
+
+    from ghgg.runs.interrupts import INTERRUPT_SIGNALS, Interrupted, catching_interrupts  # before JAX's import
+
+    as_process = argv is None
     argv = list(sys.argv[1:] if argv is None else argv)
     debug = "--debug" in argv or os.environ.get("GHGG_DEBUG", "") not in ("", "0")
     argv = [arg for arg in argv if arg != "--debug"]
-    parser = build_parser()
-    try:
-        args, extra = parser.parse_known_args(argv)
-    except SystemExit as exit_:  # --help, or a usage error already printed on one line
-        return exit_.code if isinstance(exit_.code, int) else 0
-    # KEY=VALUE overrides may stand anywhere among the options; argparse leaves those after an option over.
-    if extra and hasattr(args, "overrides") and all("=" in arg and not arg.startswith("-") for arg in extra):
-        args.overrides = list(args.overrides) + extra
-    elif extra:
-        print(f"ghgg {args.command}: error: unrecognized arguments: {' '.join(extra)} (see ghgg {args.command} "
-              f"--help)", file=sys.stderr)
-        return 2
-    expected = (SceneError, CheckpointError, RunDirectoryError, TrainingDiverged, ValueError, OSError, ImportError)
-    with warnings.catch_warnings():
-        warnings.simplefilter("always", GhggWarning)  # ghgg's own warnings come once per event anyway
-        show_other = warnings.showwarning
-
-        def show(message, category, *rest, **options):  # ghgg's own on one line; JAX's and others' as they are
-            if issubclass(category, GhggWarning):
-                print(f"ghgg {args.command}: warning: {_one_line(message)}", file=sys.stderr)
-            else:
-                show_other(message, category, *rest, **options)
-        warnings.showwarning = show
+    args = None
+    with catching_interrupts():
         try:
-            return args.func(args)
-        except KeyboardInterrupt:
-            if debug:
-                raise
-            hint = "; resume with `ghgg train --resume RUN_DIR`" if args.command == "train" else ""
-            print(f"ghgg {args.command}: interrupted{hint}", file=sys.stderr)
-            return 130
-        except Exception as error:
-            if debug:
-                raise
-            if isinstance(error, expected):
-                print(f"ghgg {args.command}: error: {_one_line(error)}", file=sys.stderr)
+            from ghgg.runs.checkpoint import CheckpointError, GhggWarning
+            from ghgg.runs.rundir import RunDirectoryError
+            from ghgg.training.loop import TrainingDiverged
+
+            parser = build_parser()
+            try:
+                args, extra = parser.parse_known_args(argv)
+            except SystemExit as exit_:  # --help, or a usage error already printed on one line
+                return exit_.code if isinstance(exit_.code, int) else 0
+            # KEY=VALUE overrides may stand anywhere among the options; argparse leaves those after an option over.
+            if extra and hasattr(args, "overrides") and all("=" in arg and not arg.startswith("-") for arg in extra):
+                args.overrides = list(args.overrides) + extra
+            elif extra:
+                print(f"ghgg {args.command}: error: unrecognized arguments: {' '.join(extra)} (see ghgg "
+                      f"{args.command} --help)", file=sys.stderr)
                 return 2
-            print(f"ghgg {args.command}: error: {type(error).__name__}: {_one_line(error)} (unexpected; "
-                  f"GHGG_DEBUG=1 or --debug shows the traceback)", file=sys.stderr)
-            return 1
+            expected = (SceneError, CheckpointError, RunDirectoryError, TrainingDiverged, ValueError, OSError,
+                        ImportError)
+            with warnings.catch_warnings():
+                warnings.simplefilter("always", GhggWarning)  # ghgg's own warnings come once per event anyway
+                show_other = warnings.showwarning
+
+                def show(message, category, *rest, **options):  # ghgg's own on one line; JAX's and others' as is
+                    if issubclass(category, GhggWarning):
+                        print(f"ghgg {args.command}: warning: {_one_line(message)}", file=sys.stderr)
+                    else:
+                        show_other(message, category, *rest, **options)
+                warnings.showwarning = show
+                try:
+                    return args.func(args)
+                except Exception as error:
+                    if debug:
+                        raise
+                    if isinstance(error, expected):
+                        print(f"ghgg {args.command}: error: {_one_line(error)}", file=sys.stderr)
+                        return 2
+                    print(f"ghgg {args.command}: error: {type(error).__name__}: {_one_line(error)} (unexpected; "
+                          f"GHGG_DEBUG=1 or --debug shows the traceback)", file=sys.stderr)
+                    return 1
+        except (Interrupted, KeyboardInterrupt) as interrupt:
+            for signum in INTERRUPT_SIGNALS:  # the line below is the last word, whatever else arrives
+                signal.signal(signum, signal.SIG_IGN)
+            if debug:
+                raise
+            signum = interrupt.signum if isinstance(interrupt, Interrupted) else int(signal.SIGINT)
+            command = args.command if args is not None else next((a for a in argv if not a.startswith("-")), "")
+            run_dir = getattr(args, "run_directory", None)
+            hint = (f"; resume with `ghgg train --resume {run_dir}`"
+                    if run_dir is not None and (Path(run_dir) / "config.json").is_file() else "")
+            print(f"ghgg{' ' + command if command else ''}: interrupted ({signal.Signals(signum).name}){hint}",
+                  file=sys.stderr)
+            status = 128 + signum
+    if as_process:  # skip the interpreter's teardown, which can crash while XLA's threads still run
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(status)
+    return status
 
 
 def _one_line(message: object) -> str:

@@ -49,7 +49,7 @@ from typing import Any
 import numpy as np
 
 from ghgg import __version__
-from ghgg.runs.rundir import RunDirectoryError, load_run_config, read_progress
+from ghgg.runs.rundir import PROVENANCE_FILE, RunDirectoryError, load_run_config, read_progress
 
 __all__ = [
     "METHODS",
@@ -78,12 +78,11 @@ SMOOTH_WINDOW = 5
 """Iterations in the centred moving average (odd)."""
 THRESHOLDS = (0.5, 0.8, 0.9)
 """Success rates whose first iteration is reported (the paper's table)."""
-METHODS = ("ghgg", "hgg", "her")
+METHODS = ("ghgg", "hgg", "her", "ldhgg")
 """Method order in summaries and plots."""
 SCENE_ORDER = ("FetchPushLabyrinth", "FetchPickObstacle", "FetchPickNoObstacle", "FetchPickAndThrow",
                "FetchPush", "FetchPickAndPlace")
 _TOLERANCE = 1e-9  # a smoothed 0.8 may come out as 0.7999999999999999
-PROVENANCE_FILE = "provenance.json"
 NOT_RECORDED = "not recorded"
 
 

@@ -41,6 +41,7 @@ from ghgg.runs.checkpoint import (
     write_json,
     write_manifest,
 )
+from ghgg.runs.interrupts import interrupts_deferred, raise_if_interrupted
 from ghgg.runs.rundir import (
     CHECKPOINT_FORMAT,
     PROGRESS_COLUMNS,
@@ -55,6 +56,7 @@ from ghgg.runs.rundir import (
     load_run_config,
     progress_line,
     progress_lines,
+    record_provenance,
     recovery_hint,
     refuse_existing,
     refuse_lost_iterations,
@@ -86,29 +88,31 @@ class Recorder:
 
     def record(self, trainer: Trainer, iteration: Iteration) -> None:
         """Save one iteration (the order is this module's docstring's)."""
-        row = iteration.row
-        tag = f"{row['iteration']:06d}.npz"
-        write_arrays(self.run_dir / "goals" / tag, {
-            "target_goals": iteration.target_goals, "exploration_goals": iteration.exploration_goals,
-            "object_starts": iteration.object_starts, "achieved_final": iteration.episodes.achieved_goal[:, -1],
-            "stopped": iteration.goals_stopped})
-        write_arrays(self.run_dir / "replay" / tag, iteration.episodes.arrays())
-        if self.tensorboard is not None:
-            self.tensorboard.write(row)
-        loop = trainer.loop_state()
-        if iteration.improved:
-            self._save_best(loop)
-        line = progress_line(row)
-        self._save_checkpoint(loop, line)
-        try:
-            with open(self.run_dir / "progress.csv", "a", newline="") as handle:
-                handle.write(line)
-        except OSError as error:  # a write cut short is restored from the checkpoint on resume
-            raise OSError(error.errno, error.strerror or str(error), str(self.run_dir / "progress.csv")) from error
-        # Only now is the oldest saved iteration out of the buffer for good (a kill before the checkpoint
-        # resumes from the previous one, which still needs it).
-        stale = self.run_dir / "replay" / f"{trainer.first_buffered_iteration() - 1:06d}.npz"
-        stale.unlink(missing_ok=True)
+        with interrupts_deferred():  # an interrupt ends the command after the save, never inside it
+            row = iteration.row
+            tag = f"{row['iteration']:06d}.npz"
+            write_arrays(self.run_dir / "goals" / tag, {
+                "target_goals": iteration.target_goals, "exploration_goals": iteration.exploration_goals,
+                "object_starts": iteration.object_starts, "achieved_final": iteration.episodes.achieved_goal[:, -1],
+                "stopped": iteration.goals_stopped})
+            write_arrays(self.run_dir / "replay" / tag, iteration.episodes.arrays())
+            if self.tensorboard is not None:
+                self.tensorboard.write(row)
+            loop = trainer.loop_state()
+            if iteration.improved:
+                self._save_best(loop)
+            line = progress_line(row)
+            self._save_checkpoint(loop, line)
+            try:
+                with open(self.run_dir / "progress.csv", "a", newline="") as handle:
+                    handle.write(line)
+            except OSError as error:  # a write cut short is restored from the checkpoint on resume
+                path = self.run_dir / "progress.csv"
+                raise OSError(error.errno, error.strerror or str(error), str(path)) from error
+            # Only now is the oldest saved iteration out of the buffer for good (a kill before the checkpoint
+            # resumes from the previous one, which still needs it).
+            stale = self.run_dir / "replay" / f"{trainer.first_buffered_iteration() - 1:06d}.npz"
+            stale.unlink(missing_ok=True)
 
     def _save_checkpoint(self, loop: LoopState, progress_row: str) -> None:
         final = self.run_dir / "checkpoint"
@@ -174,14 +178,16 @@ class Recorder:
         if len(kept) != done:
             raise RunDirectoryError(f"{self.run_dir / 'progress.csv'}: expected rows for iterations 1-{done} (the "
                                     f"checkpoint's), found {len(kept)} of them. {recovery_hint(self.run_dir)}")
-        # Every check passed: from here on the directory is brought into shape.
-        settle(self.run_dir / "checkpoint", directory)
-        settle(self.run_dir / "best", found_best[0] if found_best else None)
-        remove_files_outside(self.run_dir, done, trainer.first_buffered_iteration(done))
-        if len(kept) != len(rows) or not (self.run_dir / "progress.csv").read_text().endswith("\n"):
-            write_text(self.run_dir / "progress.csv", csv_line(PROGRESS_COLUMNS) + "".join(kept))
-        if iterations is not None and iterations != load_run_config(self.run_dir)[0].iterations:
-            set_run_iterations(self.run_dir, iterations)
+        # Every check passed: from here on the directory is brought into shape, in one go.
+        with interrupts_deferred():
+            record_provenance(self.run_dir, iteration=done)  # first: a damaged provenance.json changes nothing
+            settle(self.run_dir / "checkpoint", directory)
+            settle(self.run_dir / "best", found_best[0] if found_best else None)
+            remove_files_outside(self.run_dir, done, trainer.first_buffered_iteration(done))
+            if len(kept) != len(rows) or not (self.run_dir / "progress.csv").read_text().endswith("\n"):
+                write_text(self.run_dir / "progress.csv", csv_line(PROGRESS_COLUMNS) + "".join(kept))
+            if iterations is not None and iterations != load_run_config(self.run_dir)[0].iterations:
+                set_run_iterations(self.run_dir, iterations)
 
     def _load_checkpoint(self, directory: Path, manifest: dict[str, Any], trainer: Trainer
                          ) -> tuple[LoopState, str | None]:
@@ -320,6 +326,7 @@ class TrainingRun:
                    desc=f"{self.trainer.scene.name} {self.config.method.value} s{self.config.seed}", dynamic_ncols=True)
         try:
             while self.iteration < self.config.iterations:
+                raise_if_interrupted()  # a signal whose exception a callback swallowed stops the run here
                 row = self.run_iteration()
                 rows.append(row)
                 bar.set_postfix(test=f"{row['test_success']:.2f}", explore=f"{row['explore_success']:.2f}",

@@ -3,6 +3,8 @@
 Layout::
 
     config.json        resolved configuration, including the full scene definition
+    provenance.json    what made the run: git commit (and whether the tree was dirty), versions, machine; one entry
+                       per process that trained it (`record_provenance`)
     progress.csv       one row per iteration (`PROGRESS_COLUMNS`)
     goals/NNNNNN.npz   target and exploration goals of each iteration
     replay/NNNNNN.npz  the episodes of each iteration still in the replay buffer (for resuming)
@@ -31,6 +33,9 @@ import io
 import json
 import os
 import shutil
+import socket
+import subprocess
+import time
 from pathlib import Path
 from typing import Any
 
@@ -43,11 +48,14 @@ from ghgg.runs.checkpoint import (
     Snapshot,
     atomic_write,
     complete_manifest,
+    cpu_identity,
+    library_versions,
     newest_complete,
     read_json,
     read_newest_complete,
     write_json,
 )
+from ghgg.runs.interrupts import interrupts_deferred
 from ghgg.runs.migrations import as_written, with_paper_settings, without_later_defaults
 from ghgg.training.config import TrainConfig, config_from_dict, config_to_dict
 
@@ -56,6 +64,9 @@ CHECKPOINT_FORMAT = 2  # 2: AgentHParams.clip_sum
 # at the scene's δ_stop when curriculum.stop_fraction is None (before: HGG never stopped). Older files are read
 # with the meaning they were written with (`_as_written`).
 CONFIG_FORMAT = 2
+PROVENANCE_FILE = "provenance.json"
+SOURCE_COMMIT_VARIABLE = "GHGG_SOURCE_COMMIT"
+"""Names the commit of a copy of ghgg's sources that is no git checkout (experiments/run_all.sh sets it)."""
 
 PROGRESS_COLUMNS = (
     "iteration", "episodes", "env_steps", "test_success", "explore_success", "critic_loss", "actor_loss",
@@ -222,20 +233,22 @@ def create_run_dir(run_dir: Path, config: TrainConfig, scene: Scene) -> RunLock:
     staging = run_dir.with_name(f".{run_dir.name}.creating-{os.getpid()}-{os.urandom(4).hex()}")
     lock = None
     try:
-        staging.mkdir()
-        lock = RunLock(staging)  # first, so that a creation in progress is never taken for an abandoned one
-        for sub in ("goals", "replay"):
-            (staging / sub).mkdir()
-        write_json(staging / "config.json", {"ghgg_version": __version__, "config_format": CONFIG_FORMAT,
-                                             "config": config_to_dict(config),
-                                             "scene_definition": scene_to_dict(scene)})
-        write_text(staging / "progress.csv", csv_line(PROGRESS_COLUMNS))
-        try:
-            os.rename(staging, run_dir)
-        except OSError:  # another process created run_dir after the check above
-            raise RunDirectoryError(f"run directory {run_dir} already exists (created by another process "
-                                    f"just now); choose another --run-dir") from None
-        lock.renamed(run_dir)
+        with interrupts_deferred():  # an interrupt lets the creation finish: the run is whole, and resumable
+            staging.mkdir()
+            lock = RunLock(staging)  # first, so that a creation in progress is never taken for an abandoned one
+            for sub in ("goals", "replay"):
+                (staging / sub).mkdir()
+            write_json(staging / "config.json", {"ghgg_version": __version__, "config_format": CONFIG_FORMAT,
+                                                 "config": config_to_dict(config),
+                                                 "scene_definition": scene_to_dict(scene)})
+            write_text(staging / "progress.csv", csv_line(PROGRESS_COLUMNS))
+            record_provenance(staging, iteration=0)
+            try:
+                os.rename(staging, run_dir)
+            except OSError:  # another process created run_dir after the check above
+                raise RunDirectoryError(f"run directory {run_dir} already exists (created by another process "
+                                        f"just now); choose another --run-dir") from None
+            lock.renamed(run_dir)
     except BaseException as error:
         if lock is not None:
             lock.release()  # as the end of a killed process would
@@ -243,6 +256,59 @@ def create_run_dir(run_dir: Path, config: TrainConfig, scene: Scene) -> RunLock:
             shutil.rmtree(staging, ignore_errors=True)
         raise
     return lock
+
+
+def source_commit() -> tuple[str | None, bool | None]:
+    """The git commit of the ghgg sources this process runs and whether they have uncommitted changes: from
+    $GHGG_SOURCE_COMMIT where it is set (an exported copy of a commit, clean), else from the checkout whose tracked
+    files the package is, else (None, None)."""
+    commit = os.environ.get(SOURCE_COMMIT_VARIABLE, "").strip()
+    if commit:
+        return commit, False
+    package = Path(__file__).resolve().parents[1]
+
+    def git(*arguments: str) -> str:
+        return subprocess.run(["git", "-C", str(package), *arguments], capture_output=True, text=True, timeout=10,
+                              check=True).stdout.strip()
+    try:
+        if not git("ls-files", "--", "__init__.py"):  # a copy inside some other checkout (ignored there)
+            return None, None
+        return git("rev-parse", "HEAD"), bool(git("status", "--porcelain", "--untracked-files=no", "--", "."))
+    except (OSError, subprocess.SubprocessError):  # no git, or not a checkout
+        return None, None
+
+
+def provenance() -> dict[str, Any]:
+    """What this process is: ghgg's commit and version, the libraries' versions, the host, processor and cores."""
+    commit, dirty = source_commit()
+    return {"commit": commit, "dirty": dirty, "ghgg_version": __version__, "host": socket.gethostname(),
+            "cpu": cpu_identity(), "cores": os.cpu_count(), "versions": library_versions()}
+
+
+def record_provenance(run_dir: Path, iteration: int) -> None:
+    """Add this process to run_dir's provenance.json as one that trains it from `iteration` on.
+
+    The top-level fields describe the process that created the run (absent for a run created before ghgg wrote
+    this file); ``sessions`` lists every process that trained it, with the iteration it started from, so that a
+    run resumed with other code or on another machine says so.
+    """
+    path = Path(run_dir) / PROVENANCE_FILE
+    recorded: dict[str, Any] = {}
+    if path.is_file():
+        try:
+            recorded = json.loads(path.read_text())
+        except ValueError as error:
+            raise RunDirectoryError(f"{path}: not JSON ({error}); delete it to start it again") from None
+        if not isinstance(recorded, dict) or not isinstance(recorded.get("sessions", []), list):
+            raise RunDirectoryError(f"{path}: expected an object with a list 'sessions'; delete it to start it "
+                                    "again")
+    this = provenance()
+    if iteration == 0:
+        recorded.update(this)
+    session = {key: this[key] for key in ("commit", "dirty", "host", "cpu")}
+    session.update(started=time.strftime("%Y-%m-%dT%H:%M:%S%z"), from_iteration=iteration)
+    recorded["sessions"] = list(recorded.get("sessions", [])) + [session]
+    write_json(path, recorded)
 
 
 def _remove_abandoned_stagings(run_dir: Path) -> None:

@@ -37,6 +37,7 @@ from pathlib import Path
 
 from ghgg.envs.checks import load_scene
 from ghgg.runs.checkpoint import CheckpointError, GhggWarning
+from ghgg.runs.interrupts import interrupts_deferred
 from ghgg.runs.rundir import (
     RunDirectoryError,
     load_run_config,
@@ -204,7 +205,8 @@ def run_grids(grids: list[dict], *, jobs: int) -> int:
                     print(f"{status:8s} {run_dir} ({completed_iterations(run_dir)} iterations; log "
                           f"{log_path(run_dir)})", flush=True)
     finally:  # stopped (an interrupt, an error): the trainers stop with the sweep, at their next safe point
-        _stop_children([process for _, process, _, _ in running])
+        with interrupts_deferred():  # a second interrupt must not leave some of them running
+            _stop_children([process for _, process, _, _ in running])
     print(summary(len(cells), skipped, failures, time.monotonic() - start), flush=True)
     return 1 if failures else 0
 
