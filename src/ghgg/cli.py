@@ -200,6 +200,23 @@ def _plot_goals(args: argparse.Namespace) -> int:
     return 0
 
 
+def _plot_distance(args: argparse.Namespace) -> int:
+    from ghgg.analysis import distances
+
+    iterations = None
+    if args.iterations:
+        try:
+            iterations = [int(v) for v in args.iterations.split(",")]
+        except ValueError:
+            raise ValueError(f"--iterations: expected iterations separated by commas (e.g. 10,50,100), found "
+                             f"{args.iterations!r}") from None
+    out = Path(args.out) if args.out else OUT / "distance" / f"{Path(args.run_dir).resolve().name}.png"
+    result = distances.plot_distance(Path(args.run_dir), out, iterations=iterations)
+    print(json.dumps({"iterations": result["iterations"], "agreement_with_graph": result["agreement"]}))
+    _wrote(out)
+    return 0
+
+
 def _plot_curves(args: argparse.Namespace) -> int:
     from ghgg.analysis import plots
 
@@ -405,12 +422,13 @@ def _add_sweep(commands) -> None:
 
 
 def _add_plot(commands) -> None:
-    plot = commands.add_parser("plot", help="pictures: scene views, exploration goals, learning curves",
+    plot = commands.add_parser("plot", help="pictures: scene views, exploration goals, learning curves, learned distances",
                                description="Pictures; `ghgg plot WHAT --help` gives the options of each.")
     pictures = plot.add_subparsers(dest="picture", required=True, metavar="WHAT")
     _add_plot_scene(pictures)
     _add_plot_goals(pictures)
     _add_plot_curves(pictures)
+    _add_plot_distance(pictures)
 
 
 def _add_plot_scene(pictures) -> None:
@@ -434,6 +452,19 @@ def _add_plot_goals(pictures) -> None:
     goals.add_argument("--view", choices=["top", "front", "side"], default="top",
                        help="seen from above (x-y, default), the front (x-z) or the side (y-z, heights)")
     goals.set_defaults(func=_plot_goals, command="plot goals")
+
+
+def _add_plot_distance(pictures) -> None:
+    distance = pictures.add_parser(
+        "distance", help="an LD-HGG run's learned distance over the scene at a few iterations, beside the graph's",
+        description="The learned distance from the object start over the field at its height, at some of the "
+                    "iterations the run saved it (every 10th and its last), beside G-HGG's graph distance on one "
+                    "colour scale; prints each panel's rank correlation with the graph (JSON).")
+    distance.add_argument("run_dir", metavar="RUN_DIR", help="an LD-HGG run directory")
+    distance.add_argument("--iterations", help="saved iterations to draw, e.g. 10,50,100 (default: 4 spread over "
+                                               "the run, its last included)")
+    distance.add_argument("--out", help=f"the PNG (default {OUT / 'distance'}/<run>.png)")
+    distance.set_defaults(func=_plot_distance, command="plot distance")
 
 
 def _add_plot_curves(pictures) -> None:

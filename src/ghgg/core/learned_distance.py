@@ -132,7 +132,7 @@ class LearnedDistance:
         path length the target); returns the mean loss. The first call also fixes the inputs' normalisation."""
         config = self.config
         trajectories = np.asarray(trajectories, np.float32)
-        if not bool(self.model.fitted):
+        if not self.fitted:
             points = trajectories.reshape(-1, 3)
             self.model = self.model._replace(center=jnp.asarray(points.mean(axis=0)),
                                              scale=jnp.asarray(np.maximum(points.std(axis=0), 0.01)),
@@ -151,6 +151,11 @@ class LearnedDistance:
             jnp.float32(config.learning_rate), float(config.expectile))
         self.last_loss = float(loss)
         return self.last_loss
+
+    @property
+    def fitted(self) -> bool:
+        """Whether `fit` has run (before, the distance is that of the random initial embedding)."""
+        return bool(self.model.fitted)
 
     def distance(self, points: np.ndarray, targets: np.ndarray) -> np.ndarray:
         """points[..., 3], targets[K, 3] -> learned distances [..., K] (metres)."""

@@ -23,6 +23,7 @@ from ghgg import __version__
 from ghgg.envs import sim
 from ghgg.envs.checks import load_scene
 from ghgg.envs.scenes import Scene
+from ghgg.core.learned_distance import LearnedDistance
 from ghgg.runs.checkpoint import (
     CheckpointError,
     GhggWarning,
@@ -68,6 +69,9 @@ from ghgg.runs.rundir import (
 from ghgg.training.config import TrainConfig, check_with_scene
 from ghgg.training.loop import Iteration, LoopState, Trainer, TrainingDiverged
 
+DISTANCE_SNAPSHOT_EVERY = 10
+"""Iterations between two of LD-HGG's saved learned distances (distance/NNNNNN.npz; ~70 kB each)."""
+
 # loop.json holds the LoopState's counters and random streams (agent.npz and curriculum.npz hold the rest)
 _LOOP_JSON_FIELDS = tuple(name for name in LoopState._fields if name not in ("agent", "curriculum"))
 
@@ -86,6 +90,15 @@ class Recorder:
 
     # ------------------------------------------------------------------------------------------------ saving
 
+    def _distance_snapshot_due(self, trainer: Trainer, iteration: int) -> bool:
+        """Whether to keep LD-HGG's learned distance of this iteration (the one its goals were matched with), for
+        pictures: the first fitted one, every DISTANCE_SNAPSHOT_EVERY-th and the run's last."""
+        metric = trainer.curriculum.metric
+        if not (isinstance(metric, LearnedDistance) and metric.fitted):
+            return False
+        first = not any((self.run_dir / "distance").glob("*.npz"))
+        return first or iteration % DISTANCE_SNAPSHOT_EVERY == 0 or iteration == self.config.iterations
+
     def record(self, trainer: Trainer, iteration: Iteration) -> None:
         """Save one iteration (the order is this module's docstring's)."""
         with interrupts_deferred():  # an interrupt ends the command after the save, never inside it
@@ -96,6 +109,9 @@ class Recorder:
                 "object_starts": iteration.object_starts, "achieved_final": iteration.episodes.achieved_goal[:, -1],
                 "stopped": iteration.goals_stopped})
             write_arrays(self.run_dir / "replay" / tag, iteration.episodes.arrays())
+            if self._distance_snapshot_due(trainer, row["iteration"]):
+                (self.run_dir / "distance").mkdir(exist_ok=True)
+                write_arrays(self.run_dir / "distance" / tag, trainer.curriculum.metric.state_dict())
             if self.tensorboard is not None:
                 self.tensorboard.write(row)
             loop = trainer.loop_state()

@@ -8,6 +8,7 @@ Layout::
     progress.csv       one row per iteration (`PROGRESS_COLUMNS`)
     goals/NNNNNN.npz   target and exploration goals of each iteration
     replay/NNNNNN.npz  the episodes of each iteration still in the replay buffer (for resuming)
+    distance/NNNNNN.npz  LD-HGG only: its learned distance at some iterations (`ghgg plot distance`)
     checkpoint/        agent, curriculum, loop state, manifest (sizes, hashes, library versions)
     best/              the agent of the best test success so far (same manifest)
     tensorboard/       TensorBoard events, with tensorboard=true
@@ -438,7 +439,7 @@ def read_progress(run_dir: Path) -> dict[str, np.ndarray]:
 # -------------------------------------------------------------------------------- checkpoints and iterations
 
 def saved_iterations(run_dir: Path, sub: str) -> list[int]:
-    """The iterations whose SUB/NNNNNN.npz (goals or replay) exist, sorted."""
+    """The iterations whose SUB/NNNNNN.npz (goals, replay or distance) exist, sorted."""
     return sorted(int(p.stem) for p in (Path(run_dir) / sub).glob("*.npz") if p.stem.isdigit())
 
 
@@ -535,7 +536,7 @@ def remove_files_outside(run_dir: Path, done: int, first_buffered: int) -> None:
     """Remove what an uninterrupted run would not have: files of iterations after `done`, replay files of
     iterations before `first_buffered` (out of the buffer), and temporary files of interrupted writes."""
     run_dir = Path(run_dir)
-    for sub in ("goals", "replay"):
+    for sub in ("goals", "replay", "distance"):
         for iteration in saved_iterations(run_dir, sub):
             if iteration > done or (sub == "replay" and iteration < first_buffered):
                 (run_dir / sub / f"{iteration:06d}.npz").unlink()

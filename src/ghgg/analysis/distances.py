@@ -1,0 +1,150 @@
+"""LD-HGG's learned distance beside G-HGG's graph distance, from a run's saved snapshots (``ghgg plot distance``).
+
+An LD-HGG run keeps its learned distance at some iterations (``distance/NNNNNN.npz``, `ghgg.runs.recorder`). For
+each, the distance from the object start centre to every point of the field at the start's height is drawn over
+the scene's top view, with the obstacle graph's distance from the same point as the last panel, on one colour
+scale: where the learned distance has learned a wall, its contours bend round it as the graph's do.
+`agreement` puts a number on it: the rank correlation of the two over the layer's points the graph reaches.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.cm import ScalarMappable
+from matplotlib.colors import Normalize
+from matplotlib.figure import Figure
+from scipy.stats import spearmanr
+
+from ghgg.analysis.plots import draw_scene, save_figure, view_limits
+from ghgg.core.curriculum import Method
+from ghgg.core.graph import ObstacleGraph
+from ghgg.core.learned_distance import LearnedDistance
+from ghgg.envs.scenes import Scene
+from ghgg.runs.checkpoint import read_arrays
+from ghgg.runs.rundir import RunDirectoryError, load_run_config, saved_iterations
+from ghgg.training.config import TrainConfig
+
+__all__ = ["agreement", "distance_figure", "distance_maps", "distance_snapshots", "load_distance", "plot_distance"]
+
+GRID_POINTS = 121
+"""Points per axis of the field's x-y grid the distances are evaluated on."""
+PANELS = 4
+"""Snapshots drawn by default: evenly spread over the run, its last included."""
+
+
+def distance_snapshots(run_dir: str | os.PathLike) -> list[int]:
+    """The iterations whose learned distance the run kept (sorted).
+
+    Raises:
+        RunDirectoryError: the run is no LD-HGG run, or has kept none yet.
+    """
+    config, _ = load_run_config(Path(run_dir))
+    if config.method is not Method.LDHGG:
+        raise RunDirectoryError(f"{run_dir}: a {config.method.value} run has no learned distance; `ghgg plot "
+                                "distance` draws the runs of --method ldhgg")
+    found = saved_iterations(Path(run_dir), "distance")
+    if not found:
+        raise RunDirectoryError(f"{run_dir}: no learned distance saved yet (distance/NNNNNN.npz, from the first "
+                                "iteration that fits it, the 2nd)")
+    return found
+
+
+def load_distance(run_dir: str | os.PathLike, iteration: int, config: TrainConfig | None = None) -> LearnedDistance:
+    """The learned distance of one saved iteration, rebuilt with the run's settings."""
+    if config is None:
+        config, _ = load_run_config(Path(run_dir))
+    distance = LearnedDistance(config.curriculum.learned_distance, seed=0)
+    path = Path(run_dir) / "distance" / f"{iteration:06d}.npz"
+    try:
+        distance.load_state_dict(read_arrays(path))
+    except (KeyError, ValueError) as error:
+        raise RunDirectoryError(f"{path}: not a learned distance of this run's settings ({error})") from None
+    return distance
+
+
+def _grid(scene: Scene, height: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    low, high = scene.field.low, scene.field.high
+    xs, ys = np.linspace(low[0], high[0], GRID_POINTS), np.linspace(low[1], high[1], GRID_POINTS)
+    gx, gy = np.meshgrid(xs, ys)  # [y, x], as pcolormesh takes it
+    return xs, ys, np.stack([gx, gy, np.full_like(gx, height)], axis=-1)
+
+
+def distance_maps(run_dir: str | os.PathLike, iterations: list[int] | None = None) -> dict[str, Any]:
+    """The learned distances (and the graph's) from the object start centre over the field at its height.
+
+    Returns:
+        {"scene", "start", "xs", "ys", "learned": {iteration: [ny, nx]}, "graph": [ny, nx] (inf: unreachable,
+        nan: inside an obstacle), "iterations"}.
+    """
+    config, scene = load_run_config(Path(run_dir))
+    available = distance_snapshots(run_dir)
+    if iterations is None:
+        picks = np.linspace(0, len(available) - 1, min(PANELS, len(available)))
+        iterations = [available[int(round(i))] for i in picks]
+    missing = [i for i in iterations if i not in available]
+    if missing:
+        raise ValueError(f"--iterations: {missing} not saved; {run_dir} has the learned distance of iterations "
+                         f"{available}")
+    start = np.asarray(scene.object_start.center, float)
+    xs, ys, points = _grid(scene, start[2])
+    learned = {i: load_distance(run_dir, i, config).distance(points, start[None])[..., 0] for i in iterations}
+    curriculum = config.curriculum
+    graph = ObstacleGraph(scene, shape=curriculum.graph_shape or scene.graph_shape, margin=curriculum.graph_margin,
+                          neighbourhood=curriculum.graph_neighbourhood, out_of_field="extend")
+    graph_map = graph.distance(points, start[None])[..., 0].astype(float)
+    inside = np.zeros(points.shape[:2], bool)
+    for obstacle in scene.obstacles:
+        inside |= obstacle.contains(points.reshape(-1, 3)).reshape(inside.shape)
+    graph_map[inside] = np.nan
+    return {"scene": scene, "start": start, "xs": xs, "ys": ys, "learned": learned, "graph": graph_map,
+            "iterations": list(iterations)}
+
+
+def agreement(learned: np.ndarray, graph: np.ndarray) -> float:
+    """Spearman's rank correlation of a learned map with the graph's over the points the graph reaches: 1 when
+    the learned distance orders the points as the graph does (walls included), lower when it cuts through them."""
+    reached = np.isfinite(graph)
+    return float(spearmanr(learned[reached], graph[reached]).statistic)
+
+
+def distance_figure(maps: dict[str, Any], *, title: str | None = None) -> Figure:
+    """One top-view panel per learned map and one for the graph's, on one colour scale (metres)."""
+    scene, start = maps["scene"], maps["start"]
+    panels = [(f"learned, iteration {i} (ρ = {agreement(m, maps['graph']):.2f} with the graph)", m)
+              for i, m in maps["learned"].items()] + [("G-HGG's graph", maps["graph"])]
+    finite = maps["graph"][np.isfinite(maps["graph"])]
+    norm = Normalize(0.0, float(np.percentile(finite, 99)) if finite.size else 1.0)
+    (x0, x1), (y0, y1) = view_limits(scene, "top")
+    columns = min(3, len(panels))
+    rows = -(-len(panels) // columns)
+    width = 3.3 * columns
+    figure = Figure(figsize=(width, rows * 3.3 * (y1 - y0) / (x1 - x0) + 1.0), layout="constrained")
+    axes = figure.subplots(rows, columns, squeeze=False)
+    for ax, (label, values) in zip(axes.flat, panels):
+        draw_scene(ax, scene, view="top", legend=False, title=label)
+        ax.pcolormesh(maps["xs"], maps["ys"], np.ma.masked_invalid(values), cmap="viridis", norm=norm,
+                      shading="nearest", alpha=0.85, zorder=0.5)
+        ax.contour(maps["xs"], maps["ys"], np.ma.masked_invalid(values), levels=np.arange(0.1, norm.vmax, 0.1),
+                   colors="white", linewidths=0.5, zorder=0.6)
+        ax.plot(*start[:2], marker="*", color="#d62728", markersize=9, zorder=11)
+        ax.title.set_fontsize(7)
+    for ax in list(axes.flat)[len(panels):]:
+        ax.axis("off")
+    figure.colorbar(ScalarMappable(norm, "viridis"), ax=axes, shrink=0.8,
+                    label=f"distance from the object start (★) at z = {start[2]:.3f} m (m)")
+    figure.suptitle(title or f"{scene.name}: LD-HGG's learned distance and G-HGG's graph", fontsize=9)
+    return figure
+
+
+def plot_distance(run_dir: str | os.PathLike, out_png: str | os.PathLike, *,
+                  iterations: list[int] | None = None) -> dict[str, Any]:
+    """Write the picture of `distance_figure` for a run; returns {"png", "iterations", "agreement"}."""
+    maps = distance_maps(run_dir, iterations)
+    path = save_figure(distance_figure(maps, title=f"{Path(run_dir).name}: learned distance and the graph's"),
+                       out_png)
+    return {"png": str(path), "iterations": maps["iterations"],
+            "agreement": {i: round(agreement(m, maps["graph"]), 4) for i, m in maps["learned"].items()}}
