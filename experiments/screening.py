@@ -1,0 +1,126 @@
+"""The improved recipe's screening (results/plus/): each candidate against the paper recipe, seed by seed.
+
+    .venv/bin/python experiments/screening.py [--screen runs/screen] [--out results/plus]
+
+Reads every run under SCREEN/<candidate>/ and the committed paper-recipe G-HGG runs of the same seeds
+(`PAPER_RUNS`), and writes OUT/screening.json (one row per scene, candidate and seed), OUT/screening.md (the table
+results/plus/README.md shows) and OUT/screening.png (each scene's curves: the paper recipe grey, one colour per
+candidate, a line style per seed). The numbers are those of each run's own test success, smoothed as in
+`ghgg.analysis.summary` (5-iteration centred moving average), counted only up to the screening's length, so the
+paper recipe's runs, which are longer, are read over the same iterations as the candidate's.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from ghgg.analysis.plots import save_figure
+from ghgg.analysis.summary import first_reaching, load_run, moving_average
+from ghgg.runs.rundir import load_run_config
+
+PAPER_RUNS = {"FetchPickNoObstacle": Path("results/pick_noobstacle/finger_start/runs"),
+              "FetchPickObstacle": Path("results/pick_obstacle/finger_start/runs")}
+GOALS = {"FetchPickNoObstacle": 51, "FetchPickObstacle": 59}
+"""The recipe's goal: 0.9 by half the paper recipe's first 0.9 here (102 and 117 in the paper; 99 and 121 ours)."""
+THRESHOLDS = (0.5, 0.9)
+AT = (40, 60, 80, 100)
+COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e")
+STYLES = ("-", "--", ":")
+
+
+def read(run_dir: Path, length: int | None = None) -> dict:
+    run = load_run(run_dir)
+    iterations, success = np.asarray(run.iterations), np.asarray(run.test_success, float)
+    if length is not None:
+        keep = iterations <= length
+        iterations, success = iterations[keep], success[keep]
+    smooth = moving_average(success)
+    row = {"iterations": int(iterations[-1]) if len(iterations) else 0}
+    for threshold in THRESHOLDS:
+        row[f"first_{threshold:g}"] = first_reaching(iterations, smooth, threshold)
+    for at in AT:
+        row[f"at_{at}"] = round(float(smooth[at - 1]), 2) if len(smooth) >= at else None
+    row["curve"] = (iterations, smooth)
+    return row
+
+
+def screening(screen: Path) -> list[dict]:
+    rows = []
+    for candidate_dir in sorted(p for p in screen.iterdir() if p.is_dir()):
+        for run_dir in sorted(p for p in candidate_dir.iterdir() if (p / "progress.csv").is_file()):
+            config, scene = load_run_config(run_dir)
+            candidate = read(run_dir)
+            if not candidate["iterations"]:
+                continue
+            paper_dir = PAPER_RUNS[scene.name] / f"{scene.name}-{config.method.value}-s{config.seed}"
+            paper = read(paper_dir, length=candidate["iterations"])
+            rows.append({"scene": scene.name, "candidate": candidate_dir.name, "seed": config.seed,
+                         "ours": candidate, "paper": paper})
+    return rows
+
+
+def markdown(rows: list[dict]) -> str:
+    def cell(value) -> str:
+        return "–" if value is None else str(value)
+
+    lines = ["| scene | candidate | seed | iterations | first 0.5 (paper recipe) | first 0.9 (paper recipe) | "
+             + " | ".join(f"at {at} (paper recipe)" for at in AT) + " |",
+             "|---" * (6 + len(AT)) + "|"]
+    for row in rows:
+        ours, paper = row["ours"], row["paper"]
+        lines.append(f"| {row['scene']} | {row['candidate']} | {row['seed']} | {ours['iterations']} | "
+                     + " | ".join(f"{cell(ours[k])} ({cell(paper[k])})"
+                                  for k in [f"first_{t:g}" for t in THRESHOLDS] + [f"at_{a}" for a in AT]) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def figure(rows: list[dict]) -> Figure:
+    scenes = sorted({row["scene"] for row in rows})
+    fig = Figure(figsize=(6 * len(scenes), 4.2), layout="constrained")
+    axes = fig.subplots(1, len(scenes), squeeze=False)[0]
+    candidates = sorted({row["candidate"] for row in rows})
+    for ax, scene in zip(axes, scenes):
+        for row in (r for r in rows if r["scene"] == scene):
+            style = STYLES[row["seed"] % len(STYLES)]
+            ax.plot(*row["paper"]["curve"], color="#9e9e9e", linestyle=style, linewidth=1.2,
+                    label=f"paper recipe, seed {row['seed']}")
+            ax.plot(*row["ours"]["curve"], color=COLORS[candidates.index(row["candidate"]) % len(COLORS)],
+                    linestyle=style, linewidth=1.6, label=f"{row['candidate']}, seed {row['seed']}")
+        ax.axvline(GOALS[scene], color="#444444", linewidth=0.8, linestyle=(0, (1, 2)))
+        ax.axhline(0.9, color="#444444", linewidth=0.6, linestyle=(0, (1, 2)))
+        handles, labels = ax.get_legend_handles_labels()
+        unique = dict(zip(labels, handles))
+        ax.legend(unique.values(), unique.keys(), fontsize=7, loc="upper left")
+        ax.set(title=f"{scene} (G-HGG; dotted: 0.9 by iteration {GOALS[scene]})", xlabel="iteration",
+               ylabel="test success (5-iteration moving average)", ylim=(-0.02, 1.02))
+        ax.grid(alpha=0.3)
+    return fig
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--screen", default="runs/screen", help="the screening runs, one folder per candidate")
+    parser.add_argument("--out", default="out/plus", help="where screening.{json,md,png} go")
+    args = parser.parse_args(argv)
+    rows = screening(Path(args.screen))
+    if not rows:
+        raise SystemExit(f"screening: no runs under {args.screen}")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    plain = [{**row, "ours": {k: v for k, v in row["ours"].items() if k != "curve"},
+              "paper": {k: v for k, v in row["paper"].items() if k != "curve"}} for row in rows]
+    (out / "screening.json").write_text(json.dumps(plain, indent=1) + "\n")
+    (out / "screening.md").write_text(markdown(rows))
+    save_figure(figure(rows), out / "screening.png")
+    for name in ("screening.json", "screening.md", "screening.png"):
+        print(f"wrote {out / name}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
