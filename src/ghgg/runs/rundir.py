@@ -154,7 +154,7 @@ class RunLock:
         try:
             fcntl.flock(self._descriptor, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
-            os.close(self._descriptor)
+            self.release()
             raise RunDirectoryError(f"{run_dir} is being trained by another process") from None
         try:
             self._take_earlier_lock_file()
@@ -201,6 +201,10 @@ class RunLock:
         if self._descriptor is not None:
             os.close(self._descriptor)
             self._descriptor = None
+
+    def __del__(self) -> None:  # a run dropped without close() (a library user's) lets go of its directory too
+        if getattr(self, "_descriptor", None) is not None:
+            self.release()
 
 
 def run_in_use(run_dir: Path) -> bool:
