@@ -1,7 +1,8 @@
 """A training run in its directory: `TrainingRun` drives a `Trainer` and records every iteration with `Recorder`.
 
 After each iteration the recorder saves, in an order that makes every kill recoverable: the iteration's goals
-and episodes first (a resume reloads the episodes), the best agent when the test success improved (before the
+and episodes first (a resume reloads the episodes; LD-HGG's learned distance beside them at some iterations,
+rewritten identically when an iteration is redone), the best agent when the test success improved (before the
 checkpoint: a resume from the previous checkpoint redoes the iteration and rewrites it identically), the
 checkpoint (the agent, the curriculum and the rest of the `LoopState`, with the iteration's progress row), and
 the progress row last (the checkpoint holds it too, so a kill between the two loses nothing).
@@ -20,10 +21,10 @@ from pathlib import Path
 from typing import Any
 
 from ghgg import __version__
+from ghgg.core.learned_distance import LearnedDistance
 from ghgg.envs import sim
 from ghgg.envs.checks import load_scene
 from ghgg.envs.scenes import Scene
-from ghgg.core.learned_distance import LearnedDistance
 from ghgg.runs.checkpoint import (
     CheckpointError,
     GhggWarning,
