@@ -4,7 +4,6 @@ import csv
 import json
 
 import numpy as np
-from test_run_plots import make_run
 
 from ghgg.cli import main
 
@@ -13,9 +12,9 @@ def collect(*args):
     return main(["collect", *map(str, args)])
 
 
-def test_runs_from_a_root_and_a_single_run_directory_are_summarised_together(tmp_path, capsys):
-    make_run(tmp_path / "a", "FetchPushLabyrinth-ghgg-s0", [0.0, 0.5, 1.0])
-    single = make_run(tmp_path / "b", "FetchPushLabyrinth-hgg-s0", [0.0, 0.0, 0.0], method="hgg")
+def test_runs_from_a_root_and_a_single_run_directory_are_summarised_together(fake_run, tmp_path, capsys):
+    fake_run(tmp_path / "a", "FetchPushLabyrinth-ghgg-s0", [0.0, 0.5, 1.0])
+    single = fake_run(tmp_path / "b", "FetchPushLabyrinth-hgg-s0", [0.0, 0.0, 0.0], method="hgg")
     out = tmp_path / "results"
     assert collect(tmp_path / "a", single, out) == 0
     summary = json.loads((out / "summary.json").read_text())["scenes"]["FetchPushLabyrinth"]
@@ -26,10 +25,11 @@ def test_runs_from_a_root_and_a_single_run_directory_are_summarised_together(tmp
     assert f"wrote {out / 'curves.png'}" in wrote and f"wrote {out / 'summary.json'}" in wrote
 
 
-def test_a_runs_provenance_is_kept_beside_its_progress_and_an_older_run_without_one_is_collected_as_it_is(tmp_path):
-    new = make_run(tmp_path / "runs", "FetchPushLabyrinth-ghgg-s0", [0.0, 0.5])
+def test_a_runs_provenance_is_kept_beside_its_progress_and_an_older_run_without_one_is_collected_as_it_is(
+        fake_run, tmp_path):
+    new = fake_run(tmp_path / "runs", "FetchPushLabyrinth-ghgg-s0", [0.0, 0.5])
     (new / "provenance.json").write_text('{"commit": "abc1234", "host": "node-7"}\n')
-    make_run(tmp_path / "runs", "FetchPushLabyrinth-ghgg-s1", [0.0, 0.5], seed=1)
+    fake_run(tmp_path / "runs", "FetchPushLabyrinth-ghgg-s1", [0.0, 0.5], seed=1)
     out = tmp_path / "results"
     assert collect(tmp_path / "runs", out) == 0
     assert (out / "runs" / "FetchPushLabyrinth-ghgg-s0" / "provenance.json").read_text() == \
@@ -38,12 +38,12 @@ def test_a_runs_provenance_is_kept_beside_its_progress_and_an_older_run_without_
         ["config.json", "progress.csv"]
 
 
-def test_a_collected_run_of_another_configuration_is_not_replaced(tmp_path, capsys):
-    make_run(tmp_path / "old", "FetchPushLabyrinth-ghgg-s0", [0.0, 0.5, 1.0])
+def test_a_collected_run_of_another_configuration_is_not_replaced(fake_run, tmp_path, capsys):
+    fake_run(tmp_path / "old", "FetchPushLabyrinth-ghgg-s0", [0.0, 0.5, 1.0])
     out = tmp_path / "results"
     assert collect(tmp_path / "old", out) == 0
     kept = (out / "runs" / "FetchPushLabyrinth-ghgg-s0" / "progress.csv").read_text()
-    make_run(tmp_path / "new", "FetchPushLabyrinth-ghgg-s0", [0.0, 0.0, 0.0, 0.0])  # same name, other config
+    fake_run(tmp_path / "new", "FetchPushLabyrinth-ghgg-s0", [0.0, 0.0, 0.0, 0.0])  # same name, other config
     capsys.readouterr()
 
     assert collect(tmp_path / "new", out) == 2
@@ -52,27 +52,27 @@ def test_a_collected_run_of_another_configuration_is_not_replaced(tmp_path, caps
     assert (out / "runs" / "FetchPushLabyrinth-ghgg-s0" / "progress.csv").read_text() == kept
 
 
-def test_two_runs_of_one_name_are_refused_and_named(tmp_path, capsys):
-    make_run(tmp_path / "a", "FetchPushLabyrinth-ghgg-s0", [0.0, 1.0])
-    make_run(tmp_path / "b", "FetchPushLabyrinth-ghgg-s0", [0.0, 1.0])
-    make_run(tmp_path / "b", "FetchPushLabyrinth-hgg-s0", [0.0, 0.0], method="hgg")
+def test_two_runs_of_one_name_are_refused_and_named(fake_run, tmp_path, capsys):
+    fake_run(tmp_path / "a", "FetchPushLabyrinth-ghgg-s0", [0.0, 1.0])
+    fake_run(tmp_path / "b", "FetchPushLabyrinth-ghgg-s0", [0.0, 1.0])
+    fake_run(tmp_path / "b", "FetchPushLabyrinth-hgg-s0", [0.0, 0.0], method="hgg")
     assert collect(tmp_path / "a", tmp_path / "b", tmp_path / "results") == 2
     err = capsys.readouterr().err
     assert "ghgg-s0" in err and "hgg-s0" not in err.replace("ghgg-s0", "")
     assert not (tmp_path / "results").exists()
 
 
-def test_goals_names_a_run_that_is_not_there(tmp_path, capsys):
-    make_run(tmp_path / "a", "FetchPushLabyrinth-ghgg-s0", [0.0, 1.0])
+def test_goals_names_a_run_that_is_not_there(fake_run, tmp_path, capsys):
+    fake_run(tmp_path / "a", "FetchPushLabyrinth-ghgg-s0", [0.0, 1.0])
     assert collect(tmp_path / "a", tmp_path / "results", "--goals", "FetchPushLabyrinth-ghgg-s9") == 2
     assert "--goals names no run under" in capsys.readouterr().err
     assert not (tmp_path / "results").exists()
 
 
-def test_goal_heights_of_a_pick_scene_are_written_per_iteration_and_kept_after_the_goals_are_gone(tmp_path):
-    run = make_run(tmp_path / "runs", "FetchPickNoObstacle-ghgg-s0", [0.0, 0.0], scene="FetchPickNoObstacle",
+def test_goal_heights_of_a_pick_scene_are_written_per_iteration_and_kept_after_the_goals_are_gone(fake_run, tmp_path):
+    run = fake_run(tmp_path / "runs", "FetchPickNoObstacle-ghgg-s0", [0.0, 0.0], scene="FetchPickNoObstacle",
                    goals=True)
-    make_run(tmp_path / "runs", "FetchPushLabyrinth-ghgg-s0", [0.0, 0.0], goals=True)
+    fake_run(tmp_path / "runs", "FetchPushLabyrinth-ghgg-s0", [0.0, 0.0], goals=True)
     second = run / "goals" / "000002.npz"
     with np.load(second) as data:
         files = dict(data)

@@ -2,14 +2,19 @@
 
 import json
 
-from test_run_plots import PNG_SIGNATURE, make_run, step
-
 from ghgg.cli import main
 
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
-def test_groups_give_each_groups_first_iterations_and_smoothed_median(tmp_path, capsys):
-    before = [make_run(tmp_path / "before", f"s{seed}", step(8, 120), seed=seed) for seed in (0, 1, 2)]
-    after = [make_run(tmp_path / "after", f"s{seed}", step(4, 120), seed=seed) for seed in (0, 1)]
+
+def step(at, n, low=0.0, high=1.0):
+    """`low` before iteration `at`, `high` from it on, for iterations 1..n."""
+    return [high if i >= at else low for i in range(1, n + 1)]
+
+
+def test_groups_give_each_groups_first_iterations_and_smoothed_median(fake_run, tmp_path, capsys):
+    before = [fake_run(tmp_path / "before", f"s{seed}", step(8, 120), seed=seed) for seed in (0, 1, 2)]
+    after = [fake_run(tmp_path / "after", f"s{seed}", step(4, 120), seed=seed) for seed in (0, 1)]
     out = tmp_path / "pictures" / "groups.png"
     assert main(["compare", "groups", "--out", str(out), "--group", "before", *map(str, before),
                  "--group", "after", *map(str, after)]) == 0
@@ -22,9 +27,9 @@ def test_groups_give_each_groups_first_iterations_and_smoothed_median(tmp_path, 
     assert out.read_bytes()[:8] == PNG_SIGNATURE and captured.err.splitlines() == [f"wrote {out}"]
 
 
-def test_groups_of_different_settings_are_refused(tmp_path, capsys):
-    labyrinth = make_run(tmp_path, "labyrinth", [0.0] * 5)
-    obstacle = make_run(tmp_path, "obstacle", [0.0] * 5, scene="FetchPickObstacle")
+def test_groups_of_different_settings_are_refused(fake_run, tmp_path, capsys):
+    labyrinth = fake_run(tmp_path, "labyrinth", [0.0] * 5)
+    obstacle = fake_run(tmp_path, "obstacle", [0.0] * 5, scene="FetchPickObstacle")
     assert main(["compare", "groups", "--out", str(tmp_path / "g.png"), "--group", "a", str(labyrinth),
                  "--group", "b", str(obstacle)]) == 2
     assert "every run must share one scene and method" in capsys.readouterr().err
@@ -33,9 +38,9 @@ def test_groups_of_different_settings_are_refused(tmp_path, capsys):
     assert not (tmp_path / "g.png").exists()
 
 
-def test_schedules_give_each_runs_numbers_and_rollout_batch(tmp_path, capsys, monkeypatch):
+def test_schedules_give_each_runs_numbers_and_rollout_batch(fake_run, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    runs = [make_run(tmp_path, "fast", step(3, 10), seed=0), make_run(tmp_path, "slow", step(6, 10), seed=1)]
+    runs = [fake_run(tmp_path, "fast", step(3, 10), seed=0), fake_run(tmp_path, "slow", step(6, 10), seed=1)]
     assert main(["compare", "schedules", *map(str, runs)]) == 0
     captured = capsys.readouterr()
     fast, slow = json.loads(captured.out)

@@ -5,7 +5,6 @@ import json
 
 import numpy as np
 import pytest
-from test_run_plots import make_run
 
 from ghgg.analysis import diagnostics
 from ghgg.cli import main
@@ -49,25 +48,26 @@ LABYRINTH_EPISODES = chunk([
 ], success=[True, False, False, False])
 
 
-def test_block_paths_tell_the_corridor_from_the_wall_and_a_hop_from_a_fall(tmp_path):
-    run = make_run(tmp_path, "FetchPushLabyrinth-ghgg-s0", [0.0, 0.25])
+def test_block_paths_tell_the_corridor_from_the_wall_and_a_hop_from_a_fall(fake_run, tmp_path):
+    run = fake_run(tmp_path, "FetchPushLabyrinth-ghgg-s0", [0.0, 0.25])
     store(run, 2, LABYRINTH_EPISODES)
     [row] = diagnostics.block_paths(run)
     assert row == {"run": "FetchPushLabyrinth-ghgg-s0", "iteration": 2, "raised": 0.25, "above_walls": 0.25,
                    "fell_off_table": 0.25, "goal_pocket_by_corridor": 0.25, "goal_pocket_not_by_corridor": 0.25}
 
 
-def test_goal_regions_count_the_goals_in_each_pocket(tmp_path):
-    # make_run's goals of iteration 1 lie at x = 1.11, y = 0.6, 0.7, 0.8, 0.9: two in the goal pocket, two in the
+def test_goal_regions_count_the_goals_in_each_pocket(fake_run, tmp_path):
+    # fake_run's goals of iteration 1 lie at x = 1.11, y = 0.6, 0.7, 0.8, 0.9: two in the goal pocket, two in the
     # start pocket, of which y = 0.8 within 5 cm of the middle wall's face (y = 0.77)
-    run = make_run(tmp_path, "FetchPushLabyrinth-ghgg-s0", [0.0, 0.0], goals=True)
+    run = fake_run(tmp_path, "FetchPushLabyrinth-ghgg-s0", [0.0, 0.0], goals=True)
     first = diagnostics.goal_regions(run)[0]
     assert first == {"run": "FetchPushLabyrinth-ghgg-s0", "iteration": 1, "stopped": 0, "start_pocket": 0.5,
                      "pressed_against_wall": 0.25, "corridor": 0.0, "goal_pocket": 0.5}
 
 
-def test_diagnose_paths_prints_each_iteration_the_energy_share_and_where_failed_blocks_ended(tmp_path, capsys):
-    run = make_run(tmp_path, "FetchPushLabyrinth-ghgg-s0", [0.0, 0.25, 0.5])
+def test_diagnose_paths_prints_each_iteration_the_energy_share_and_where_failed_blocks_ended(fake_run, tmp_path,
+                                                                                             capsys):
+    run = fake_run(tmp_path, "FetchPushLabyrinth-ghgg-s0", [0.0, 0.25, 0.5])
     store(run, 2, LABYRINTH_EPISODES)
     store(run, 3, LABYRINTH_EPISODES)
     assert main(["diagnose", "paths", str(run), "--iterations", "3", "3"]) == 0
@@ -83,8 +83,8 @@ def test_diagnose_paths_prints_each_iteration_the_energy_share_and_where_failed_
     assert "no replay chunk in iterations" in capsys.readouterr().err
 
 
-def test_diagnose_paths_refuses_a_run_of_another_scene(tmp_path, capsys):
-    run = make_run(tmp_path, "FetchPickNoObstacle-ghgg-s0", [0.0], scene="FetchPickNoObstacle")
+def test_diagnose_paths_refuses_a_run_of_another_scene(fake_run, tmp_path, capsys):
+    run = fake_run(tmp_path, "FetchPickNoObstacle-ghgg-s0", [0.0], scene="FetchPickNoObstacle")
     assert main(["diagnose", "paths", str(run)]) == 2
     assert "is a FetchPickNoObstacle run" in capsys.readouterr().err
 
@@ -108,8 +108,8 @@ def test_a_pick_iteration_tells_untouched_pushed_held_and_dropped_blocks_apart()
     assert diagnostics.pick_iteration_row(won, REST)["failed_ends"] == dict.fromkeys(row["failed_ends"])
 
 
-def test_goal_heights_are_pooled_over_blocks_of_iterations(tmp_path, capsys):
-    run = make_run(tmp_path, "FetchPickNoObstacle-ghgg-s0", [0.0, 0.2, 0.4, 0.6], scene="FetchPickNoObstacle",
+def test_goal_heights_are_pooled_over_blocks_of_iterations(fake_run, tmp_path, capsys):
+    run = fake_run(tmp_path, "FetchPickNoObstacle-ghgg-s0", [0.0, 0.2, 0.4, 0.6], scene="FetchPickNoObstacle",
                    goals=True)
     third = run / "goals" / "000003.npz"
     with np.load(third) as data:

@@ -7,11 +7,11 @@ import subprocess
 from pathlib import Path
 
 import pytest
-from test_run_plots import PNG_SIGNATURE, make_run
 
 from ghgg.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 
 @pytest.fixture
@@ -29,16 +29,16 @@ def wrote_lines(capsys) -> list[str]:
     return [line for line in capsys.readouterr().err.splitlines() if line.startswith("wrote ")]
 
 
-def test_plot_curves_writes_out_curves_png(here, capsys):
-    run = make_run(here / "runs", "FetchPushLabyrinth-ghgg-s0", [0.0, 0.5, 1.0])
+def test_plot_curves_writes_out_curves_png(fake_run, here, capsys):
+    run = fake_run(here / "runs", "FetchPushLabyrinth-ghgg-s0", [0.0, 0.5, 1.0])
     assert main(["plot", "curves", str(run)]) == 0
     assert wrote_lines(capsys) == ["wrote out/curves.png"]
     assert (here / "out" / "curves.png").read_bytes()[:8] == PNG_SIGNATURE
     assert [p for p in written(here) if not p.startswith("runs/")] == ["out/curves.png"]
 
 
-def test_plot_goals_writes_one_picture_per_run_and_view_under_out_goals(here, capsys):
-    run = make_run(here / "runs", "FetchPushLabyrinth-ghgg-s0", [0.0, 0.0, 0.0], goals=True)
+def test_plot_goals_writes_one_picture_per_run_and_view_under_out_goals(fake_run, here, capsys):
+    run = fake_run(here / "runs", "FetchPushLabyrinth-ghgg-s0", [0.0, 0.0, 0.0], goals=True)
     assert main(["plot", "goals", str(run)]) == 0
     assert main(["plot", "goals", str(run), "--view", "side"]) == 0
     assert wrote_lines(capsys) == ["wrote out/goals/FetchPushLabyrinth-ghgg-s0.png",
@@ -48,9 +48,9 @@ def test_plot_goals_writes_one_picture_per_run_and_view_under_out_goals(here, ca
     assert not (run / "goals.png").exists()  # a collected run in results/ stays as committed
 
 
-def test_plot_goals_refuses_two_runs_that_would_share_a_picture(here, capsys):
-    first = make_run(here / "a", "FetchPushLabyrinth-ghgg-s0", [0.0], goals=True)
-    second = make_run(here / "b", "FetchPushLabyrinth-ghgg-s0", [0.0], goals=True)
+def test_plot_goals_refuses_two_runs_that_would_share_a_picture(fake_run, here, capsys):
+    first = fake_run(here / "a", "FetchPushLabyrinth-ghgg-s0", [0.0], goals=True)
+    second = fake_run(here / "b", "FetchPushLabyrinth-ghgg-s0", [0.0], goals=True)
     assert main(["plot", "goals", str(first), str(second)]) == 2
     assert "FetchPushLabyrinth-ghgg-s0 would share out/goals/<run>.png" in capsys.readouterr().err
     assert not (here / "out").exists()
@@ -74,22 +74,22 @@ def test_graph_says_where_it_wrote(here, capsys):
     assert wrote_lines(capsys) == ["wrote pictures/g.png"]
 
 
-def summary_file(root: Path) -> Path:
-    run = make_run(root / "runs", "FetchPushLabyrinth-ghgg-s0", [0.0, 0.5, 1.0])
+def summary_file(fake_run, root: Path) -> Path:
+    run = fake_run(root / "runs", "FetchPushLabyrinth-ghgg-s0", [0.0, 0.5, 1.0])
     assert main(["summary", str(run), "--out", str(root / "labyrinth" / "summary.json")]) == 0
     return root / "labyrinth" / "summary.json"
 
 
-def test_summary_writes_only_where_out_says_and_says_so(here, capsys):
-    run = make_run(here / "runs", "FetchPushLabyrinth-ghgg-s0", [0.0, 0.5, 1.0])
+def test_summary_writes_only_where_out_says_and_says_so(fake_run, here, capsys):
+    run = fake_run(here / "runs", "FetchPushLabyrinth-ghgg-s0", [0.0, 0.5, 1.0])
     assert main(["summary", str(run)]) == 0
     assert wrote_lines(capsys) == [] and [p for p in written(here) if not p.startswith("runs/")] == []
     assert main(["summary", str(run), "--out", "s.json"]) == 0
     assert wrote_lines(capsys) == ["wrote s.json"] and (here / "s.json").is_file()
 
 
-def test_report_leaves_the_committed_page_alone_unless_out_names_it(here, capsys):
-    summary = summary_file(here)
+def test_report_leaves_the_committed_page_alone_unless_out_names_it(fake_run, here, capsys):
+    summary = summary_file(fake_run, here)
     committed = here / "results" / "README.md"
     committed.parent.mkdir()
     committed.write_text("the committed page\n")

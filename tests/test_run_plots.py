@@ -1,8 +1,5 @@
 """Run pictures: the exploration-goal figure and the learning curves, checked on what they draw."""
 
-import csv
-import json
-
 import numpy as np
 import pytest
 from matplotlib.collections import PathCollection
@@ -11,44 +8,9 @@ from matplotlib.colors import to_hex
 from ghgg.analysis import plots, summary
 from ghgg.cli import main
 from ghgg.core.curriculum import Method
-from ghgg.envs.scenes import SCENES, scene_to_dict
-from ghgg.runs.rundir import PROGRESS_COLUMNS
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
-K = 4  # episodes per iteration in the synthetic runs
-
-
-def make_run(root, name, success, *, method="ghgg", seed=0, stop=0, scene="FetchPushLabyrinth", goals=False,
-             progress=True):
-    """A run directory: config.json, progress.csv (test_success = `success`, goals_stopped = `stop` from
-    iteration `stop` on) and, with `goals`, goals/NNNNNN.npz whose exploration goals of iteration i lie at
-    x = 1.1 + 0.01 i (so a picture's points tell their iteration)."""
-    run_dir = root / name
-    (run_dir / "goals").mkdir(parents=True)
-    (run_dir / "config.json").write_text(json.dumps({
-        "ghgg_version": "0.1.0",
-        "config": {"scene": scene, "method": method, "seed": seed, "iterations": len(success)},
-        "scene_definition": scene_to_dict(SCENES[scene])}))
-    if progress:
-        with open(run_dir / "progress.csv", "w", newline="") as handle:
-            writer = csv.writer(handle)
-            writer.writerow(PROGRESS_COLUMNS)
-            for iteration, value in enumerate(success, start=1):
-                row = dict.fromkeys(PROGRESS_COLUMNS, 0)
-                row.update(iteration=iteration, test_success=value, goals_stopped=stop if stop and iteration >= stop
-                           else 0)
-                writer.writerow([row[c] for c in PROGRESS_COLUMNS])
-    if goals:
-        rng = np.random.default_rng(seed)
-        scene_ = SCENES[scene]
-        for iteration in range(1, len(success) + 1):
-            targets = scene_.goal.sample(rng, K)
-            exploration = targets.copy() if method == "her" or (stop and iteration > stop) else \
-                np.column_stack([np.full(K, 1.1 + 0.01 * iteration), np.linspace(0.6, 0.9, K), np.full(K, 0.425)])
-            np.savez(run_dir / "goals" / f"{iteration:06d}.npz", target_goals=targets, exploration_goals=exploration,
-                     object_starts=scene_.sample_object_starts(rng, K), achieved_final=exploration,
-                     stopped=np.array(method == "her" or bool(stop and iteration >= stop)))
-    return run_dir
+K = 4  # episodes per iteration in fake_run's goal files (tests/conftest.py's FAKE_RUN_EPISODES)
 
 
 def step(at, n, low=0.0, high=1.0):
@@ -56,17 +18,17 @@ def step(at, n, low=0.0, high=1.0):
 
 
 @pytest.fixture
-def curve_runs(tmp_path):
+def curve_runs(fake_run, tmp_path):
     """Labyrinth: G-HGG 3 seeds (median 0 / 0.1 / 1 with a step at 7, one seed shorter), HGG 2 seeds, HER 1 seed;
     FetchPickObstacle: G-HGG 1 seed."""
     return [
-        make_run(tmp_path, "ghgg-s2", [0.1] * 15, seed=2),
-        make_run(tmp_path, "ghgg-s0", step(5, 20), seed=0),
-        make_run(tmp_path, "ghgg-s1", step(7, 20), seed=1),
-        make_run(tmp_path, "hgg-s0", [0.2] * 20, method="hgg", seed=0),
-        make_run(tmp_path, "hgg-s1", [0.4] * 20, method="hgg", seed=1),
-        make_run(tmp_path, "her-s0", [0.0] * 20, method="her", seed=0),
-        make_run(tmp_path, "obstacle", step(3, 12), scene="FetchPickObstacle", seed=3),
+        fake_run(tmp_path, "ghgg-s2", [0.1] * 15, seed=2),
+        fake_run(tmp_path, "ghgg-s0", step(5, 20), seed=0),
+        fake_run(tmp_path, "ghgg-s1", step(7, 20), seed=1),
+        fake_run(tmp_path, "hgg-s0", [0.2] * 20, method="hgg", seed=0),
+        fake_run(tmp_path, "hgg-s1", [0.4] * 20, method="hgg", seed=1),
+        fake_run(tmp_path, "her-s0", [0.0] * 20, method="her", seed=0),
+        fake_run(tmp_path, "obstacle", step(3, 12), scene="FetchPickObstacle", seed=3),
     ]
 
 
@@ -76,8 +38,8 @@ def _lines(ax):
 
 # ------------------------------------------------------------------------------------------------- goals
 
-def test_goals_data_colours_the_iterations_up_to_the_stop(tmp_path):
-    run = make_run(tmp_path, "run", [0.0] * 10, stop=6, goals=True, seed=5)
+def test_goals_data_colours_the_iterations_up_to_the_stop(fake_run, tmp_path):
+    run = fake_run(tmp_path, "run", [0.0] * 10, stop=6, goals=True, seed=5)
     data = plots.goals_data(run)
     assert data["stop_iteration"] == 6 and data["last_iteration"] == 10
     assert data["method"] is Method.GHGG and data["seed"] == 5 and data["scene"].name == "FetchPushLabyrinth"
@@ -87,8 +49,8 @@ def test_goals_data_colours_the_iterations_up_to_the_stop(tmp_path):
     assert data["target_goals"].shape == (10 * K, 3)
 
 
-def test_goals_data_every_keeps_the_stop_and_the_last_iteration(tmp_path):
-    run = make_run(tmp_path, "run", [0.0] * 10, stop=6, goals=True)
+def test_goals_data_every_keeps_the_stop_and_the_last_iteration(fake_run, tmp_path):
+    run = fake_run(tmp_path, "run", [0.0] * 10, stop=6, goals=True)
     data = plots.goals_data(run, every=3)
     assert data["iterations"].tolist() == [1, 4, 6, 7, 10]
     assert sorted(set(data["exploration_iteration"].tolist())) == [1, 4, 6]
@@ -96,20 +58,20 @@ def test_goals_data_every_keeps_the_stop_and_the_last_iteration(tmp_path):
         plots.goals_data(run, every=0)
 
 
-def test_goals_data_reads_the_stop_from_the_goal_files_without_progress(tmp_path):
-    run = make_run(tmp_path, "run", [0.0] * 8, stop=3, goals=True, progress=False)
+def test_goals_data_reads_the_stop_from_the_goal_files_without_progress(fake_run, tmp_path):
+    run = fake_run(tmp_path, "run", [0.0] * 8, stop=3, goals=True, progress=False)
     assert plots.goals_data(run)["stop_iteration"] == 3
 
 
-def test_her_has_no_stop_and_all_its_goals_are_drawn(tmp_path):
-    run = make_run(tmp_path, "her", [0.0] * 5, method="her", goals=True)
+def test_her_has_no_stop_and_all_its_goals_are_drawn(fake_run, tmp_path):
+    run = fake_run(tmp_path, "her", [0.0] * 5, method="her", goals=True)
     data = plots.goals_data(run)
     assert data["stop_iteration"] == 0 and len(data["exploration_goals"]) == 5 * K
     assert "HER: the exploration goals are the target goals" in plots.goals_figure(run).get_suptitle()
 
 
-def test_goals_figure_draws_the_goals_coloured_by_iteration(tmp_path):
-    run = make_run(tmp_path, "run", [0.0] * 10, stop=6, goals=True, seed=5)
+def test_goals_figure_draws_the_goals_coloured_by_iteration(fake_run, tmp_path):
+    run = fake_run(tmp_path, "run", [0.0] * 10, stop=6, goals=True, seed=5)
     figure = plots.goals_figure(run)
     title = figure.get_suptitle()
     assert "FetchPushLabyrinth" in title and "G-HGG" in title and "seed 5" in title
@@ -122,8 +84,8 @@ def test_goals_figure_draws_the_goals_coloured_by_iteration(tmp_path):
     assert any(a.get_ylabel() == "iteration" for a in figure.axes[1:])  # the colour bar
 
 
-def test_the_side_view_draws_the_goals_heights(tmp_path):
-    run = make_run(tmp_path, "run", [0.0] * 3, goals=True)
+def test_the_side_view_draws_the_goals_heights(fake_run, tmp_path):
+    run = fake_run(tmp_path, "run", [0.0] * 3, goals=True)
     ax = plots.goals_figure(run, view="side").axes[0]
     coloured = next(c for c in ax.collections if isinstance(c, PathCollection) and c.get_array() is not None)
     goals = plots.goals_data(run)["exploration_goals"]
@@ -131,19 +93,19 @@ def test_the_side_view_draws_the_goals_heights(tmp_path):
     assert ax.get_xlabel().startswith("y") and ax.get_ylabel().startswith("z")
 
 
-def test_goals_figure_of_a_run_whose_stop_never_fired(tmp_path):
-    run = make_run(tmp_path, "run", [0.0] * 4, method="hgg", goals=True)
+def test_goals_figure_of_a_run_whose_stop_never_fired(fake_run, tmp_path):
+    run = fake_run(tmp_path, "run", [0.0] * 4, method="hgg", goals=True)
     assert "the stop condition has not fired" in plots.goals_figure(run).get_suptitle()
 
 
-def test_plot_goals_writes_a_png(tmp_path):
-    run = make_run(tmp_path, "run", [0.0] * 10, stop=6, goals=True)
+def test_plot_goals_writes_a_png(fake_run, tmp_path):
+    run = fake_run(tmp_path, "run", [0.0] * 10, stop=6, goals=True)
     path = plots.plot_goals(run, tmp_path / "pictures" / "goals.png", every=2)
     assert path.read_bytes()[:8] == PNG_SIGNATURE and path.stat().st_size > 20_000
 
 
-def test_plot_goals_without_goal_files_says_so(tmp_path):
-    run = make_run(tmp_path, "run", [0.0] * 3)
+def test_plot_goals_without_goal_files_says_so(fake_run, tmp_path):
+    run = fake_run(tmp_path, "run", [0.0] * 3)
     with pytest.raises(FileNotFoundError, match="goals"):
         plots.plot_goals(run, tmp_path / "goals.png")
 
@@ -188,9 +150,9 @@ def test_plot_curves_writes_a_png(curve_runs, tmp_path):
     assert path.read_bytes()[:8] == PNG_SIGNATURE and path.stat().st_size > 20_000
 
 
-def test_cli_goals_and_curves(curve_runs, tmp_path, capsys, monkeypatch):
+def test_cli_goals_and_curves(fake_run, curve_runs, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)  # the default picture goes under out/ here
-    run = make_run(tmp_path, "with-goals", [0.0] * 5, stop=2, goals=True)
+    run = fake_run(tmp_path, "with-goals", [0.0] * 5, stop=2, goals=True)
     assert main(["plot", "goals", str(run)]) == 0
     assert (tmp_path / "out" / "goals" / "with-goals.png").read_bytes()[:8] == PNG_SIGNATURE
     assert main(["plot", "goals", str(run), "--out", str(tmp_path / "g.png"), "--every", "2"]) == 0
