@@ -206,7 +206,9 @@ class CurveGroup:
 
 def read_provenance(run_dir: str | Path) -> dict[str, str]:
     """{"commit", "machine"} of a run from its provenance.json, each `NOT_RECORDED` where the file (older runs) or
-    the field is missing.
+    the field is missing. A run that later processes resumed with other code or on another machine lists each
+    after the first, with the iteration it trained from (``sessions``), e.g. "not recorded (iterations 1-28),
+    fcae22c... (from iteration 29)" for a run begun before ghgg wrote the file.
 
     Raises:
         RunDirectoryError: the file is there but is not a JSON object.
@@ -220,12 +222,32 @@ def read_provenance(run_dir: str | Path) -> dict[str, str]:
         raise RunDirectoryError(f"{path}: not JSON ({error})") from None
     if not isinstance(recorded, dict):
         raise RunDirectoryError(f"{path}: expected a JSON object, found {type(recorded).__name__}")
+    sessions = [s for s in recorded.get("sessions") or [] if isinstance(s, dict)]
+    first_resumed = int(sessions[0].get("from_iteration") or 0) if sessions else 0
+    if "commit" in recorded or "host" in recorded or "cpu" in recorded or not first_resumed:
+        made = [(_commit_text(recorded), _machine_text(recorded))]
+    else:  # begun by a ghgg that wrote no provenance.json
+        made = [(f"{NOT_RECORDED} (iterations 1-{first_resumed})", f"{NOT_RECORDED} (iterations 1-{first_resumed})")]
+    texts = {"commit": [made[0][0]], "machine": [made[0][1]]}
+    last = made[0]
+    for session in sessions:
+        this = (_commit_text(session), _machine_text(session))
+        since = f" (from iteration {int(session.get('from_iteration') or 0) + 1})"
+        for i, key in enumerate(("commit", "machine")):
+            if this[i] != last[i]:
+                texts[key].append(this[i] + since)
+        last = this
+    return {key: ", ".join(values) for key, values in texts.items()}
+
+
+def _commit_text(recorded: dict[str, Any]) -> str:
     commit = str(recorded.get("commit") or NOT_RECORDED)
-    if commit != NOT_RECORDED and recorded.get("dirty"):
-        commit += " + uncommitted changes"
+    return commit + " + uncommitted changes" if commit != NOT_RECORDED and recorded.get("dirty") else commit
+
+
+def _machine_text(recorded: dict[str, Any]) -> str:
     host, cpu = recorded.get("host"), recorded.get("cpu")
-    machine = f"{host} ({cpu})" if host and cpu else str(host or cpu or NOT_RECORDED)
-    return {"commit": commit, "machine": machine}
+    return f"{host} ({cpu})" if host and cpu else str(host or cpu or NOT_RECORDED)
 
 
 def load_run(run_dir: str | Path) -> RunCurve:
