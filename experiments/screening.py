@@ -1,8 +1,8 @@
 """The improved recipe's screening (results/plus/): each candidate against the paper recipe, seed by seed.
 
-    .venv/bin/python experiments/screening.py [--screen runs/screen] [--out results/plus]
+    .venv/bin/python experiments/screening.py [--screen runs/screen] [--out results/plus] [--readme PAGE]
 
-Reads every run under SCREEN/<candidate>/ and the committed paper-recipe G-HGG runs of the same seeds
+Reads every run under SCREEN/<candidate>/ (or SCREEN/<candidate>/runs/, as `ghgg collect` leaves them) and the committed paper-recipe G-HGG runs of the same seeds
 (`PAPER_RUNS`), and writes OUT/screening.json (one row per scene, candidate and seed), OUT/screening.md (the table
 results/plus/README.md shows) and OUT/screening.png (each scene's curves: the paper recipe grey, one colour per
 candidate, a line style per seed). The numbers are those of each run's own test success, smoothed as in
@@ -31,6 +31,8 @@ THRESHOLDS = (0.5, 0.9)
 AT = (40, 60, 80, 100)
 COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e")
 STYLES = ("-", "--", ":")
+TABLE_START = "<!-- screening table: experiments/screening.py --out results/plus --readme results/plus/README.md -->"
+TABLE_END = "<!-- end of screening table -->"
 
 
 def read(run_dir: Path, length: int | None = None) -> dict:
@@ -52,7 +54,8 @@ def read(run_dir: Path, length: int | None = None) -> dict:
 def screening(screen: Path) -> list[dict]:
     rows = []
     for candidate_dir in sorted(p for p in screen.iterdir() if p.is_dir()):
-        for run_dir in sorted(p for p in candidate_dir.iterdir() if (p / "progress.csv").is_file()):
+        runs = candidate_dir / "runs" if (candidate_dir / "runs").is_dir() else candidate_dir  # collected or not
+        for run_dir in sorted(p for p in runs.iterdir() if (p / "progress.csv").is_file()):
             config, scene = load_run_config(run_dir)
             candidate = read(run_dir)
             if not candidate["iterations"]:
@@ -106,6 +109,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--screen", default="runs/screen", help="the screening runs, one folder per candidate")
     parser.add_argument("--out", default="out/plus", help="where screening.{json,md,png} go")
+    parser.add_argument("--readme", help="a page whose table between the screening table's markers is replaced")
     args = parser.parse_args(argv)
     rows = screening(Path(args.screen))
     if not rows:
@@ -119,6 +123,14 @@ def main(argv: list[str] | None = None) -> int:
     save_figure(figure(rows), out / "screening.png")
     for name in ("screening.json", "screening.md", "screening.png"):
         print(f"wrote {out / name}")
+    if args.readme:
+        page = Path(args.readme).read_text()
+        if TABLE_START not in page or TABLE_END not in page:
+            raise SystemExit(f"screening: {args.readme} has no lines {TABLE_START!r} and {TABLE_END!r}")
+        before, rest = page.split(TABLE_START, 1)
+        after = rest.split(TABLE_END, 1)[1]
+        Path(args.readme).write_text(f"{before}{TABLE_START}\n{markdown(rows)}{TABLE_END}{after}")
+        print(f"wrote {args.readme}")
     return 0
 
 
