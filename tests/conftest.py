@@ -1,16 +1,101 @@
-"""What the tests share, as fixtures (test modules never import one another): `fake_run`, a run directory written
-by hand."""
+"""What the tests share, as fixtures (test modules never import one another): the tiny training settings
+(`tiny_scene`, `tiny_config`, `tiny_overrides`), `make_run` (a real tiny run in tmp_path), `fake_run` (a run
+directory written by hand) and `agent_state` (a small compiled agent)."""
 
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
+import weakref
 
+import jax
 import numpy as np
 import pytest
 
-from ghgg.envs.scenes import SCENES, scene_to_dict
+from ghgg.core.agent import AgentConfig, AgentState, init_agent, update_normalizers
+from ghgg.core.curriculum import CurriculumConfig
+from ghgg.core.replay import ReplayConfig
+from ghgg.envs.scenes import SCENES, Scene, scene_to_dict
+from ghgg.runs.recorder import TrainingRun
 from ghgg.runs.rundir import PROGRESS_COLUMNS
+from ghgg.training.config import TrainConfig
+
+# ------------------------------------------------------------------------------------------ tiny training runs
+
+@pytest.fixture(scope="session")
+def tiny_scene() -> Scene:
+    """FetchPushLabyrinth with 10-step episodes."""
+    return SCENES["FetchPushLabyrinth"].replace(max_episode_steps=10)
+
+
+@pytest.fixture(scope="session")
+def tiny_config() -> TrainConfig:
+    """A G-HGG run of seconds on tiny_scene: 4 iterations of 2 episodes, updates from the first iteration on, a
+    replay buffer of 3 episodes (it wraps, and old replay files are deleted, from iteration 3 on), the obstacle
+    graph on a 14 x 19 x 3 lattice."""
+    return TrainConfig(
+        scene="FetchPushLabyrinth", method="ghgg", iterations=4, seed=3, episodes_per_iteration=2, rollout_batch=2,
+        updates_per_episode=2, target_update_every=2, warmup_steps=20, eval_episodes=1,
+        normalizer_samples_per_episode=8, agent=AgentConfig(hidden_size=8, hidden_layers=1, batch_size=4),
+        replay=ReplayConfig(capacity_episodes=3),
+        curriculum=CurriculumConfig(pool_size=4, max_dis_samples=10, graph_shape=(14, 19, 3)),
+    )
+
+
+@pytest.fixture(scope="session")
+def tiny_overrides() -> tuple[str, ...]:
+    """`ghgg train` overrides of an iteration in about a second (with a scene's own episodes)."""
+    return ("episodes_per_iteration=2", "rollout_batch=2", "warmup_steps=0", "eval_episodes=1",
+            "updates_per_episode=1", "target_update_every=1", "agent.hidden_size=8", "agent.hidden_layers=1",
+            "agent.batch_size=4", "replay.capacity_episodes=4")
+
+
+@pytest.fixture
+def make_run(tmp_path, tiny_config, tiny_scene):
+    """make_run(name="run", config=None, *, scene=None, run=True, sim_threads=2, **changes) -> TrainingRun.
+
+    A TrainingRun created in tmp_path / name (a path of its own where name is absolute) with `config` changed by
+    `changes` (TrainConfig fields): tiny_config on tiny_scene by default; a config given trains on its own scene
+    unless `scene` names one. With run=True (the default) it is run to the end and closed; otherwise it is returned
+    open, and closed at the end of the test if still open (one the test dropped goes as it would without)."""
+    made = []
+
+    def make(name="run", config: TrainConfig | None = None, *, scene: Scene | None = None, run: bool = True,
+             sim_threads: int = 2, **changes) -> TrainingRun:
+        if config is None:
+            config, scene = tiny_config, tiny_scene if scene is None else scene
+        config = dataclasses.replace(config, **changes) if changes else config
+        training_run = TrainingRun.create(config, tmp_path / name, scene=scene, sim_threads=sim_threads)
+        if run:
+            training_run.run(progress=False)
+            training_run.close()
+        else:
+            made.append(weakref.ref(training_run))
+        return training_run
+
+    yield make
+    for reference in made:
+        if (training_run := reference()) is not None:
+            training_run.close()
+
+
+# ------------------------------------------------------------------------------------------------ an agent
+
+AGENT_DIMS = (7, 3, 4)  # observation, goal and action sizes: small keeps compile times short
+AGENT_CONFIG = AgentConfig(hidden_size=64, batch_size=32)
+
+
+@pytest.fixture(scope="session")
+def agent_state() -> AgentState:
+    """init_agent(key 0) of AGENT_DIMS and AGENT_CONFIG with non-trivial normalisers (500 observations of mean 2
+    and std 3, goals of mean -1 and std 0.5), so every code path sees them; compiled once for the session."""
+    state = init_agent(jax.random.key(0), *AGENT_DIMS, AGENT_CONFIG)
+    rng = np.random.default_rng(0)
+    obs = rng.normal(loc=2.0, scale=3.0, size=(500, AGENT_DIMS[0])).astype(np.float32)
+    goal = rng.normal(loc=-1.0, scale=0.5, size=(500, AGENT_DIMS[1])).astype(np.float32)
+    return update_normalizers(state, obs, goal)
+
 
 # ------------------------------------------------------------------------------------ run directories by hand
 

@@ -7,6 +7,7 @@ the new one; a sweep's trainers die with it; every interrupt is one line.
 
 from __future__ import annotations
 
+import dataclasses
 import errno
 import fcntl
 import json
@@ -44,15 +45,8 @@ from ghgg.training.config import (
     config_from_dict,
 )
 
-SCENE = SCENES["FetchPushLabyrinth"].replace(max_episode_steps=10)
-# An iteration in about a second (as tests/test_crash_safety.py's KILL).
-TINY = TrainConfig(
-    scene="FetchPushLabyrinth", method="ghgg", iterations=3, seed=3, episodes_per_iteration=2, rollout_batch=2,
-    updates_per_episode=2, target_update_every=2, warmup_steps=20, eval_episodes=1,
-    normalizer_samples_per_episode=8, agent=AgentConfig(hidden_size=8, hidden_layers=1, batch_size=4),
-    replay=ReplayConfig(capacity_episodes=3),
-    curriculum=CurriculumConfig(pool_size=4, max_dis_samples=10, graph_shape=(14, 19, 3)),
-)
+# The finished run of these tests: tests/conftest.py's tiny_config (an iteration in about a second) for 3 iterations.
+FINISHED_ITERATIONS = 3
 
 
 def one_error_line(capsys, command: str) -> str:
@@ -159,22 +153,21 @@ def test_a_sweep_refuses_a_scene_whose_name_would_leave_its_root(tmp_path, capsy
     assert sorted(p.name for p in tmp_path.iterdir()) == ["escape.toml"]
 
 
-def test_a_toml_scenes_default_run_directory_is_named_after_the_scene(tmp_path, monkeypatch, capsys):
+def test_a_toml_scenes_default_run_directory_is_named_after_the_scene(tiny_overrides, tmp_path, monkeypatch, capsys):
     scene = write_scene(tmp_path / "my_file.toml", name="MyPush")
     monkeypatch.chdir(tmp_path)
     assert main(["train", "--scene", scene, "--method", "her", "--iterations", "1", "--no-progress",
-                 "episodes_per_iteration=2", "rollout_batch=2", "warmup_steps=0", "eval_episodes=1",
-                 "updates_per_episode=1", "target_update_every=1", "agent.hidden_size=8", "agent.hidden_layers=1",
-                 "agent.batch_size=4", "replay.capacity_episodes=4"]) == 0
+                 *tiny_overrides]) == 0
     assert (tmp_path / "runs" / "MyPush-her-s0" / "progress.csv").is_file()
     assert not (tmp_path / "runs" / "my_file-her-s0").exists()
     assert load_run_config(tmp_path / "runs" / "MyPush-her-s0")[0].scene == scene  # the path, as given
 
 
 @pytest.fixture(scope="module")
-def finished_run(tmp_path_factory):
+def finished_run(tmp_path_factory, tiny_config, tiny_scene):
     run_dir = tmp_path_factory.mktemp("finished") / "run"
-    run = TrainingRun.create(TINY, run_dir, scene=SCENE)
+    config = dataclasses.replace(tiny_config, iterations=FINISHED_ITERATIONS)
+    run = TrainingRun.create(config, run_dir, scene=tiny_scene)
     run.run(progress=False)
     run.close()
     return run_dir
@@ -346,15 +339,10 @@ def test_a_checkpoint_read_while_it_is_being_saved_is_the_old_or_the_new_one(run
     saves = int(saver.stdout.read().split()[-1])
     assert saver.returncode == 0 and saves > 50 and len(seen) > 5, (saves, seen)
     # The copied run's own checkpoint (iteration 3) until the first save is in place, then one of the saved ones.
-    assert all(100 < iteration <= 100 + saves or iteration == TINY.iterations for iteration in seen), seen
+    assert all(100 < iteration <= 100 + saves or iteration == FINISHED_ITERATIONS for iteration in seen), seen
 
 
 # ------------------------------------------------------------------------------- 4. a sweep and its trainers
-
-TINY_OVERRIDES = ["episodes_per_iteration=2", "rollout_batch=2", "warmup_steps=0", "eval_episodes=1",
-                  "updates_per_episode=1", "target_update_every=1", "agent.hidden_size=8", "agent.hidden_layers=1",
-                  "agent.batch_size=4", "replay.capacity_episodes=4"]
-
 
 def trainers_of(root) -> list[int]:
     """The pids of the `ghgg train` processes writing under root."""
@@ -379,11 +367,11 @@ def wait_for(condition, seconds: float, what: str):
 
 
 @pytest.mark.parametrize("how", [signal.SIGKILL, signal.SIGTERM])
-def test_a_killed_sweeps_trainers_die_with_it(tmp_path, how):
+def test_a_killed_sweeps_trainers_die_with_it(tiny_overrides, tmp_path, how):
     root = tmp_path / "root"
     sweep = subprocess.Popen([sys.executable, "-m", "ghgg.cli", "sweep", "--scenes", "FetchPush", "--methods", "her",
                               "--seeds", "0", "1", "--iterations", "300", "--jobs", "2", "--root", str(root),
-                              *TINY_OVERRIDES], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                              *tiny_overrides], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         trainers = wait_for(lambda: len(trainers_of(root)) == 2 and trainers_of(root), 60, "two trainers")
         wait_for(lambda: all(completed_iterations(root / f"FetchPush-her-s{seed}") >= 1 for seed in (0, 1)), 60,
@@ -422,17 +410,17 @@ def test_a_sweep_waits_for_a_run_another_process_trains_and_decides_again(tmp_pa
 
 # ------------------------------------------------------------------------------------- 7.2 interrupts
 
-def train_process(run_dir) -> subprocess.Popen:
+def train_process(run_dir, overrides) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "ghgg.cli", "train", "--scene", "FetchPush", "--method", "her",
-                             "--iterations", "300", "--no-progress", "--run-dir", str(run_dir), *TINY_OVERRIDES],
+                             "--iterations", "300", "--no-progress", "--run-dir", str(run_dir), *overrides],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
 
 
 @pytest.mark.parametrize("how, when", [(signal.SIGINT, 1.0), (signal.SIGTERM, 2.5), (signal.SIGHUP, "training"),
                                        (signal.SIGINT, "training")])
-def test_an_interrupt_at_any_moment_is_one_line_and_leaves_a_run_that_resumes(tmp_path, how, when):
+def test_an_interrupt_at_any_moment_is_one_line_and_leaves_a_run_that_resumes(tiny_overrides, tmp_path, how, when):
     run_dir = tmp_path / "run"
-    process = train_process(run_dir)
+    process = train_process(run_dir, tiny_overrides)
     try:
         if when == "training":
             wait_for(lambda: completed_iterations(run_dir) >= 1, 120, "an iteration")

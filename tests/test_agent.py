@@ -25,8 +25,8 @@ from ghgg.core.agent import (
     value,
 )
 
-O, G, A = 7, 3, 4  # small dims keep compile times short
-CONFIG = AgentConfig(hidden_size=64, batch_size=32)
+O, G, A = 7, 3, 4  # small dims keep compile times short: tests/conftest.py's AGENT_DIMS
+CONFIG = AgentConfig(hidden_size=64, batch_size=32)  # and AGENT_CONFIG
 
 
 def make_batch(rng: np.random.Generator, *lead: int) -> dict[str, np.ndarray]:
@@ -40,13 +40,13 @@ def make_batch(rng: np.random.Generator, *lead: int) -> dict[str, np.ndarray]:
 
 
 @pytest.fixture(scope="module")
-def state() -> AgentState:
-    s = init_agent(jax.random.key(0), O, G, A, CONFIG)
-    # Non-trivial normalisers so every code path sees them.
-    rng = np.random.default_rng(0)
-    obs = rng.normal(loc=2.0, scale=3.0, size=(500, O)).astype(np.float32)
-    goal = rng.normal(loc=-1.0, scale=0.5, size=(500, G)).astype(np.float32)
-    return update_normalizers(s, obs, goal)
+def state(agent_state) -> AgentState:
+    """The session's agent (tests/conftest.py): init_agent(key 0) of O, G, A and CONFIG, with non-trivial
+    normalisers so every code path sees them."""
+    template = init_agent(jax.random.key(1), O, G, A, CONFIG)
+    assert jax.tree_util.tree_structure(agent_state) == jax.tree_util.tree_structure(template)
+    assert [np.shape(x) for x in leaves(agent_state)] == [np.shape(x) for x in leaves(template)]
+    return agent_state
 
 
 def leaves(tree) -> list[np.ndarray]:

@@ -24,7 +24,6 @@ import pytest
 from ghgg.cli import main
 from ghgg.core.agent import AgentConfig, TargetClip
 from ghgg.core.curriculum import CurriculumConfig, Method
-from ghgg.core.replay import ReplayConfig
 from ghgg.envs.scenes import SCENES
 from ghgg.runs.checkpoint import CheckpointError, GhggWarning, VersionWarning, library_versions, read_arrays
 from ghgg.runs.loading import load_agent
@@ -34,22 +33,11 @@ from ghgg.training import loop as train
 from ghgg.training.config import TrainConfig
 from ghgg.training.loop import TrainingDiverged
 
-# Seconds-long runs: 10-step episodes, 2 per iteration, updates from the first iteration on, a replay buffer of
-# 3 episodes (wraps, and old replay files are deleted, from iteration 3 on), G-HGG with its obstacle graph.
-SCENE = SCENES["FetchPushLabyrinth"].replace(max_episode_steps=10)
-KILL = TrainConfig(
-    scene="FetchPushLabyrinth", method="ghgg", iterations=4, seed=3, episodes_per_iteration=2, rollout_batch=2,
-    updates_per_episode=2, target_update_every=2, warmup_steps=20, eval_episodes=1,
-    normalizer_samples_per_episode=8, agent=AgentConfig(hidden_size=8, hidden_layers=1, batch_size=4),
-    replay=ReplayConfig(capacity_episodes=3),
-    curriculum=CurriculumConfig(pool_size=4, max_dis_samples=10, graph_shape=(14, 19, 3)),
-)
+# The runs are tests/conftest.py's tiny_config on tiny_scene: seconds long, 10-step episodes, 2 per iteration,
+# updates from the first iteration on, a replay buffer of 3 episodes (wraps, and old replay files are deleted, from
+# iteration 3 on), G-HGG with its obstacle graph.
 PROJECT = Path(__file__).resolve().parent.parent
 FILE_OPERATIONS = ("mkdir", "rename", "replace", "unlink", "rmdir", "fsync")
-
-
-def config(**changes):
-    return dataclasses.replace(KILL, **changes)
 
 
 class Killed(BaseException):
@@ -130,12 +118,12 @@ def assert_same_state(found, expected, what):
 
 
 @pytest.fixture(scope="module")
-def reference(tmp_path_factory):
+def reference(tmp_path_factory, tiny_config, tiny_scene):
     """The uninterrupted run, and a copy of it as it was after each iteration."""
     root = tmp_path_factory.mktemp("reference")
-    trainer = TrainingRun.create(KILL, root / "run", scene=SCENE)
+    trainer = TrainingRun.create(tiny_config, root / "run", scene=tiny_scene)
     snapshots = {}
-    while trainer.iteration < KILL.iterations:
+    while trainer.iteration < tiny_config.iterations:
         trainer.run_iteration()
         snapshots[trainer.iteration] = root / f"after-{trainer.iteration}"
         shutil.copytree(root / "run", snapshots[trainer.iteration])
@@ -149,10 +137,15 @@ def resume_to_the_end(run_dir):
     trainer.close()
 
 
-def kill_and_resume(monkeypatch, run_dir, iteration, kill_at):
+def resume_or_create(run_dir, make_run):
+    """TrainingRun.resume(run_dir) where it exists, else a new tiny run there (open, not run)."""
+    return TrainingRun.resume(run_dir) if run_dir.exists() else make_run(run_dir, run=False)
+
+
+def kill_and_resume(monkeypatch, make_run, run_dir, iteration, kill_at):
     """Run run_dir (a copy of the reference after iteration - 1, or a new run) until the kill, then resume."""
     with kill_in_save(monkeypatch, iteration, kill_at):
-        trainer = TrainingRun.resume(run_dir) if run_dir.exists() else TrainingRun.create(KILL, run_dir, scene=SCENE)
+        trainer = resume_or_create(run_dir, make_run)
         try:
             with pytest.raises(Killed):
                 trainer.run(progress=False)
@@ -161,24 +154,24 @@ def kill_and_resume(monkeypatch, run_dir, iteration, kill_at):
     resume_to_the_end(run_dir)
 
 
-def save_operations(monkeypatch, tmp_path, reference, iteration):
+def save_operations(monkeypatch, make_run, tmp_path, reference, iteration):
     _, snapshots = reference
     run_dir = tmp_path / "count"
     if iteration > 1:
         shutil.copytree(snapshots[iteration - 1], run_dir)
     with kill_in_save(monkeypatch, iteration) as logs:
-        trainer = TrainingRun.resume(run_dir) if run_dir.exists() else TrainingRun.create(KILL, run_dir, scene=SCENE)
+        trainer = resume_or_create(run_dir, make_run)
         trainer.run_iteration()
         trainer.close()
     return [op.replace(str(run_dir), "RUN") for op in logs[0]]
 
 
 @pytest.mark.parametrize("iteration", [1, 3])
-def test_a_kill_at_any_file_operation_of_a_save_resumes_to_the_uninterrupted_state(monkeypatch, tmp_path, reference,
-                                                                                    iteration):
+def test_a_kill_at_any_file_operation_of_a_save_resumes_to_the_uninterrupted_state(monkeypatch, make_run, tmp_path,
+                                                                                    reference, iteration):
     # Iteration 1: the first checkpoint and best/; iteration 3: checkpoint.old exists, a replay file expires.
     expected, snapshots = reference
-    operations = save_operations(monkeypatch, tmp_path, reference, iteration)
+    operations = save_operations(monkeypatch, make_run, tmp_path, reference, iteration)
     for needed in ("rename RUN/checkpoint.tmp RUN/checkpoint", "fsync"):
         assert any(op.startswith(needed) for op in operations), operations
     if iteration == 1:
@@ -190,14 +183,14 @@ def test_a_kill_at_any_file_operation_of_a_save_resumes_to_the_uninterrupted_sta
         run_dir = tmp_path / f"killed-{kill_at}"
         if iteration > 1:
             shutil.copytree(snapshots[iteration - 1], run_dir)
-        kill_and_resume(monkeypatch, run_dir, iteration, kill_at)
+        kill_and_resume(monkeypatch, make_run, run_dir, iteration, kill_at)
         assert_same_state(final_state(run_dir), expected, f"killed at operation {kill_at} ({operation})")
 
 
-def test_kill_after_the_renames_before_checkpoint_old_is_removed(monkeypatch, tmp_path, reference):
+def test_kill_after_the_renames_before_checkpoint_old_is_removed(monkeypatch, make_run, tmp_path, reference):
     # The reported case: every later resume crashed with "Directory not empty: checkpoint -> checkpoint.old".
     expected, snapshots = reference
-    operations = save_operations(monkeypatch, tmp_path, reference, 3)
+    operations = save_operations(monkeypatch, make_run, tmp_path, reference, 3)
     # The operation after the second rename and the directory's sync: the first file removed from
     # checkpoint.old (by name, rmtree works relative to the folder).
     kill_at = 1 + operations.index("rename RUN/checkpoint.tmp RUN/checkpoint") + 2
@@ -224,37 +217,35 @@ def test_best_of_a_resumed_run_equals_the_uninterrupted_runs(tmp_path, reference
     assert_same_state(final_state(run_dir), expected, "resumed after iteration 1")
 
 
-def test_a_kill_at_any_file_operation_of_creating_a_run_leaves_it_whole_or_absent(monkeypatch, tmp_path,
-                                                                                     reference):
+def test_a_kill_at_any_file_operation_of_creating_a_run_leaves_it_whole_or_absent(make_run, tmp_path, reference):
     expected, _ = reference
     with file_operations() as operations:
-        TrainingRun.create(KILL, tmp_path / "count", scene=SCENE).close()
+        make_run("count", run=False).close()
     assert operations[-1].startswith("rename") and operations[-1].endswith(str(tmp_path / "count"))
     for kill_at in range(1, len(operations) + 1):
         root = tmp_path / f"killed-{kill_at}"
         root.mkdir()
         with file_operations(kill_at), pytest.raises(Killed):
-            TrainingRun.create(KILL, root / "run", scene=SCENE)
+            make_run(root / "run", run=False)
         # The run is not there at all: a new `ghgg train` creates it (and removes the half-built copy).
         assert not (root / "run").exists()
-        trainer = TrainingRun.create(KILL, root / "run", scene=SCENE)
-        trainer.run(progress=False)
-        trainer.close()
+        make_run(root / "run")  # to the end
         assert [p.name for p in root.iterdir()] == ["run"], f"killed at operation {kill_at}"
         assert_same_state(final_state(root / "run"), expected, f"creation killed at operation {kill_at}")
 
 
-def test_a_run_directory_of_the_code_before_scenes_carried_their_g_hgg_settings_resumes_exactly(tmp_path):
+def test_a_run_directory_of_the_code_before_scenes_carried_their_g_hgg_settings_resumes_exactly(make_run,
+                                                                                                  tiny_config,
+                                                                                                  tmp_path):
     """Its config.json's scene_definition has no stop_fraction and no graph_shape (ghgg took them from the scene's
     name then: FetchPickAndThrow's δ_stop 0.9 and 51 x 51 x 7 lattice); its `config` and the checkpoint's hash
     are as this code writes them (tests/test_config.py). Resumed, it ends as the uninterrupted run."""
     throw = SCENES["FetchPickAndThrow"].replace(max_episode_steps=10)
-    settings = config(iterations=3, curriculum=CurriculumConfig(pool_size=4, max_dis_samples=10))  # scene's lattice
-    trainer = TrainingRun.create(settings, tmp_path / "uninterrupted", scene=throw)
-    trainer.run(progress=False)
-    trainer.close()
+    settings = dataclasses.replace(tiny_config, iterations=3,
+                                   curriculum=CurriculumConfig(pool_size=4, max_dis_samples=10))  # scene's lattice
+    make_run("uninterrupted", settings, scene=throw)
     old = tmp_path / "old"
-    trainer = TrainingRun.create(settings, old, scene=throw)
+    trainer = make_run(old, settings, scene=throw, run=False)
     trainer.run_iteration()
     trainer.close()
     raw = json.loads((old / "config.json").read_text())
@@ -273,7 +264,7 @@ def test_a_run_directory_of_the_code_before_scenes_carried_their_g_hgg_settings_
     assert_same_state(found, expected, "resumed old-style run directory")
 
 
-def test_two_runs_created_at_once_on_one_directory(monkeypatch, tmp_path, capsys):
+def test_two_runs_created_at_once_on_one_directory(monkeypatch, tiny_config, tiny_scene, tmp_path, capsys):
     # The second process's checks pass before the first renames its directory into place: exactly that
     # moment is forced here by creating the run (the "other process") inside the second one's final rename.
     run_dir = tmp_path / "run"
@@ -283,17 +274,17 @@ def test_two_runs_created_at_once_on_one_directory(monkeypatch, tmp_path, capsys
     def rename(source, target):
         if str(target) == str(run_dir) and not other:
             other.append(None)  # the other process's own rename goes through
-            other[0] = TrainingRun.create(KILL, run_dir, scene=SCENE)
+            other[0] = TrainingRun.create(tiny_config, run_dir, scene=tiny_scene)
         return real_rename(source, target)
 
     monkeypatch.setattr(os, "rename", rename)
     with pytest.raises(RunDirectoryError, match="already exists"):
-        TrainingRun.create(KILL, run_dir, scene=SCENE)
+        TrainingRun.create(tiny_config, run_dir, scene=tiny_scene)
     monkeypatch.setattr(os, "rename", real_rename)
     assert [p.name for p in tmp_path.iterdir()] == ["run"]  # the loser's half-built copy is gone
     other[0].run(progress=False)  # the winner's run is intact
     other[0].close()
-    assert len(metric_rows(run_dir)) == KILL.iterations
+    assert len(metric_rows(run_dir)) == tiny_config.iterations
 
 
 # ------------------------------------------------------------------------------- damaged run directories
@@ -434,21 +425,19 @@ class FakeSummaryWriter:
         pass
 
 
-def test_tensorboard_without_tensorboardx_is_refused_before_anything_is_written(monkeypatch, tmp_path):
+def test_tensorboard_without_tensorboardx_is_refused_before_anything_is_written(monkeypatch, make_run, tmp_path):
     monkeypatch.setitem(sys.modules, "tensorboardX", None)  # not importable
     with pytest.raises(ValueError, match=r"tensorboard=true: expected the package tensorboardX.*pip install"):
-        TrainingRun.create(config(tensorboard=True), tmp_path / "run", scene=SCENE)
+        make_run("run", run=False, tensorboard=True)
     assert list(tmp_path.iterdir()) == []
 
 
-def test_a_tensorboard_run_resumes_without_tensorboardx(monkeypatch, tmp_path):
+def test_a_tensorboard_run_resumes_without_tensorboardx(monkeypatch, make_run, tmp_path):
     fake = types.ModuleType("tensorboardX")
     fake.__spec__ = importlib.machinery.ModuleSpec("tensorboardX", None)
     fake.SummaryWriter = FakeSummaryWriter
     monkeypatch.setitem(sys.modules, "tensorboardX", fake)
-    trainer = TrainingRun.create(config(tensorboard=True, iterations=1), tmp_path / "run", scene=SCENE)
-    trainer.run(progress=False)
-    trainer.close()
+    make_run("run", tensorboard=True, iterations=1)
     assert ("test_success", 20) in FakeSummaryWriter.scalars
     monkeypatch.setitem(sys.modules, "tensorboardX", None)
     with pytest.warns(GhggWarning, match="tensorboardX is not installed"):
@@ -461,9 +450,9 @@ def test_a_tensorboard_run_resumes_without_tensorboardx(monkeypatch, tmp_path):
 # -------------------------------------------------------------------------------------- divergence guard
 
 
-def test_huge_learning_rates_stop_the_run_and_keep_the_last_checkpoint(tmp_path, capsys):
-    huge = config(iterations=10, agent=dataclasses.replace(KILL.agent, actor_lr=1e3, critic_lr=1e3))
-    trainer = TrainingRun.create(huge, tmp_path / "run", scene=SCENE)
+def test_huge_learning_rates_stop_the_run_and_keep_the_last_checkpoint(make_run, tiny_config, tmp_path, capsys):
+    huge = dataclasses.replace(tiny_config.agent, actor_lr=1e3, critic_lr=1e3)
+    trainer = make_run("run", run=False, iterations=10, agent=huge)
     with pytest.raises(TrainingDiverged, match=r"diverged in iteration 1: the critic's mean Q was .*outside "
                                                r".*agent.actor_lr=1000, agent.critic_lr=1000.*no checkpoint"):
         trainer.run(progress=False)
@@ -494,10 +483,10 @@ def fake_q(monkeypatch, q_by_iteration, trainer):
 
 @pytest.mark.parametrize("blown_up", [13.6, 45.0, 134.0, -56.0])
 def test_the_guard_fires_on_the_first_iteration_of_q_outside_the_rewards_range_and_keeps_the_last_good_checkpoint(
-        monkeypatch, tmp_path, blown_up):
+        monkeypatch, make_run, tmp_path, blown_up):
     # The positive blow-ups of learning rates 3, 10 and 30 (returns here are <= 0), and one below -50 - 5. Early
     # healthy values just above 0 or just below -50 pass: the bounds for gamma 0.98 are [-55, 5].
-    trainer = TrainingRun.create(config(iterations=6), tmp_path / "run", scene=SCENE)
+    trainer = make_run("run", run=False, iterations=6)
     assert trainer.trainer.q_bounds() == pytest.approx((-55.0, 5.0))
     fake_q(monkeypatch, {1: 0.02, 2: 4.9, 3: -54.9, 4: blown_up, 5: -1.0, 6: -1.0}, trainer)
     with pytest.raises(TrainingDiverged, match=rf"diverged in iteration 4: the critic's mean Q was {blown_up:.3g}, "
@@ -525,8 +514,8 @@ def test_every_committed_runs_q_stays_inside_the_guards_bounds():
         assert ((low <= q) & (q <= high)).all(), f"{path}: q_mean from {q.min()} to {q.max()}"
 
 
-def test_a_non_finite_parameter_stops_the_run_at_once(monkeypatch, tmp_path):
-    trainer = TrainingRun.create(config(iterations=3), tmp_path / "run", scene=SCENE)
+def test_a_non_finite_parameter_stops_the_run_at_once(monkeypatch, make_run, tmp_path):
+    trainer = make_run("run", run=False, iterations=3)
     real = train.agent.update_many
 
     def update_many(state, batches, **kwargs):
@@ -543,14 +532,12 @@ def test_a_non_finite_parameter_stops_the_run_at_once(monkeypatch, tmp_path):
     assert json.loads((tmp_path / "run" / "checkpoint" / "manifest.json").read_text())["iteration"] == 1
 
 
-def test_a_config_json_of_the_first_format_is_read_as_it_was_meant(tmp_path):
+def test_a_config_json_of_the_first_format_is_read_as_it_was_meant(make_run, tiny_config, tiny_scene, tmp_path):
     """Before CONFIG_FORMAT 2, config.json had no agent.target_clip (the critic clipped the sum) and HGG with
     stop_fraction None never stopped: read back, such a file keeps that meaning; a file of a newer format is
     refused, naming it."""
-    settings = config(iterations=1, method=Method.HGG)
-    scene = SCENES["FetchPushLabyrinth"].replace(max_episode_steps=10)
-    trainer = TrainingRun.create(settings, tmp_path / "run", scene=scene)
-    trainer.close()
+    settings = dataclasses.replace(tiny_config, iterations=1, method=Method.HGG)
+    make_run("run", settings, scene=tiny_scene, run=False).close()
     path = tmp_path / "run" / "config.json"
     raw = json.loads(path.read_text())
     assert raw["config_format"] == CONFIG_FORMAT and load_run_config(tmp_path / "run")[0] == settings
