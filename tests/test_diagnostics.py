@@ -11,6 +11,7 @@ from ghgg.cli import main
 from ghgg.core.agent import AgentConfig
 from ghgg.core.curriculum import CurriculumConfig
 from ghgg.core.replay import ReplayConfig
+from ghgg.envs.scenes import SCENES
 from ghgg.runs.recorder import TrainingRun
 from ghgg.training.config import TrainConfig
 
@@ -135,10 +136,16 @@ TINY_PICK = TrainConfig(
     curriculum=CurriculumConfig(pool_size=6, max_dis_samples=50, graph_shape=(14, 19, 3)))
 
 
+# The scene's own lattice (not the run's 14 x 19 x 3, which trains as before) is the one `diagnose matching` redoes
+# the matching on, 4 times finer in z for two of its metrics: FetchPickNoObstacle's 31 x 31 x 11 made that half a
+# minute of shortest paths; on 11 x 11 x 5 the same nine matchings take a second.
+TINY_PICK_SCENE = SCENES["FetchPickNoObstacle"].replace(graph_shape=(11, 11, 5))
+
+
 @pytest.fixture(scope="module")
 def tiny_pick_run(tmp_path_factory):
     run_dir = tmp_path_factory.mktemp("diagnose") / "FetchPickNoObstacle-ghgg-s1"
-    TrainingRun.create(TINY_PICK, run_dir, sim_threads=1).run(progress=False)
+    TrainingRun.create(TINY_PICK, run_dir, scene=TINY_PICK_SCENE, sim_threads=1).run(progress=False)
     return run_dir
 
 
