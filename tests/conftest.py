@@ -1,15 +1,20 @@
-"""What the tests share, as fixtures (test modules never import one another): the tiny training settings
+"""What the tests share, as fixtures (test modules never import one another): the training settings of tiny runs
 (`tiny_scene`, `tiny_config`, `tiny_overrides`), `make_run` (a real tiny run in tmp_path), `fake_run` (a run
-directory written by hand) and `agent_state` (a small compiled agent)."""
+directory written by hand) and `agent_state` (a small compiled agent); and two settings of the session that make it
+faster without changing what any test runs."""
 
 from __future__ import annotations
 
 import csv
 import dataclasses
 import json
+import os
+import shutil
+import tempfile
 import weakref
+from pathlib import Path
 
-import jax
+import jax  # first: the compilation cache below is for the processes the tests start, not for this one
 import numpy as np
 import pytest
 
@@ -20,6 +25,41 @@ from ghgg.envs.scenes import SCENES, Scene, scene_to_dict
 from ghgg.runs.recorder import TrainingRun
 from ghgg.runs.rundir import PROGRESS_COLUMNS
 from ghgg.training.config import TrainConfig
+
+# ------------------------------------------------------------------------------------------ the session's settings
+#
+# tmp_path in memory. The runs the tests train, kill and resume sync every file they save (a few thousand fsyncs a
+# session, milliseconds each on a disk). On tmpfs the same calls return at once; the code under test is the same.
+# Where /dev/shm is missing or small (some containers give it 64 MB) the default place stays; PYTEST_DEBUG_TEMPROOT
+# (pytest's own setting) set by the user wins.
+SHM = Path("/dev/shm")
+if "PYTEST_DEBUG_TEMPROOT" not in os.environ and SHM.is_dir() and os.access(SHM, os.W_OK) and \
+        shutil.disk_usage(SHM).free >= 4 * 2**30:
+    os.environ["PYTEST_DEBUG_TEMPROOT"] = str(SHM)
+
+# One JAX compilation cache for the processes the tests start (`ghgg train`, sweeps, studies, videos): each compiled
+# the same agent programs again, seconds each. They inherit this environment and share a persistent cache in a
+# fresh folder of the session, removed at its end; this process compiles each program once in memory anyway (JAX
+# read its environment at the import above). An executable read from the cache is the one XLA compiled: seeded
+# results are bit for bit the same. Only programs of 0.2 s or more are kept (a few dozen files); eviction is on, with
+# a size no session reaches, for its file lock: the processes write and read the folder at once, and JAX reads and
+# writes unlocked without it. A process the tests kill while it writes an entry leaves it cut short; JAX then
+# compiles again and warns, a warning the filter keeps off the stderr that tests read. A cache the user set
+# (JAX_COMPILATION_CACHE_DIR) is left alone.
+OWN_CACHE = None
+if "JAX_COMPILATION_CACHE_DIR" not in os.environ:
+    OWN_CACHE = tempfile.mkdtemp(prefix="ghgg-tests-jax-cache-")
+    os.environ.update({"JAX_COMPILATION_CACHE_DIR": OWN_CACHE, "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS": "0.2",
+                       "JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES": "0", "JAX_COMPILATION_CACHE_MAX_SIZE": str(2**40),
+                       "PYTHONWARNINGS": ",".join(filter(None, [
+                           os.environ.get("PYTHONWARNINGS"),
+                           "ignore:Error reading persistent compilation cache entry:UserWarning"]))})
+
+
+def pytest_unconfigure(config):
+    if OWN_CACHE is not None:
+        shutil.rmtree(OWN_CACHE, ignore_errors=True)
+
 
 # ------------------------------------------------------------------------------------------ tiny training runs
 

@@ -192,9 +192,11 @@ def test_kill_after_the_renames_before_checkpoint_old_is_removed(monkeypatch, ma
     expected, snapshots = reference
     operations = save_operations(monkeypatch, make_run, tmp_path, reference, 3)
     # The operation after the second rename and the directory's sync: the first file removed from
-    # checkpoint.old (by name, rmtree works relative to the folder).
+    # checkpoint.old (by name, rmtree works relative to the folder). Which file that is, is the file system's
+    # directory order (agent.npz on an ext4 disk, manifest.json on tmpfs, where the suite's tmp_path may lie).
     kill_at = 1 + operations.index("rename RUN/checkpoint.tmp RUN/checkpoint") + 2
-    assert operations[kill_at - 2].startswith("fsync") and operations[kill_at - 1] == "unlink agent.npz", operations
+    removals = {f"unlink {path.name}" for path in (snapshots[2] / "checkpoint").iterdir()}
+    assert operations[kill_at - 2].startswith("fsync") and operations[kill_at - 1] in removals, operations
     run_dir = tmp_path / "run"
     shutil.copytree(snapshots[2], run_dir)
     with kill_in_save(monkeypatch, 3, kill_at):
