@@ -1,7 +1,7 @@
 """What the tests share, as fixtures (test modules never import one another): the training settings of tiny runs
-(`tiny_scene`, `tiny_config`, `tiny_overrides`), `make_run` (a real tiny run in tmp_path), `fake_run` (a run
-directory written by hand) and `agent_state` (a small compiled agent); and two settings of the session that make it
-faster without changing what any test runs."""
+(`tiny_scene`, `tiny_config`, `tiny_overrides`, `small_config`), `make_run` (a real tiny run in tmp_path),
+`fake_run` (a run directory written by hand) and `agent_state` (a small compiled agent); and two settings of the
+session that make it faster without changing what any test runs."""
 
 from __future__ import annotations
 
@@ -80,6 +80,19 @@ def tiny_config() -> TrainConfig:
         normalizer_samples_per_episode=8, agent=AgentConfig(hidden_size=8, hidden_layers=1, batch_size=4),
         replay=ReplayConfig(capacity_episodes=3),
         curriculum=CurriculumConfig(pool_size=4, max_dis_samples=10, graph_shape=(14, 19, 3)),
+    )
+
+
+@pytest.fixture(scope="session")
+def small_config() -> TrainConfig:
+    """A small but complete run: every stage of the loop (warm-up, updates, curriculum, evaluation, checkpoint),
+    4 iterations of 4 episodes of FetchPushLabyrinth's own 100 steps; the replay buffer of 6 episodes wraps."""
+    return TrainConfig(
+        scene="FetchPushLabyrinth", method="ghgg", iterations=4, seed=3, episodes_per_iteration=4, rollout_batch=2,
+        updates_per_episode=5, target_update_every=5, warmup_steps=500, eval_episodes=3,
+        normalizer_samples_per_episode=32, agent=AgentConfig(hidden_size=32, batch_size=16),
+        replay=ReplayConfig(capacity_episodes=6),
+        curriculum=CurriculumConfig(pool_size=6, max_dis_samples=50, graph_shape=(14, 19, 3)),
     )
 
 

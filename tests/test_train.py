@@ -1,6 +1,8 @@
 import csv
 import dataclasses
 import json
+import shutil
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -8,8 +10,6 @@ import pytest
 
 from ghgg.cli import main
 from ghgg.core.agent import AgentConfig, init_agent
-from ghgg.core.curriculum import CurriculumConfig
-from ghgg.core.replay import ReplayConfig
 from ghgg.envs.scenes import OBJECT_REST_Z, SCENES, Box, GoalDistribution
 from ghgg.runs.checkpoint import (
     CheckpointError,
@@ -27,15 +27,8 @@ from ghgg.training import loop as train
 from ghgg.training.config import TrainConfig
 from ghgg.training.rollout import RolloutMode, rollout
 
-# A small but complete run: every stage of the loop (warm-up, updates, curriculum, evaluation, checkpoint).
-TINY = TrainConfig(
-    scene="FetchPushLabyrinth", method="ghgg", iterations=4, seed=3, episodes_per_iteration=4, rollout_batch=2,
-    updates_per_episode=5, target_update_every=5, warmup_steps=500, eval_episodes=3,
-    normalizer_samples_per_episode=32,
-    agent=AgentConfig(hidden_size=32, batch_size=16),
-    replay=ReplayConfig(capacity_episodes=6),  # wraps around within the run
-    curriculum=CurriculumConfig(pool_size=6, max_dis_samples=50, graph_shape=(14, 19, 3)),
-)
+# The runs are tests/conftest.py's small_config: small but complete, every stage of the loop (warm-up, updates,
+# curriculum, evaluation, checkpoint), 4 iterations of 4 episodes of FetchPushLabyrinth's 100 steps.
 
 
 def metric_rows(run_dir):
@@ -44,9 +37,9 @@ def metric_rows(run_dir):
 
 
 @pytest.fixture(scope="module")
-def full_run(tmp_path_factory):
+def full_run(tmp_path_factory, small_config):
     run_dir = tmp_path_factory.mktemp("runs") / "full"
-    trainer = TrainingRun.create(TINY, run_dir)
+    trainer = TrainingRun.create(small_config, run_dir)
     trainer.run(progress=False)
     return run_dir, trainer
 
@@ -68,23 +61,21 @@ def test_a_run_writes_its_directory(full_run):
     assert np.all(progress["sim_s"] > 0) and np.all(progress["eval_s"] > 0)
 
 
-def test_same_seed_gives_identical_progress(full_run, tmp_path):
+def test_same_seed_gives_identical_progress(full_run, make_run, small_config, tmp_path):
     run_dir, _ = full_run
-    TrainingRun.create(TINY, tmp_path / "again").run(progress=False)
+    make_run("again", small_config)
     assert metric_rows(tmp_path / "again") == metric_rows(run_dir)
 
 
-def test_another_seed_gives_another_run(full_run, tmp_path):
+def test_another_seed_gives_another_run(full_run, make_run, small_config, tmp_path):
     run_dir, _ = full_run
-    config = TrainConfig(**{**TINY.__dict__, "seed": 4})
-    TrainingRun.create(config, tmp_path / "other").run(progress=False)
+    make_run("other", small_config, seed=4)
     assert metric_rows(tmp_path / "other") != metric_rows(run_dir)
 
 
-def test_killed_run_resumed_matches_the_uninterrupted_one(full_run, tmp_path):
+def test_killed_run_resumed_matches_the_uninterrupted_one(full_run, make_run, small_config):
     run_dir, full = full_run
-    killed = tmp_path / "killed"
-    TrainingRun.create(TrainConfig(**{**TINY.__dict__, "iterations": 2}), killed).run(progress=False)
+    killed = make_run("killed", small_config, iterations=2).run_dir
     # A kill after the row of iteration 3 was written but before its checkpoint: the row must go.
     with open(killed / "progress.csv", "a") as handle:
         handle.write("3," + ",".join(["0"] * 14) + "\n")
@@ -97,23 +88,35 @@ def test_killed_run_resumed_matches_the_uninterrupted_one(full_run, tmp_path):
         np.testing.assert_array_equal(resumed_arrays[key], value, err_msg=key)
 
 
-def test_existing_run_directory_is_refused(full_run):
+def test_existing_run_directory_is_refused(full_run, small_config):
     run_dir, _ = full_run
     with pytest.raises(RunDirectoryError, match="already exists.*--resume"):
-        TrainingRun.create(TINY, run_dir)
+        TrainingRun.create(small_config, run_dir)
 
 
-def test_a_run_being_trained_cannot_be_resumed_by_a_second_process(tmp_path):
-    run_dir = tmp_path / "run"
-    first = TrainingRun.create(TrainConfig(**{**TINY.__dict__, "iterations": 1}), run_dir)
+def test_a_run_being_trained_cannot_be_resumed_by_a_second_process(make_run, small_config):
+    first = make_run("run", small_config, run=False, iterations=1)
     with pytest.raises(RunDirectoryError, match="another process"):
-        TrainingRun.resume(run_dir)
+        TrainingRun.resume(first.run_dir)
     del first  # the lock goes with the trainer
 
 
-def test_incompatible_checkpoint_is_refused(tmp_path):
-    run_dir = tmp_path / "run"
-    TrainingRun.create(TrainConfig(**{**TINY.__dict__, "iterations": 1}), run_dir).run(progress=False)
+@pytest.fixture(scope="module")
+def one_iteration(tmp_path_factory, small_config):
+    """A finished run of one iteration, for tests that damage a copy of it (`one_iteration_copy`)."""
+    run = TrainingRun.create(dataclasses.replace(small_config, iterations=1), tmp_path_factory.mktemp("one") / "run")
+    run.run(progress=False)
+    run.close()
+    return run.run_dir
+
+
+@pytest.fixture
+def one_iteration_copy(one_iteration, tmp_path):
+    return Path(shutil.copytree(one_iteration, tmp_path / "run"))
+
+
+def test_incompatible_checkpoint_is_refused(one_iteration_copy):
+    run_dir = one_iteration_copy
     raw = json.loads((run_dir / "config.json").read_text())
     raw["config"]["agent"]["hidden_size"] = 64
     (run_dir / "config.json").write_text(json.dumps(raw))
@@ -121,9 +124,8 @@ def test_incompatible_checkpoint_is_refused(tmp_path):
         TrainingRun.resume(run_dir)
 
 
-def test_truncated_checkpoint_is_refused(tmp_path):
-    run_dir = tmp_path / "run"
-    TrainingRun.create(TrainConfig(**{**TINY.__dict__, "iterations": 1}), run_dir).run(progress=False)
+def test_truncated_checkpoint_is_refused(one_iteration_copy):
+    run_dir = one_iteration_copy
     agent_file = run_dir / "checkpoint" / "agent.npz"
     agent_file.write_bytes(agent_file.read_bytes()[:1000])
     with pytest.raises(CheckpointError, match="truncated or corrupt"):
@@ -264,7 +266,8 @@ def test_a_rollout_mode_is_one_of_three():
         run_mode("explor", n=1)
 
 
-def test_the_trainer_warms_up_explores_with_the_authors_noise_and_tests_deterministically(monkeypatch, tmp_path):
+def test_the_trainer_warms_up_explores_with_the_authors_noise_and_tests_deterministically(monkeypatch, make_run,
+                                                                                              small_config):
     assert (TrainConfig.random_action_prob, TrainConfig.action_noise_std) == (0.3, 0.2)  # the authors'
     calls = []
     real = train.rollout
@@ -275,8 +278,8 @@ def test_the_trainer_warms_up_explores_with_the_authors_noise_and_tests_determin
                     action_noise_std=action_noise_std)
 
     monkeypatch.setattr(train, "rollout", spy)
-    TrainingRun.create(dataclasses.replace(TINY, iterations=2), tmp_path / "run").run(progress=False)
-    # TINY: 4 episodes of 100 steps per iteration in batches of 2, warm-up 500 steps: the batches start at
+    make_run("run", small_config, iterations=2)
+    # small_config: 4 episodes of 100 steps per iteration in batches of 2, warm-up 500 steps: the batches start at
     # 0, 200 | 400, 600 steps; each iteration ends with 3 test episodes.
     random, explore, test = (RolloutMode.RANDOM, 2, 0.3, 0.2), (RolloutMode.EXPLORE, 2, 0.3, 0.2), \
         (RolloutMode.DETERMINISTIC, 3, 0.0, 0.0)
