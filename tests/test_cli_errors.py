@@ -38,6 +38,7 @@ FAILING = {
     "sweep": ["sweep", "--plan", "{missing}.toml"],
     "plot curves": ["plot", "curves", "{missing}"],
     "plot goals": ["plot", "goals", "{missing}"],
+    "plot distance": ["plot", "distance", "{missing}"],
     "plot scene": ["plot", "scene", "NoSuchScene"],
     "summary": ["summary", "{missing}"],
     "report": ["report", "{missing}.json"],
