@@ -28,7 +28,7 @@ PUBLISHED = {
 }
 
 
-def make_run(root, name, success, *, method="ghgg", seed=0, stop=0, scene="FetchPushLabyrinth"):
+def progress_run(root, name, success, *, method="ghgg", seed=0, stop=0, scene="FetchPushLabyrinth"):
     """A run directory with config.json and a progress.csv whose test_success is `success` (iteration 1 first);
     goals_stopped is `stop` from iteration `stop` on (0: never)."""
     run_dir = root / name
@@ -59,12 +59,12 @@ def runs(tmp_path):
     and created first. Smoothed (centred, 5): 0.44 at 6, 0.64 at 7, 0.82 at 8, 1.0 at 9 -> 7 / 8 / 9.
     The raw median would give 7 / 7 / 7, a trailing average 9 / 10 / 11, the mean (never above 0.7) 7 / - / -."""
     dirs = [
-        make_run(tmp_path, "ghgg-s2", [0.1] * 15, seed=2),
-        make_run(tmp_path, "ghgg-s0", step(5, 15) + [0.6] * 5, seed=0, stop=6),
-        make_run(tmp_path, "ghgg-s1", step(7, 20), seed=1, stop=9),
-        make_run(tmp_path, "hgg-s0", [0.0, 0.2, 0.4, 0.4, 0.4, 0.4], method="hgg", seed=0),
-        make_run(tmp_path, "hgg-s1", [0.0, 0.1, 0.3, 0.45, 0.45, 0.45], method="hgg", seed=1),
-        make_run(tmp_path, "other-scene", step(3, 10), scene="FetchPickObstacle", seed=4),
+        progress_run(tmp_path, "ghgg-s2", [0.1] * 15, seed=2),
+        progress_run(tmp_path, "ghgg-s0", step(5, 15) + [0.6] * 5, seed=0, stop=6),
+        progress_run(tmp_path, "ghgg-s1", step(7, 20), seed=1, stop=9),
+        progress_run(tmp_path, "hgg-s0", [0.0, 0.2, 0.4, 0.4, 0.4, 0.4], method="hgg", seed=0),
+        progress_run(tmp_path, "hgg-s1", [0.0, 0.1, 0.3, 0.45, 0.45, 0.45], method="hgg", seed=1),
+        progress_run(tmp_path, "other-scene", step(3, 10), scene="FetchPickObstacle", seed=4),
     ]
     return tmp_path, dirs
 
@@ -171,12 +171,12 @@ def test_paper_curves_are_read_from_the_package():
 
 
 def test_a_scene_the_paper_lacks_has_no_paper_numbers(tmp_path):
-    run = make_run(tmp_path, "push", step(2, 6), scene="FetchPush")
+    run = progress_run(tmp_path, "push", step(2, 6), scene="FetchPush")
     assert summary.summarize([run])["scenes"]["FetchPush"]["ghgg"]["paper"] is None
 
 
 def test_a_run_without_iterations_yet(tmp_path):
-    run = make_run(tmp_path, "empty", [])
+    run = progress_run(tmp_path, "empty", [])
     group = summary.summarize([run])["scenes"]["FetchPushLabyrinth"]["ghgg"]
     assert group["iterations_completed"] == 0
     assert group["first_iteration"] == {"0.5": None, "0.8": None, "0.9": None}
@@ -223,7 +223,7 @@ def test_write_summary_and_the_command_line(runs, tmp_path, capsys):
 
 
 def test_a_damaged_or_missing_progress_file_is_named(tmp_path, capsys):
-    run = make_run(tmp_path, "run", [0.0, 0.5, 1.0])
+    run = progress_run(tmp_path, "run", [0.0, 0.5, 1.0])
     path = run / "progress.csv"
     lines = path.read_text().splitlines(keepends=True)
     path.write_text("".join(lines[:2]) + lines[2].replace("0.5", "abc", 1) + lines[3])
@@ -244,20 +244,20 @@ def test_a_damaged_or_missing_progress_file_is_named(tmp_path, capsys):
 
 
 def test_a_last_line_still_being_written_is_left_out(tmp_path):
-    run = make_run(tmp_path, "run", [0.0, 0.5, 1.0])
+    run = progress_run(tmp_path, "run", [0.0, 0.5, 1.0])
     path = run / "progress.csv"
     path.write_text(path.read_text() + "4,200,20000,0.")  # no line end yet
     assert summary.load_run(run).iterations.tolist() == [1, 2, 3]
 
 
 def test_the_summary_lists_the_commits_and_machines_that_made_the_runs(tmp_path, capsys):
-    first = make_run(tmp_path, "ghgg-s0", [0.0, 0.5], seed=0)
+    first = progress_run(tmp_path, "ghgg-s0", [0.0, 0.5], seed=0)
     (first / "provenance.json").write_text(json.dumps({"commit": "abc1234", "host": "node-7", "cpu": "x86 [avx2]"}))
-    second = make_run(tmp_path, "ghgg-s1", [0.0, 0.5], seed=1)
+    second = progress_run(tmp_path, "ghgg-s1", [0.0, 0.5], seed=1)
     (second / "provenance.json").write_text(json.dumps({"commit": "def5678", "dirty": True, "host": "node-7",
                                                         "cpu": "x86 [avx2]"}))
-    make_run(tmp_path, "ghgg-s2", [0.0, 0.5], seed=2)  # an older run: no provenance.json
-    make_run(tmp_path, "hgg-s0", [0.0, 0.0], method="hgg")
+    progress_run(tmp_path, "ghgg-s2", [0.0, 0.5], seed=2)  # an older run: no provenance.json
+    progress_run(tmp_path, "hgg-s0", [0.0, 0.0], method="hgg")
     (tmp_path / "hgg-s0" / "provenance.json").write_text(json.dumps({"commit": "abc1234"}))  # no machine recorded
     assert main(["summary", str(tmp_path)]) == 0
     captured = capsys.readouterr()
@@ -278,7 +278,7 @@ def test_the_summary_lists_the_commits_and_machines_that_made_the_runs(tmp_path,
 
 
 def test_a_damaged_provenance_file_is_named(tmp_path, capsys):
-    run = make_run(tmp_path, "run", [0.0, 0.5])
+    run = progress_run(tmp_path, "run", [0.0, 0.5])
     (run / "provenance.json").write_text("{not json")
     assert main(["summary", str(run)]) == 2
     [line] = capsys.readouterr().err.splitlines()
