@@ -416,7 +416,17 @@ def train_process(run_dir, overrides) -> subprocess.Popen:
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
 
 
-@pytest.mark.parametrize("how, when", [(signal.SIGINT, 1.0), (signal.SIGTERM, 2.5), (signal.SIGHUP, "training"),
+def catches_sigterm(pid: int) -> bool:
+    """Whether the process has a handler for SIGTERM (Linux's SigCgt mask): ghgg's, which Python has not by itself."""
+    try:
+        status = Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return False
+    caught = next(line.split()[1] for line in status.splitlines() if line.startswith("SigCgt:"))
+    return bool(int(caught, 16) >> (signal.SIGTERM - 1) & 1)
+
+
+@pytest.mark.parametrize("how, when", [(signal.SIGINT, 0.3), (signal.SIGTERM, 1.5), (signal.SIGHUP, "training"),
                                        (signal.SIGINT, "training")])
 def test_an_interrupt_at_any_moment_is_one_line_and_leaves_a_run_that_resumes(tiny_overrides, tmp_path, how, when):
     run_dir = tmp_path / "run"
@@ -424,7 +434,8 @@ def test_an_interrupt_at_any_moment_is_one_line_and_leaves_a_run_that_resumes(ti
     try:
         if when == "training":
             wait_for(lambda: completed_iterations(run_dir) >= 1, 120, "an iteration")
-        else:  # start-up, past Python's own (~0.3 s): importing JAX, building the scene, creating the run directory
+        else:  # start-up once the command runs (Python's own start comes first): importing JAX, building the scene,
+            wait_for(lambda: catches_sigterm(process.pid), 60, "ghgg's signal handlers")  # making the run directory
             time.sleep(when)
         process.send_signal(how)
         _, err = process.communicate(timeout=120)
