@@ -411,9 +411,17 @@ def test_a_sweep_waits_for_a_run_another_process_trains_and_decides_again(tmp_pa
 # ------------------------------------------------------------------------------------- 7.2 interrupts
 
 def train_process(run_dir, overrides) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "ghgg.cli", "train", "--scene", "FetchPush", "--method", "her",
-                             "--iterations", "300", "--no-progress", "--run-dir", str(run_dir), *overrides],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    """`ghgg train` with the signals' default actions, as a command typed in a terminal has them: pytest may itself
+    run in the background (SIGINT ignored) or under nohup (SIGHUP ignored), and ghgg keeps ignoring a signal it was
+    started ignoring. A signal this process handles starts at its default action in the child."""
+    earlier = {signum: signal.signal(signum, signal.default_int_handler) for signum in (signal.SIGINT, signal.SIGHUP)}
+    try:
+        return subprocess.Popen([sys.executable, "-m", "ghgg.cli", "train", "--scene", "FetchPush", "--method", "her",
+                                 "--iterations", "300", "--no-progress", "--run-dir", str(run_dir), *overrides],
+                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    finally:
+        for signum, handler in earlier.items():
+            signal.signal(signum, handler)
 
 
 def catches_sigterm(pid: int) -> bool:
