@@ -45,15 +45,20 @@ if "PYTEST_DEBUG_TEMPROOT" not in os.environ and SHM.is_dir() and os.access(SHM,
 # a size no session reaches, for its file lock: the processes write and read the folder at once, and JAX reads and
 # writes unlocked without it. A process the tests kill while it writes an entry leaves it cut short; JAX then
 # compiles again and warns, a warning the filter keeps off the stderr that tests read. A cache the user set
-# (JAX_COMPILATION_CACHE_DIR) is left alone.
-OWN_CACHE = None
-if "JAX_COMPILATION_CACHE_DIR" not in os.environ:
-    OWN_CACHE = tempfile.mkdtemp(prefix="ghgg-tests-jax-cache-")
-    os.environ.update({"JAX_COMPILATION_CACHE_DIR": OWN_CACHE, "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS": "0.2",
-                       "JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES": "0", "JAX_COMPILATION_CACHE_MAX_SIZE": str(2**40),
-                       "PYTHONWARNINGS": ",".join(filter(None, [
-                           os.environ.get("PYTHONWARNINGS"),
-                           "ignore:Error reading persistent compilation cache entry:UserWarning"]))})
+# (JAX_COMPILATION_CACHE_DIR) is left alone; the folder is made when pytest starts, not on importing this file.
+OWN_CACHE: str | None = None
+
+
+def pytest_configure(config):
+    global OWN_CACHE
+    if "JAX_COMPILATION_CACHE_DIR" not in os.environ:
+        OWN_CACHE = tempfile.mkdtemp(prefix="ghgg-tests-jax-cache-")
+        os.environ.update({
+            "JAX_COMPILATION_CACHE_DIR": OWN_CACHE, "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS": "0.2",
+            "JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES": "0", "JAX_COMPILATION_CACHE_MAX_SIZE": str(2**40),
+            "PYTHONWARNINGS": ",".join(filter(None, [
+                os.environ.get("PYTHONWARNINGS"),
+                "ignore:Error reading persistent compilation cache entry:UserWarning"]))})
 
 
 def pytest_unconfigure(config):
