@@ -93,6 +93,43 @@ def test_init_shapes_and_targets_equal_online():
     assert not np.array_equal(other.actor_params[0]["w"], s.actor_params[0]["w"])
 
 
+def test_critic_layer_norm_adds_scale_and_offset_to_hidden_layers_only_and_normalises_them():
+    plain = init_agent(jax.random.key(1), O, G, A, CONFIG)
+    normed = init_agent(jax.random.key(1), O, G, A, AgentConfig(hidden_size=64, batch_size=32, critic_layer_norm=True))
+    assert [sorted(layer) for layer in normed.critic_params] == [["b", "offset", "scale", "w"]] * 3 + [["b", "w"]]
+    assert [sorted(layer) for layer in normed.actor_params] == [["b", "w"]] * 4
+    assert [sorted(layer) for layer in normed.target_critic_params] == [sorted(layer) for layer in normed.critic_params]
+    # The weights are drawn as without it: only the critic's value differs, by the normalisation.
+    assert_trees_close(normed.actor_params, plain.actor_params, rtol=0, atol=0)
+    np.testing.assert_array_equal(normed.critic_params[0]["w"], plain.critic_params[0]["w"])
+    rng = np.random.default_rng(0)
+    obs, goal = rng.normal(size=(5, O)).astype(np.float32), rng.normal(size=(5, G)).astype(np.float32)
+    action = rng.uniform(-1, 1, size=(5, A)).astype(np.float32)
+    x = np.concatenate([obs, goal, action], axis=1)
+    expected = x
+    for layer in plain.critic_params[:-1]:
+        h = expected @ np.asarray(layer["w"]) + np.asarray(layer["b"])
+        h = (h - h.mean(axis=1, keepdims=True)) / np.sqrt(h.var(axis=1, keepdims=True) + 1e-5)
+        expected = np.maximum(h, 0.0)
+    expected = (expected @ np.asarray(plain.critic_params[-1]["w"]))[:, 0]
+    np.testing.assert_allclose(critic_apply(normed.critic_params, obs, goal, action), expected, rtol=1e-4, atol=1e-5)
+    assert not np.allclose(critic_apply(plain.critic_params, obs, goal, action), expected, atol=1e-3)
+
+
+def test_critic_layer_norm_state_learns_and_its_scale_moves():
+    config = AgentConfig(hidden_size=64, batch_size=32, critic_layer_norm=True)
+    s = init_agent(jax.random.key(3), O, G, A, config)
+    batch = make_batch(np.random.default_rng(5), 64)
+    before, _ = critic_loss(s.critic_params, s, batch)
+    repeated = {k: np.broadcast_to(v, (50, *v.shape)).copy() for k, v in batch.items()}
+    new, _ = update_many(s, repeated, target_update_every=1000)
+    after, _ = critic_loss(new.critic_params, new, batch)
+    assert float(after) < 0.2 * float(before), (float(before), float(after))
+    assert not np.allclose(new.critic_params[0]["scale"], 1.0)
+    with pytest.raises(ValueError, match=r"agent\.critic_layer_norm: expected true or false, found 1"):
+        AgentConfig(critic_layer_norm=1)
+
+
 # --------------------------------------------------------------------------------------------------
 # Acting and values
 # --------------------------------------------------------------------------------------------------

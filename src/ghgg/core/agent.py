@@ -90,6 +90,9 @@ class AgentConfig:
     # target of the authors. The replay samples the later steps (EpisodeReplay.sample's return_steps).
     return_steps: int = 1
     return_lambda: float = 0.7  # λ: the n-step return's weight is λ^(n-1); read only when return_steps > 1
+    # Layer normalisation (with a learnt scale and offset) before every hidden ReLU of the critic and its target;
+    # False is the authors' plain MLP, whose checkpoints have no scale / offset arrays.
+    critic_layer_norm: bool = False
 
     def __post_init__(self) -> None:
         self.validate()
@@ -107,6 +110,7 @@ class AgentConfig:
         check.choice("target_clip", TargetClip)
         check.number("return_lambda", low=0, high=1)
         check.number("action_l2", low=0, fix="e.g. agent.action_l2=1.0 (0 disables it)")
+        check.flag("critic_layer_norm")
 
     @property
     def q_min(self) -> float:
@@ -137,22 +141,34 @@ class AgentHParams(NamedTuple):
 
 MLPParams = tuple[dict[str, jax.Array], ...]
 
+_LAYER_NORM_EPS = 1e-5
 
-def _init_mlp(key: jax.Array, sizes: list[int]) -> MLPParams:
-    """Glorot-uniform weights and zero biases (TF's dense default, as in the authors' code)."""
+
+def _init_mlp(key: jax.Array, sizes: list[int], *, layer_norm: bool = False) -> MLPParams:
+    """Glorot-uniform weights and zero biases (TF's dense default, as in the authors' code); with layer_norm,
+    every hidden layer also holds a layer norm's scale (ones) and offset (zeros)."""
     keys = jax.random.split(key, len(sizes) - 1)
     layers = []
-    for k, n_in, n_out in zip(keys, sizes[:-1], sizes[1:]):
+    for i, (k, n_in, n_out) in enumerate(zip(keys, sizes[:-1], sizes[1:])):
         limit = np.sqrt(6.0 / (n_in + n_out))
         w = jax.random.uniform(k, (n_in, n_out), jnp.float32, -limit, limit)
-        layers.append({"w": w, "b": jnp.zeros((n_out,), jnp.float32)})
+        layer = {"w": w, "b": jnp.zeros((n_out,), jnp.float32)}
+        if layer_norm and i < len(sizes) - 2:
+            layer |= {"scale": jnp.ones((n_out,), jnp.float32), "offset": jnp.zeros((n_out,), jnp.float32)}
+        layers.append(layer)
     return tuple(layers)
 
 
 def _mlp(params: MLPParams, x: jax.Array) -> jax.Array:
-    """ReLU on every hidden layer, linear output. x: [N, in] -> [N, out]."""
+    """ReLU on every hidden layer (after a layer norm where the layer has a scale), linear output.
+    x: [N, in] -> [N, out]."""
     for layer in params[:-1]:
-        x = jax.nn.relu(x @ layer["w"] + layer["b"])
+        x = x @ layer["w"] + layer["b"]
+        if "scale" in layer:  # the params' structure, fixed when jitted: no branch at run time
+            mean = jnp.mean(x, axis=-1, keepdims=True)
+            var = jnp.var(x, axis=-1, keepdims=True)
+            x = (x - mean) * jax.lax.rsqrt(var + _LAYER_NORM_EPS) * layer["scale"] + layer["offset"]
+        x = jax.nn.relu(x)
     return x @ params[-1]["w"] + params[-1]["b"]
 
 
@@ -240,8 +256,8 @@ def init_agent(key: jax.Array, obs_dim: int, goal_dim: int, action_dim: int, con
       config: hyperparameters; validated on construction.
 
     Returns:
-      AgentState. Its pytree structure and leaf shapes depend only on (O, G, A, hidden_size, hidden_layers),
-      so ``init_agent`` with the same arguments is a valid template for restoring a checkpoint.
+      AgentState. Its pytree structure and leaf shapes depend only on (O, G, A, hidden_size, hidden_layers,
+      critic_layer_norm), so ``init_agent`` with the same arguments is a valid template for restoring a checkpoint.
     """
     for name, v in (("obs_dim", obs_dim), ("goal_dim", goal_dim), ("action_dim", action_dim)):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
@@ -251,7 +267,7 @@ def init_agent(key: jax.Array, obs_dim: int, goal_dim: int, action_dim: int, con
     k_actor, k_critic = jax.random.split(key)
     hidden = [config.hidden_size] * config.hidden_layers
     actor = _init_mlp(k_actor, [obs_dim + goal_dim, *hidden, action_dim])
-    critic = _init_mlp(k_critic, [obs_dim + goal_dim + action_dim, *hidden, 1])
+    critic = _init_mlp(k_critic, [obs_dim + goal_dim + action_dim, *hidden, 1], layer_norm=config.critic_layer_norm)
     f32 = lambda v: jnp.asarray(v, jnp.float32)  # noqa: E731
     hparams = AgentHParams(
         actor_lr=f32(config.actor_lr),
