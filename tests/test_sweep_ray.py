@@ -12,9 +12,10 @@ from ghgg.runs.sweep import completed_iterations, run_grids, run_grids_ray
 
 TINY = ["episodes_per_iteration=2", "rollout_batch=2", "eval_episodes=2", "warmup_steps=0", "updates_per_episode=2",
         "target_update_every=2"]
-GRID = {"scenes": ["FetchPush", "FetchPickAndPlace"], "methods": ["her"], "seeds": [0, 1], "iterations": 2,
-        "overrides": TINY}
-RUNS = ["FetchPush-her-s0", "FetchPush-her-s1", "FetchPickAndPlace-her-s0", "FetchPickAndPlace-her-s1"]
+# Two runs: seed 0 made by Ray from nothing, seed 1 resumed by Ray after a kill. Every run is a `ghgg train` process
+# that compiles its agent, so each run more costs the test about 15 s.
+GRID = {"scenes": ["FetchPush"], "methods": ["her"], "seeds": [0, 1], "iterations": 2, "overrides": TINY}
+RUNS = ["FetchPush-her-s0", "FetchPush-her-s1"]
 
 # A `ghgg train` killed after the first of its two iterations: the run made as the CLI makes it, stopped there.
 KILLED_RUN = """
@@ -50,9 +51,9 @@ def test_ray_sweep_resumes_a_killed_run_skips_finished_ones_and_matches_the_loca
 
     assert run_grids_ray([{**GRID, "root": distributed}], cpus_per_run=1) == 0
     out = capsys.readouterr().out
-    assert "sweep: 4 runs submitted to Ray (1 CPUs each), 0 already done" in out
-    assert sum(line.startswith(f"[{k}/4] finished ") for k in range(1, 5) for line in out.splitlines()) == 4
-    assert "sweep: 4 runs: 4 finished now, 0 already done, 0 failed" in out
+    assert "sweep: 2 runs submitted to Ray (1 CPUs each), 0 already done" in out
+    assert sum(line.startswith(f"[{k}/2] finished ") for k in range(1, 3) for line in out.splitlines()) == 2
+    assert "sweep: 2 runs: 2 finished now, 0 already done, 0 failed" in out
     for name in RUNS:
         rows = metric_rows(distributed / name)
         assert [row["iteration"] for row in rows] == ["1", "2"], name
@@ -60,4 +61,4 @@ def test_ray_sweep_resumes_a_killed_run_skips_finished_ones_and_matches_the_loca
 
     assert run_grids_ray([{**GRID, "root": distributed}], cpus_per_run=1) == 0  # all finished: nothing runs
     out = capsys.readouterr().out
-    assert out.count("done     ") == 4 and "sweep: 4 runs: 0 finished now, 4 already done, 0 failed" in out
+    assert out.count("done     ") == 2 and "sweep: 2 runs: 0 finished now, 2 already done, 0 failed" in out
