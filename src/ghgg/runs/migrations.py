@@ -19,7 +19,8 @@ from ghgg.envs.scenes import SCENES
 # that value, so those run directories keep resuming.
 _ADDED_LATER = {("curriculum", "graph_neighbourhood"): 1, ("agent", "return_steps"): 1, ("agent", "return_lambda"): 0.7,
                 (None, "preset"): "paper", ("replay", "actual_ratio"): 0.0,
-                ("curriculum", "learned_distance"): dataclasses.asdict(LearnedDistanceConfig())}
+                ("curriculum", "learned_distance"): dataclasses.asdict(LearnedDistanceConfig()),
+                ("agent", "critic_layer_norm"): False}
 
 
 def without_later_defaults(raw: dict[str, Any]) -> dict[str, Any]:
