@@ -357,3 +357,18 @@ def test_config_validation_names_the_field():
         TrainConfig(episodes_per_iteration=50, rollout_batch=7)
     with pytest.raises(ValueError, match="method"):
         TrainConfig(method="dqn")
+
+
+def test_a_critic_with_layer_norm_trains_checkpoints_and_resumes_bit_for_bit(make_run, tiny_config):
+    config = dataclasses.replace(tiny_config, iterations=3,
+                                 agent=dataclasses.replace(tiny_config.agent, critic_layer_norm=True))
+    full = make_run("full", config)
+    killed = make_run("killed", config, iterations=2)
+    resumed = TrainingRun.resume(killed.run_dir, iterations=3)
+    resumed.run(progress=False)
+    assert metric_rows(resumed.run_dir) == metric_rows(full.run_dir)
+    arrays = pytree_to_arrays(resumed.trainer.state)
+    assert any(key.endswith("['scale']") for key in arrays)  # the norm's parameters are in the checkpoint
+    for key, value in pytree_to_arrays(full.trainer.state).items():
+        np.testing.assert_array_equal(arrays[key], value, err_msg=key)
+    resumed.close()
