@@ -1,13 +1,16 @@
 """The improved recipe's screening (results/plus/): each candidate against the paper recipe, seed by seed.
 
     .venv/bin/python experiments/screening.py [--screen runs/screen] [--out results/plus] [--readme PAGE]
+                                              [--control paper_control]
 
-Reads every run under SCREEN/<candidate>/ (or SCREEN/<candidate>/runs/, as `ghgg collect` leaves them) and the committed paper-recipe G-HGG runs of the same seeds
-(`PAPER_RUNS`), and writes OUT/screening.json (one row per scene, candidate and seed), OUT/screening.md (the table
-results/plus/README.md shows) and OUT/screening.png (each scene's curves: the paper recipe grey, one colour per
-candidate, a line style per seed). The numbers are those of each run's own test success, smoothed as in
-`ghgg.analysis.summary` (5-iteration centred moving average), counted only up to the screening's length, so the
-paper recipe's runs, which are longer, are read over the same iterations as the candidate's.
+Reads every run under SCREEN/<candidate>/ (or SCREEN/<candidate>/runs/, as `ghgg collect` leaves them). Each
+candidate's run is put beside the control's run of the same scene and seed (SCREEN/<control>/: the paper recipe run
+with the same code on the same machine), and each control run beside the committed paper-recipe G-HGG run of its
+seed (`PAPER_RUNS`); a candidate run whose control has not been made has no reference. Writes OUT/screening.json
+(one row per scene, candidate and seed), OUT/screening.md (the table results/plus/README.md shows) and
+OUT/screening.png (each scene's curves: the control grey, one colour per candidate, a line style per seed). The
+numbers are those of each run's own test success, smoothed as in `ghgg.analysis.summary` (5-iteration centred
+moving average), counted only up to the run's length, so a longer reference is read over the same iterations.
 """
 
 from __future__ import annotations
@@ -51,19 +54,27 @@ def read(run_dir: Path, length: int | None = None) -> dict:
     return row
 
 
-def screening(screen: Path) -> list[dict]:
+def run_dirs(candidate_dir: Path) -> list[Path]:
+    runs = candidate_dir / "runs" if (candidate_dir / "runs").is_dir() else candidate_dir  # collected or not
+    return sorted(p for p in runs.iterdir() if (p / "progress.csv").is_file()) if runs.is_dir() else []
+
+
+def screening(screen: Path, control: str = "paper_control") -> list[dict]:
+    controls = {run_dir.name: run_dir for run_dir in run_dirs(screen / control)}
     rows = []
     for candidate_dir in sorted(p for p in screen.iterdir() if p.is_dir()):
-        runs = candidate_dir / "runs" if (candidate_dir / "runs").is_dir() else candidate_dir  # collected or not
-        for run_dir in sorted(p for p in runs.iterdir() if (p / "progress.csv").is_file()):
+        for run_dir in run_dirs(candidate_dir):
             config, scene = load_run_config(run_dir)
             candidate = read(run_dir)
             if not candidate["iterations"]:
                 continue
-            paper_dir = PAPER_RUNS[scene.name] / f"{scene.name}-{config.method.value}-s{config.seed}"
-            paper = read(paper_dir, length=candidate["iterations"])
+            if candidate_dir.name == control:
+                reference, reference_dir = "committed", PAPER_RUNS[scene.name] / run_dir.name
+            else:
+                reference, reference_dir = "control", controls.get(run_dir.name)
+            theirs = read(reference_dir, length=candidate["iterations"]) if reference_dir else None
             rows.append({"scene": scene.name, "candidate": candidate_dir.name, "seed": config.seed,
-                         "ours": candidate, "paper": paper})
+                         "reference": reference if theirs else None, "ours": candidate, "theirs": theirs})
     return rows
 
 
@@ -71,18 +82,19 @@ def markdown(rows: list[dict]) -> str:
     def cell(value) -> str:
         return "–" if value is None else str(value)
 
-    lines = ["| scene | candidate | seed | iterations | first 0.5 (paper recipe) | first 0.9 (paper recipe) | "
-             + " | ".join(f"at {at} (paper recipe)" for at in AT) + " |",
-             "|---" * (6 + len(AT)) + "|"]
+    lines = ["| scene | candidate | seed | iterations | reference | first 0.5 (reference) | first 0.9 (reference) | "
+             + " | ".join(f"at {at} (reference)" for at in AT) + " |",
+             "|---" * (7 + len(AT)) + "|"]
     for row in rows:
-        ours, paper = row["ours"], row["paper"]
+        ours, theirs = row["ours"], row["theirs"] or {}
         lines.append(f"| {row['scene']} | {row['candidate']} | {row['seed']} | {ours['iterations']} | "
-                     + " | ".join(f"{cell(ours[k])} ({cell(paper[k])})"
+                     f"{row['reference'] or 'none yet'} | "
+                     + " | ".join(f"{cell(ours[k])} ({cell(theirs.get(k))})"
                                   for k in [f"first_{t:g}" for t in THRESHOLDS] + [f"at_{a}" for a in AT]) + " |")
     return "\n".join(lines) + "\n"
 
 
-def figure(rows: list[dict]) -> Figure:
+def figure(rows: list[dict], control: str = "paper_control") -> Figure:
     scenes = sorted({row["scene"] for row in rows})
     fig = Figure(figsize=(6 * len(scenes), 4.2), layout="constrained")
     axes = fig.subplots(1, len(scenes), squeeze=False)[0]
@@ -90,10 +102,15 @@ def figure(rows: list[dict]) -> Figure:
     for ax, scene in zip(axes, scenes):
         for row in (r for r in rows if r["scene"] == scene):
             style = STYLES[row["seed"] % len(STYLES)]
-            ax.plot(*row["paper"]["curve"], color="#9e9e9e", linestyle=style, linewidth=1.2,
-                    label=f"paper recipe, seed {row['seed']}")
-            ax.plot(*row["ours"]["curve"], color=COLORS[candidates.index(row["candidate"]) % len(COLORS)],
-                    linestyle=style, linewidth=1.6, label=f"{row['candidate']}, seed {row['seed']}")
+            if row["reference"] == "committed":
+                ax.plot(*row["theirs"]["curve"], color="#cfcfcf", linestyle=style, linewidth=1.0,
+                        label=f"paper recipe committed, seed {row['seed']}")
+            if row["candidate"] == control:
+                ax.plot(*row["ours"]["curve"], color="#555555", linestyle=style, linewidth=1.4,
+                        label=f"{control} (paper recipe), seed {row['seed']}")
+            else:
+                ax.plot(*row["ours"]["curve"], color=COLORS[candidates.index(row["candidate"]) % len(COLORS)],
+                        linestyle=style, linewidth=1.6, label=f"{row['candidate']}, seed {row['seed']}")
         ax.axvline(GOALS[scene], color="#444444", linewidth=0.8, linestyle=(0, (1, 2)))
         ax.axhline(0.9, color="#444444", linewidth=0.6, linestyle=(0, (1, 2)))
         handles, labels = ax.get_legend_handles_labels()
@@ -110,17 +127,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--screen", default="runs/screen", help="the screening runs, one folder per candidate")
     parser.add_argument("--out", default="out/plus", help="where screening.{json,md,png} go")
     parser.add_argument("--readme", help="a page whose table between the screening table's markers is replaced")
+    parser.add_argument("--control", default="paper_control",
+                        help="the candidate folder that holds the paper recipe's runs, each candidate's reference")
     args = parser.parse_args(argv)
-    rows = screening(Path(args.screen))
+    rows = screening(Path(args.screen), args.control)
     if not rows:
         raise SystemExit(f"screening: no runs under {args.screen}")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     plain = [{**row, "ours": {k: v for k, v in row["ours"].items() if k != "curve"},
-              "paper": {k: v for k, v in row["paper"].items() if k != "curve"}} for row in rows]
+              "theirs": row["theirs"] and {k: v for k, v in row["theirs"].items() if k != "curve"}} for row in rows]
     (out / "screening.json").write_text(json.dumps(plain, indent=1) + "\n")
     (out / "screening.md").write_text(markdown(rows))
-    save_figure(figure(rows), out / "screening.png")
+    save_figure(figure(rows, args.control), out / "screening.png")
     for name in ("screening.json", "screening.md", "screening.png"):
         print(f"wrote {out / name}")
     if args.readme:

@@ -1,5 +1,5 @@
-"""experiments/screening.py on a tiny run: a candidate's row beside the committed paper-recipe run of its seed,
-read over the same iterations."""
+"""experiments/screening.py on tiny runs: a candidate's row beside the control's run of its seed, the control's
+beside the committed paper-recipe run of its seed, each read over the same iterations."""
 
 import dataclasses
 import json
@@ -23,19 +23,31 @@ def screening_config(tiny_config) -> TrainConfig:
                                curriculum=CurriculumConfig(pool_size=4, max_dis_samples=10))
 
 
-def test_screening_puts_each_run_beside_the_paper_recipes_run_of_its_seed(make_run, tiny_config, tmp_path):
-    make_run(Path("screen", "tiny", "FetchPickObstacle-ghgg-s1"), screening_config(tiny_config),
-             scene=SCENES["FetchPickObstacle"].replace(max_episode_steps=10))
+def test_screening_puts_each_candidate_beside_the_control_and_the_control_beside_the_committed_run(
+        make_run, tiny_config, tmp_path):
+    scene = SCENES["FetchPickObstacle"].replace(max_episode_steps=10)
+    for folder, iterations in (("paper_control", 2), ("tiny", 3), ("alone", 3)):
+        config = dataclasses.replace(screening_config(tiny_config), iterations=iterations,
+                                     seed=2 if folder == "alone" else 1)
+        make_run(Path("screen", folder, f"FetchPickObstacle-ghgg-s{config.seed}"), config, scene=scene)
     done = subprocess.run([sys.executable, str(ROOT / "experiments" / "screening.py"), "--screen",
                            str(tmp_path / "screen"), "--out", str(tmp_path / "out")], cwd=ROOT, capture_output=True,
                           text=True, timeout=300)
     assert done.returncode == 0, done.stderr
-    (row,) = json.loads((tmp_path / "out" / "screening.json").read_text())
-    assert (row["scene"], row["candidate"], row["seed"], row["ours"]["iterations"]) == ("FetchPickObstacle", "tiny",
-                                                                                       1, 3)
+    rows = {row["candidate"]: row for row in json.loads((tmp_path / "out" / "screening.json").read_text())}
+    assert set(rows) == {"paper_control", "tiny", "alone"}
+    control, candidate, alone = rows["paper_control"], rows["tiny"], rows["alone"]
+    assert (candidate["scene"], candidate["seed"], candidate["ours"]["iterations"]) == ("FetchPickObstacle", 1, 3)
+    # The candidate's reference is the control's run of its seed, as far as that goes (2 of 3 iterations).
+    assert candidate["reference"] == "control" and candidate["theirs"] == control["ours"]
+    # The control's reference is the committed run of its seed, read only as far as the control.
+    assert control["reference"] == "committed" and control["theirs"]["iterations"] == 2
     paper = load_run(ROOT / "results/pick_obstacle/finger_start/runs/FetchPickObstacle-ghgg-s1")
-    assert row["paper"]["iterations"] == 3 and row["paper"]["at_40"] is None  # read only as far as the candidate
-    smooth = moving_average(np.asarray(paper.test_success[:3], float))
-    assert row["paper"]["first_0.5"] == (next((i + 1 for i, v in enumerate(smooth) if v >= 0.5), None))
-    assert "| FetchPickObstacle | tiny | 1 | 3 |" in (tmp_path / "out" / "screening.md").read_text()
+    smooth = moving_average(np.asarray(paper.test_success[:2], float))
+    assert control["theirs"]["first_0.5"] == (next((i + 1 for i, v in enumerate(smooth) if v >= 0.5), None))
+    assert control["theirs"]["at_40"] is None
+    assert alone["reference"] is None and alone["theirs"] is None  # seed 2 has no control run yet
+    table = (tmp_path / "out" / "screening.md").read_text()
+    assert "| FetchPickObstacle | tiny | 1 | 3 | control |" in table
+    assert "| FetchPickObstacle | alone | 2 | 3 | none yet | – (–) |" in table
     assert (tmp_path / "out" / "screening.png").read_bytes()[:4] == b"\x89PNG"
