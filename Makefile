@@ -12,6 +12,8 @@ PRESET ?= paper
 RUN_DIR ?= runs/$(SCENE)-$(METHOD)-s$(SEED)
 # The extras `make` installs, and whose dependencies constraints.txt pins (comma-separated, e.g. test,tensorboard).
 EXTRAS ?= test
+# Test processes of `make test` (pytest-xdist): most tests wait on the runs they start, so two share 2 cores well.
+TEST_JOBS ?= 2
 
 .PHONY: venv train test test-slow bench constraints clean
 
@@ -28,7 +30,7 @@ train: venv
 		--run-dir $(RUN_DIR)
 
 test: venv
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n $(TEST_JOBS)
 
 test-slow: venv
 	$(BIN)/python -m pytest -q -m slow
