@@ -10,11 +10,9 @@ import ray
 from ghgg.runs.rundir import TIMING_COLUMNS
 from ghgg.runs.sweep import completed_iterations, run_grids, run_grids_ray
 
-TINY = ["episodes_per_iteration=2", "rollout_batch=2", "eval_episodes=2", "warmup_steps=0", "updates_per_episode=2",
-        "target_update_every=2"]
 # Two runs: seed 0 made by Ray from nothing, seed 1 resumed by Ray after a kill. Every run is a `ghgg train` process
 # that compiles its agent, so each run more costs the test about 15 s.
-GRID = {"scenes": ["FetchPush"], "methods": ["her"], "seeds": [0, 1], "iterations": 2, "overrides": TINY}
+GRID = {"scenes": ["FetchPush"], "methods": ["her"], "seeds": [0, 1], "iterations": 2}
 RUNS = ["FetchPush-her-s0", "FetchPush-her-s1"]
 
 # A `ghgg train` killed after the first of its two iterations: the run made as the CLI makes it, stopped there.
@@ -41,15 +39,16 @@ def local_ray():
 
 
 def test_ray_sweep_resumes_a_killed_run_skips_finished_ones_and_matches_the_local_backend(tmp_path, local_ray,
-                                                                                         capsys):
+                                                                                         capsys, tiny_overrides):
+    grid = {**GRID, "overrides": list(tiny_overrides)}
     local, distributed = tmp_path / "local", tmp_path / "ray"
-    assert run_grids([{**GRID, "root": local}], jobs=2) == 0
+    assert run_grids([{**grid, "root": local}], jobs=2) == 0
     killed = distributed / "FetchPush-her-s1"
-    subprocess.run([sys.executable, "-c", KILLED_RUN, str(killed), *TINY], check=True, timeout=300)
+    subprocess.run([sys.executable, "-c", KILLED_RUN, str(killed), *tiny_overrides], check=True, timeout=300)
     assert completed_iterations(killed) == 1
     capsys.readouterr()
 
-    assert run_grids_ray([{**GRID, "root": distributed}], cpus_per_run=1) == 0
+    assert run_grids_ray([{**grid, "root": distributed}], cpus_per_run=1) == 0
     out = capsys.readouterr().out
     assert "sweep: 2 runs submitted to Ray (1 CPUs each), 0 already done" in out
     assert sum(line.startswith(f"[{k}/2] finished ") for k in range(1, 3) for line in out.splitlines()) == 2
@@ -59,6 +58,6 @@ def test_ray_sweep_resumes_a_killed_run_skips_finished_ones_and_matches_the_loca
         assert [row["iteration"] for row in rows] == ["1", "2"], name
         assert rows == metric_rows(local / name), name  # the resumed run too: resumed, not restarted
 
-    assert run_grids_ray([{**GRID, "root": distributed}], cpus_per_run=1) == 0  # all finished: nothing runs
+    assert run_grids_ray([{**grid, "root": distributed}], cpus_per_run=1) == 0  # all finished: nothing runs
     out = capsys.readouterr().out
     assert out.count("done     ") == 2 and "sweep: 2 runs: 0 finished now, 2 already done, 0 failed" in out
