@@ -142,3 +142,31 @@ def test_the_paper_grid_makes_every_collected_run_of_the_paper_scenes_with_its_o
     for run in collected:
         config, scene = load_run_config(run)
         assert (replace(config, scene=""), scene) in grid_runs.get(run.name, []), run
+
+
+def test_list_says_where_each_run_stands_and_the_hours_left_at_the_runs_own_pace(tmp_path, capsys):
+    wall = PROGRESS_COLUMNS.index("wall_s")
+
+    def run_with_rows(run_dir, seconds):  # the first iteration (compilation) is left out of the pace
+        run_dir.mkdir(parents=True)
+        (run_dir / "config.json").write_text("{}")
+        rows = [[i] + [0] * (len(PROGRESS_COLUMNS) - 1) for i in range(1, len(seconds) + 1)]
+        for row, s in zip(rows, seconds):
+            row[wall] = s
+        (run_dir / "progress.csv").write_text("".join(csv_line(r) for r in [list(PROGRESS_COLUMNS), *rows]))
+
+    run_with_rows(tmp_path / "a" / "FetchPush-her-s0", [99, 10, 10])  # done: 3 of 3
+    run_with_rows(tmp_path / "a" / "FetchPush-her-s1", [99, 30])  # 2 of 3
+    plan = tmp_path / "plan.toml"
+    plan.write_text(f'[[grid]]\nscenes = ["FetchPush"]\nmethods = ["her"]\nseeds = [0, 1]\niterations = 3\n'
+                    f'root = "{tmp_path / "a"}"\n\n[[grid]]\nscenes = ["FetchPush"]\nmethods = ["hgg"]\nseeds = [0]\n'
+                    f'iterations = 360\nroot = "{tmp_path / "b"}"\n')
+    assert main(["sweep", "--plan", str(plan), "--jobs", "2", "--list"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[:3] == [f"done     {tmp_path / 'a' / 'FetchPush-her-s0'} (3/3 iterations)",
+                         f"resume   {tmp_path / 'a' / 'FetchPush-her-s1'} (2/3 iterations)",
+                         f"new      {tmp_path / 'b' / 'FetchPush-hgg-s0'} (0/360 iterations)"]
+    # 1 + 360 iterations at (10 + 30) / 2 = 20 s each, two at once: 361 * 20 / 2 s = 1.0 h
+    assert lines[3] == ("sweep: 3 runs, 1 done; 361 iterations to go in 2 runs: about 1.0 h with --jobs 2 at 20.0 s "
+                        "per iteration (the mean of its runs so far)")
+    assert not (tmp_path / "b").exists()  # nothing started, nothing made

@@ -118,13 +118,16 @@ def _video(args: argparse.Namespace) -> int:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from ghgg.runs.sweep import BackendMissing, read_plan, run_grids, run_grids_ray
+    from ghgg.runs.sweep import BackendMissing, print_plan_status, read_plan, run_grids, run_grids_ray
 
     if args.plan:
         grids = read_plan(Path(args.plan))
     else:
         grids = [{"scenes": args.scenes, "methods": args.methods, "seeds": args.seeds, "iterations": args.iterations,
                   "root": Path(args.root), "overrides": args.overrides}]
+    if args.list:
+        print_plan_status(grids, args.jobs)
+        return 0
     if args.backend == "local":
         if args.address or args.cpus_per_run:
             raise ValueError("--address and --cpus-per-run are options of --backend ray; the local backend takes "
@@ -417,6 +420,9 @@ def _add_sweep(commands) -> None:
                        help="ray: times a run is started again, resuming, after its node died (default 3)")
     sweep.add_argument("--plan", help="a TOML file of [[grid]] tables run as one queue (instead of the grid "
                                       "options; see ghgg/sweep.py)")
+    sweep.add_argument("--list", action="store_true",
+                       help="start nothing: say where each run stands and what remains, with the hours it takes at "
+                            "the seconds per iteration of the runs so far and --jobs at once")
     sweep.add_argument("overrides", nargs="*", metavar="KEY=VALUE")
     sweep.set_defaults(func=_sweep)
 

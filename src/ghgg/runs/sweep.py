@@ -42,6 +42,7 @@ from ghgg.runs.rundir import (
     RunDirectoryError,
     load_run_config,
     progress_lines,
+    read_progress,
     run_in_use,
     run_name,
 )
@@ -209,6 +210,53 @@ def run_grids(grids: list[dict], *, jobs: int) -> int:
             _stop_children([process for _, process, _, _ in running])
     print(summary(len(cells), skipped, failures, time.monotonic() - start), flush=True)
     return 1 if failures else 0
+
+
+def plan_status(grids: list[dict]) -> list[dict]:
+    """Where each run of the grids stands, starting nothing: {run_dir, state, done, iterations, wall_s}.
+
+    state: "done", "resume" (a run directory with fewer rows than asked), "new" (none yet) or "in use" (another
+    process trains it now); wall_s: the seconds per iteration of its rows so far (None without rows), which is what
+    an iteration costs in the queue it ran in."""
+    rows = []
+    for grid in grids:
+        for scene_name, method, seed in list(grid_cells(grid)):
+            run_dir = Path(grid["root"]) / run_name(load_scene(scene_name).name, method, seed)
+            done = completed_iterations(run_dir) if (run_dir / "config.json").exists() else 0
+            if not run_dir.exists():
+                state = "new"
+            elif run_in_use(run_dir):
+                state = "in use"
+            else:
+                state = "done" if done >= grid["iterations"] else "resume"
+            rows.append({"run_dir": run_dir, "state": state, "done": done, "iterations": grid["iterations"],
+                         "wall_s": _mean_wall_s(run_dir) if done else None})
+    return rows
+
+
+def _mean_wall_s(run_dir: Path) -> float | None:
+    try:
+        wall = read_progress(run_dir)["wall_s"][1:]  # the first iteration compiles
+    except (RunDirectoryError, KeyError, ValueError):
+        return None
+    return float(wall.mean()) if len(wall) else None
+
+
+def print_plan_status(grids: list[dict], jobs: int) -> None:
+    """One line per run (state, iterations done of asked), then what remains, with the time it takes at the seconds
+    per iteration the grids' runs have taken so far, `jobs` at once."""
+    rows = plan_status(grids)
+    for row in rows:
+        print(f"{row['state']:8s} {row['run_dir']} ({row['done']}/{row['iterations']} iterations)")
+    remaining = [row for row in rows if row["state"] != "done"]
+    left = sum(row["iterations"] - row["done"] for row in remaining)
+    line = f"sweep: {len(rows)} runs, {len(rows) - len(remaining)} done; {left} iterations to go in {len(remaining)} runs"
+    measured = [row["wall_s"] for row in rows if row["wall_s"] is not None]
+    if left and measured:
+        per_iteration = sum(measured) / len(measured)
+        line += (f": about {left * per_iteration / max(1, jobs) / 3600:.1f} h with --jobs {jobs} at "
+                 f"{per_iteration:.1f} s per iteration (the mean of its runs so far)")
+    print(line)
 
 
 CHILD_STOP_S = 60  # a trainer stops at the end of its iteration's save; one that takes longer is killed
