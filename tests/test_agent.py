@@ -130,6 +130,73 @@ def test_critic_layer_norm_state_learns_and_its_scale_moves():
         AgentConfig(critic_layer_norm=1)
 
 
+TWIN = AgentConfig(hidden_size=64, batch_size=32, twin_critics=True)
+
+
+def test_twin_critics_are_two_independent_critics_whose_lower_target_the_loss_fits():
+    s = init_agent(jax.random.key(1), O, G, A, TWIN)
+    plain = init_agent(jax.random.key(1), O, G, A, CONFIG)
+    assert [layer["w"].shape for layer in s.critic_params] == [(2, O + G + A, 64), (2, 64, 64), (2, 64, 64), (2, 64, 1)]
+    assert_trees_close(s.actor_params, plain.actor_params, rtol=0, atol=0)  # the actor is drawn as without them
+    assert not np.allclose(s.critic_params[0]["w"][0], s.critic_params[0]["w"][1])
+    first, second = ([{k: v[i] for k, v in layer.items()} for layer in s.critic_params] for i in (0, 1))
+    batch = make_batch(np.random.default_rng(2), 16)
+    obs_n, goal_n = batch["obs"], batch["goal"]  # fresh normalisers: the identity
+    q = critic_apply(s.critic_params, obs_n, goal_n, batch["action"])
+    np.testing.assert_allclose(q[0], critic_apply(tuple(first), obs_n, goal_n, batch["action"]), rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(q[1], critic_apply(tuple(second), obs_n, goal_n, batch["action"]), rtol=1e-5, atol=1e-6)
+    # The target is r + γ · clip(min of the two target critics); the loss sums both critics' squared errors.
+    next_action = actor_apply(s.target_actor_params, batch["next_obs"], goal_n)
+    q_next = np.minimum(*critic_apply(s.target_critic_params, batch["next_obs"], goal_n, next_action))
+    y = batch["reward"] + 0.98 * np.clip(q_next, -50, 0)
+    loss, q_mean = critic_loss(s.critic_params, s, batch)
+    np.testing.assert_allclose(loss, np.mean((q[0] - y) ** 2) + np.mean((q[1] - y) ** 2), rtol=1e-5)
+    np.testing.assert_allclose(q_mean, np.mean(q), rtol=1e-5)
+    # The actor follows the first critic; the curriculum's value is the lower one.
+    pi = actor_apply(s.actor_params, obs_n, goal_n)
+    expected_actor = -np.mean(critic_apply(tuple(first), obs_n, goal_n, pi)) + np.mean(np.square(pi))
+    np.testing.assert_allclose(actor_loss(s.actor_params, s, batch), expected_actor, rtol=1e-5)
+    np.testing.assert_allclose(value(s, obs_n, goal_n),
+                               np.clip(np.minimum(*critic_apply(s.critic_params, obs_n, goal_n, pi)), -50, 0),
+                               rtol=1e-5, atol=1e-6)
+
+
+def test_twin_critics_learn_and_target_smoothing_changes_the_target_reproducibly():
+    s = init_agent(jax.random.key(3), O, G, A, TWIN)
+    batch = make_batch(np.random.default_rng(5), 64)
+    repeated = {k: np.broadcast_to(v, (30, *v.shape)).copy() for k, v in batch.items()}
+    before, _ = critic_loss(s.critic_params, s, batch)
+    new, _ = update_many(s, repeated, target_update_every=1000)
+    after, _ = critic_loss(new.critic_params, new, batch)
+    assert float(after) < 0.3 * float(before), (float(before), float(after))
+    smoothing = AgentConfig(target_noise=0.2).target_smoothing
+    assert smoothing == (0.2, 0.5) and AgentConfig().target_smoothing is None
+    noisy, _ = critic_loss(s.critic_params, s, batch, smoothing)
+    assert not np.isclose(float(noisy), float(before))
+    np.testing.assert_array_equal(critic_loss(s.critic_params, s, batch, smoothing)[0], noisy)  # same step: same noise
+    # A noise clipped to ±0 is none at all (a clip of 0 is refused as a setting, so reach it through std only).
+    tiny = critic_loss(s.critic_params, s, batch, (1e-9, 0.5))[0]
+    np.testing.assert_allclose(tiny, before, rtol=1e-6)
+    smoothed, _ = update_many(s, repeated, target_update_every=1000, target_smoothing=smoothing)
+    again, _ = update_many(s, repeated, target_update_every=1000, target_smoothing=smoothing)
+    assert_trees_close(smoothed, again, rtol=0, atol=0)
+    assert not np.allclose(smoothed.critic_params[0]["w"], new.critic_params[0]["w"])
+    with pytest.raises(ValueError, match=r"agent\.target_noise: expected a finite number >= 0, found -0.1"):
+        AgentConfig(target_noise=-0.1)
+
+
+def test_twin_critics_with_layer_norm_normalise_each_critic_on_its_own():
+    s = init_agent(jax.random.key(4), O, G, A, AgentConfig(hidden_size=64, twin_critics=True, critic_layer_norm=True))
+    assert s.critic_params[0]["scale"].shape == (2, 64) and "scale" not in s.critic_params[-1]
+    trained, _ = update_many(s, make_batch(np.random.default_rng(7), 20, 32), target_update_every=5)
+    batch = make_batch(np.random.default_rng(8), 9)
+    q = critic_apply(trained.critic_params, batch["obs"], batch["goal"], batch["action"])
+    for i in (0, 1):
+        one = tuple({k: v[i] for k, v in layer.items()} for layer in trained.critic_params)
+        np.testing.assert_allclose(q[i], critic_apply(one, batch["obs"], batch["goal"], batch["action"]),
+                                   rtol=1e-5, atol=1e-6)
+
+
 # --------------------------------------------------------------------------------------------------
 # Acting and values
 # --------------------------------------------------------------------------------------------------

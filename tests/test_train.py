@@ -359,16 +359,21 @@ def test_config_validation_names_the_field():
         TrainConfig(method="dqn")
 
 
-def test_a_critic_with_layer_norm_trains_checkpoints_and_resumes_bit_for_bit(make_run, tiny_config):
-    config = dataclasses.replace(tiny_config, iterations=3,
-                                 agent=dataclasses.replace(tiny_config.agent, critic_layer_norm=True))
+@pytest.mark.parametrize("learner", [{"critic_layer_norm": True}, {"twin_critics": True, "target_noise": 0.2}],
+                         ids=["critic layer norm", "TD3"])
+def test_a_learner_of_the_recipes_candidates_trains_checkpoints_and_resumes_bit_for_bit(make_run, tiny_config,
+                                                                                        learner):
+    config = dataclasses.replace(tiny_config, iterations=3, agent=dataclasses.replace(tiny_config.agent, **learner))
     full = make_run("full", config)
     killed = make_run("killed", config, iterations=2)
     resumed = TrainingRun.resume(killed.run_dir, iterations=3)
     resumed.run(progress=False)
     assert metric_rows(resumed.run_dir) == metric_rows(full.run_dir)
     arrays = pytree_to_arrays(resumed.trainer.state)
-    assert any(key.endswith("['scale']") for key in arrays)  # the norm's parameters are in the checkpoint
+    if learner.get("critic_layer_norm"):
+        assert any(key.endswith("['scale']") for key in arrays)  # the norm's parameters are in the checkpoint
+    else:
+        assert arrays[".critic_params[0]['w']"].shape[0] == 2  # both critics are
     for key, value in pytree_to_arrays(full.trainer.state).items():
         np.testing.assert_array_equal(arrays[key], value, err_msg=key)
     resumed.close()

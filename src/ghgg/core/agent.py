@@ -93,6 +93,13 @@ class AgentConfig:
     # Layer normalisation (with a learnt scale and offset) before every hidden ReLU of the critic and its target;
     # False is the authors' plain MLP, whose checkpoints have no scale / offset arrays.
     critic_layer_norm: bool = False
+    # TD3's clipped double Q: two critics (one pair of targets), each fitted to the target of the lower of the two
+    # target critics; the actor follows the first, the curriculum's value is the lower. False: the authors' one.
+    twin_critics: bool = False
+    # TD3's target-policy smoothing: the std of the Gaussian noise, clipped to ±target_noise_clip, on the target
+    # actor's action in the critic target (actions in [-1, 1]; TD3: 0.2 and 0.5); 0 is the authors' plain target.
+    target_noise: float = 0.0
+    target_noise_clip: float = 0.5
 
     def __post_init__(self) -> None:
         self.validate()
@@ -111,6 +118,14 @@ class AgentConfig:
         check.number("return_lambda", low=0, high=1)
         check.number("action_l2", low=0, fix="e.g. agent.action_l2=1.0 (0 disables it)")
         check.flag("critic_layer_norm")
+        check.flag("twin_critics")
+        check.number("target_noise", low=0, fix="e.g. agent.target_noise=0.2 (TD3's; 0 disables it)")
+        check.number("target_noise_clip", low=0, low_open=True, fix="e.g. agent.target_noise_clip=0.5 (TD3's)")
+
+    @property
+    def target_smoothing(self) -> tuple[float, float] | None:
+        """(std, clip) of the target-policy smoothing noise, or None without it: `update_many`'s argument."""
+        return (self.target_noise, self.target_noise_clip) if self.target_noise > 0 else None
 
     @property
     def q_min(self) -> float:
@@ -159,17 +174,34 @@ def _init_mlp(key: jax.Array, sizes: list[int], *, layer_norm: bool = False) -> 
     return tuple(layers)
 
 
+def _dense(layer: dict[str, jax.Array], x: jax.Array) -> jax.Array:
+    """x @ w + b; for stacked networks (w [E, in, out], b [E, out]) every one of the E on x [N, in] or on its own
+    x [E, N, in], giving [E, N, out]."""
+    if layer["w"].ndim == 2:
+        return x @ layer["w"] + layer["b"]
+    spec = "ni,eio->eno" if x.ndim == 2 else "eni,eio->eno"  # the first layer's input is shared
+    return jnp.einsum(spec, x, layer["w"]) + layer["b"][:, None, :]
+
+
 def _mlp(params: MLPParams, x: jax.Array) -> jax.Array:
     """ReLU on every hidden layer (after a layer norm where the layer has a scale), linear output.
-    x: [N, in] -> [N, out]."""
+    x: [N, in] -> [N, out], or [E, N, out] for E stacked networks (`_stack`)."""
     for layer in params[:-1]:
-        x = x @ layer["w"] + layer["b"]
+        x = _dense(layer, x)
         if "scale" in layer:  # the params' structure, fixed when jitted: no branch at run time
             mean = jnp.mean(x, axis=-1, keepdims=True)
             var = jnp.var(x, axis=-1, keepdims=True)
-            x = (x - mean) * jax.lax.rsqrt(var + _LAYER_NORM_EPS) * layer["scale"] + layer["offset"]
+            scale, offset = layer["scale"], layer["offset"]
+            if scale.ndim == 2:  # stacked: [E, out] -> [E, 1, out]
+                scale, offset = scale[:, None, :], offset[:, None, :]
+            x = (x - mean) * jax.lax.rsqrt(var + _LAYER_NORM_EPS) * scale + offset
         x = jax.nn.relu(x)
-    return x @ params[-1]["w"] + params[-1]["b"]
+    return _dense(params[-1], x)
+
+
+def _stack(networks: list[MLPParams]) -> MLPParams:
+    """E networks of one shape as one, each array with a leading axis E."""
+    return jax.tree_util.tree_map(lambda *leaves: jnp.stack(leaves), *networks)
 
 
 def actor_apply(params: MLPParams, obs_n: jax.Array, goal_n: jax.Array) -> jax.Array:
@@ -178,8 +210,18 @@ def actor_apply(params: MLPParams, obs_n: jax.Array, goal_n: jax.Array) -> jax.A
 
 
 def critic_apply(params: MLPParams, obs_n: jax.Array, goal_n: jax.Array, action: jax.Array) -> jax.Array:
-    """Q(o, g, a) = MLP(o ⊕ g ⊕ a) on normalised o, g and raw a in [-1, 1]. -> [N]."""
-    return _mlp(params, jnp.concatenate([obs_n, goal_n, action], axis=-1))[:, 0]
+    """Q(o, g, a) = MLP(o ⊕ g ⊕ a) on normalised o, g and raw a in [-1, 1]. -> [N], or [2, N] for twin critics."""
+    return _mlp(params, jnp.concatenate([obs_n, goal_n, action], axis=-1))[..., 0]
+
+
+def _lower_q(params: MLPParams, obs_n: jax.Array, goal_n: jax.Array, action: jax.Array) -> jax.Array:
+    """Q(o, g, a) [N], the lower of the two for twin critics (TD3's clipped double Q)."""
+    q = critic_apply(params, obs_n, goal_n, action)
+    return q if q.ndim == 1 else jnp.min(q, axis=0)
+
+
+def _twin(params: MLPParams) -> bool:
+    return params[0]["w"].ndim == 3
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -257,7 +299,7 @@ def init_agent(key: jax.Array, obs_dim: int, goal_dim: int, action_dim: int, con
 
     Returns:
       AgentState. Its pytree structure and leaf shapes depend only on (O, G, A, hidden_size, hidden_layers,
-      critic_layer_norm), so ``init_agent`` with the same arguments is a valid template for restoring a checkpoint.
+      critic_layer_norm, twin_critics: each critic array then has a leading axis of 2), so ``init_agent`` with the same arguments is a valid template for restoring a checkpoint.
     """
     for name, v in (("obs_dim", obs_dim), ("goal_dim", goal_dim), ("action_dim", action_dim)):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
@@ -267,7 +309,12 @@ def init_agent(key: jax.Array, obs_dim: int, goal_dim: int, action_dim: int, con
     k_actor, k_critic = jax.random.split(key)
     hidden = [config.hidden_size] * config.hidden_layers
     actor = _init_mlp(k_actor, [obs_dim + goal_dim, *hidden, action_dim])
-    critic = _init_mlp(k_critic, [obs_dim + goal_dim + action_dim, *hidden, 1], layer_norm=config.critic_layer_norm)
+    critic_sizes = [obs_dim + goal_dim + action_dim, *hidden, 1]
+    if config.twin_critics:
+        critic = _stack([_init_mlp(k, critic_sizes, layer_norm=config.critic_layer_norm)
+                         for k in jax.random.split(k_critic)])
+    else:
+        critic = _init_mlp(k_critic, critic_sizes, layer_norm=config.critic_layer_norm)
     f32 = lambda v: jnp.asarray(v, jnp.float32)  # noqa: E731
     hparams = AgentHParams(
         actor_lr=f32(config.actor_lr),
@@ -312,12 +359,13 @@ def act(state: AgentState, obs: jax.Array, goal: jax.Array) -> jax.Array:
 
 @jax.jit
 def value(state: AgentState, obs: jax.Array, goal: jax.Array) -> jax.Array:
-    """V(o, g) = Q(o, g, pi(o, g)) clipped to [-1/(1-gamma), 0]. obs [N, O], goal [N, G] -> [N].
+    """V(o, g) = Q(o, g, pi(o, g)) clipped to [-1/(1-gamma), 0], the lower Q of twin critics. obs [N, O],
+    goal [N, G] -> [N].
 
     HGG's curriculum calls this once per iteration on every (initial state, trajectory point) pair.
     """
     obs_n, goal_n = _norm_inputs(state, obs, goal)
-    q = critic_apply(state.critic_params, obs_n, goal_n, actor_apply(state.actor_params, obs_n, goal_n))
+    q = _lower_q(state.critic_params, obs_n, goal_n, actor_apply(state.actor_params, obs_n, goal_n))
     return jnp.clip(q, -1.0 / (1.0 - state.hparams.gamma), 0.0)
 
 
@@ -339,34 +387,53 @@ BATCH_KEYS = ("obs", "goal", "action", "reward", "next_obs")
 
 
 def critic_loss(
-    critic_params: MLPParams, state: AgentState, batch: dict[str, jax.Array]
+    critic_params: MLPParams, state: AgentState, batch: dict[str, jax.Array],
+    target_smoothing: tuple[float, float] | None = None,
 ) -> tuple[jax.Array, jax.Array]:
     """Critic TD loss on one batch (obs [B, O], goal [B, G], action [B, A], reward [B], next_obs [B, O]).
 
     y = r + gamma * clip(Q_targ(o', g, pi_targ(o', g)), -1/(1-gamma), 0) (the authors'), or with
     TargetClip.SUM y = clip(r + gamma * Q_targ(...), -1/(1-gamma), 0); no terminal mask (Fetch episodes only
-    time out), stop-gradient; loss = mean((Q(o, g, a) - y)^2).
+    time out), stop-gradient; loss = mean((Q(o, g, a) - y)^2). Twin critics: Q_targ is the lower of the two target
+    critics and the loss the sum of both critics' losses. target_smoothing (std, clip): pi_targ(o', g) plus
+    clip(N(0, std²), ±clip), clipped to [-1, 1] (TD3), with noise drawn from the critic optimiser's step count.
 
     Returns (loss [], mean Q(o, g, a) on the batch actions []).
     """
     obs_n, goal_n = _norm_inputs(state, batch["obs"], batch["goal"])
     if "return_weights" in batch:
-        y = _lambda_return_target(state, batch, goal_n)
+        y = _lambda_return_target(state, batch, goal_n, target_smoothing)
     else:
         hp = state.hparams
         next_obs_n, _ = _norm_inputs(state, batch["next_obs"], batch["goal"])
-        next_action = actor_apply(state.target_actor_params, next_obs_n, goal_n)
-        q_next = critic_apply(state.target_critic_params, next_obs_n, goal_n, next_action)
+        next_action = _target_action(state, next_obs_n, goal_n, target_smoothing)
+        q_next = _lower_q(state.target_critic_params, next_obs_n, goal_n, next_action)
         q_min = -1.0 / (1.0 - hp.gamma)
         reward = jnp.asarray(batch["reward"], jnp.float32)
         y_next_value = reward + hp.gamma * jnp.clip(q_next, q_min, 0.0)
         y_sum = jnp.clip(reward + hp.gamma * q_next, q_min, 0.0)
         y = jax.lax.stop_gradient(jnp.where(hp.clip_sum > 0.5, y_sum, y_next_value))
     q = critic_apply(critic_params, obs_n, goal_n, jnp.asarray(batch["action"], jnp.float32))
+    if _twin(critic_params):  # q [2, B]
+        return jnp.sum(jnp.mean(jnp.square(q - y), axis=1)), jnp.mean(q)
     return jnp.mean(jnp.square(q - y)), jnp.mean(q)
 
 
-def _lambda_return_target(state: AgentState, batch: dict[str, jax.Array], goal_n: jax.Array) -> jax.Array:
+def _target_action(state: AgentState, next_obs_n: jax.Array, goal_n: jax.Array,
+                   target_smoothing: tuple[float, float] | None) -> jax.Array:
+    """pi_targ(o', g) [N, A], with TD3's clipped noise when target_smoothing (std, clip) is given. The noise's key
+    is the critic optimiser's step count, which the checkpoint holds: a resumed run draws the same noise."""
+    action = actor_apply(state.target_actor_params, next_obs_n, goal_n)
+    if target_smoothing is None:
+        return action
+    std, clip = target_smoothing
+    key = jax.random.fold_in(jax.random.key(0), state.critic_opt_state.count)
+    noise = jnp.clip(std * jax.random.normal(key, action.shape, action.dtype), -clip, clip)
+    return jnp.clip(action + noise, -1.0, 1.0)
+
+
+def _lambda_return_target(state: AgentState, batch: dict[str, jax.Array], goal_n: jax.Array,
+                          target_smoothing: tuple[float, float] | None = None) -> jax.Array:
     """MHER(λ)'s critic target: the λ-weighted mean over n = 1..N of the n-step relabelled returns
     y_n = r_t + γ r_{t+1} + ... + γ^(n-1) r_{t+n-1} + γ^n clip(Q_targ(o_{t+n}, g, pi_targ(o_{t+n}, g))),
     with reward [B, N], next_obs [B, N, O] and return_weights [B, N] (rows summing to 1) from
@@ -378,8 +445,8 @@ def _lambda_return_target(state: AgentState, batch: dict[str, jax.Array], goal_n
     next_obs = jnp.asarray(batch["next_obs"], jnp.float32)  # [B, N, O]
     goal_rep = jnp.repeat(jnp.asarray(batch["goal"], jnp.float32), n_steps, axis=0)  # [B*N, G]
     next_obs_n, goal_rep_n = _norm_inputs(state, next_obs.reshape(-1, next_obs.shape[-1]), goal_rep)
-    next_action = actor_apply(state.target_actor_params, next_obs_n, goal_rep_n)
-    q_next = critic_apply(state.target_critic_params, next_obs_n, goal_rep_n, next_action).reshape(reward.shape)
+    next_action = _target_action(state, next_obs_n, goal_rep_n, target_smoothing)
+    q_next = _lower_q(state.target_critic_params, next_obs_n, goal_rep_n, next_action).reshape(reward.shape)
     discounts = hp.gamma ** jnp.arange(n_steps, dtype=jnp.float32)  # γ^0 .. γ^(N-1)
     returns = jnp.cumsum(reward * discounts, axis=1)  # [B, N]: the rewards of the 1..N-step returns
     bootstrap = hp.gamma * discounts  # γ^1 .. γ^N
@@ -391,18 +458,23 @@ def _lambda_return_target(state: AgentState, batch: dict[str, jax.Array], goal_n
 
 
 def actor_loss(actor_params: MLPParams, state: AgentState, batch: dict[str, jax.Array]) -> jax.Array:
-    """Actor loss -mean(Q(o, g, pi(o, g))) + action_l2 * mean(pi(o, g)^2), with the critic in ``state``. -> []."""
+    """Actor loss -mean(Q(o, g, pi(o, g))) + action_l2 * mean(pi(o, g)^2), with the critic in ``state`` (the first
+    of twin critics, as TD3). -> []."""
     obs_n, goal_n = _norm_inputs(state, batch["obs"], batch["goal"])
     pi = actor_apply(actor_params, obs_n, goal_n)
     q_pi = critic_apply(state.critic_params, obs_n, goal_n, pi)
+    if q_pi.ndim == 2:
+        q_pi = q_pi[0]
     return -jnp.mean(q_pi) + state.hparams.action_l2 * jnp.mean(jnp.square(pi))
 
 
-def _update(state: AgentState, batch: dict[str, jax.Array]) -> tuple[AgentState, dict[str, jax.Array]]:
+def _update(state: AgentState, batch: dict[str, jax.Array], target_smoothing: tuple[float, float] | None = None
+            ) -> tuple[AgentState, dict[str, jax.Array]]:
     """One Adam step for critic and actor. Both gradients are taken at the *pre-update* parameters
     (the actor's loss uses the critic before this step), as the authors' code runs both train ops at once.
     """
-    (c_loss, q_mean), critic_grads = jax.value_and_grad(critic_loss, has_aux=True)(state.critic_params, state, batch)
+    (c_loss, q_mean), critic_grads = jax.value_and_grad(critic_loss, has_aux=True)(
+        state.critic_params, state, batch, target_smoothing)
     a_loss, actor_grads = jax.value_and_grad(actor_loss)(state.actor_params, state, batch)
 
     critic_dir, critic_opt_state = _ADAM.update(critic_grads, state.critic_opt_state)
@@ -462,27 +534,30 @@ def _check_batch(batch: dict[str, Any], state: AgentState, lead: tuple[str, ...]
             )
 
 
-_update_step_jit = jax.jit(_update)
+_update_step_jit = jax.jit(_update, static_argnames=("target_smoothing",))
 
 
-def update_step(state: AgentState, batch: dict[str, jax.Array]) -> tuple[AgentState, dict[str, jax.Array]]:
+def update_step(state: AgentState, batch: dict[str, jax.Array], *,
+                target_smoothing: tuple[float, float] | None = None) -> tuple[AgentState, dict[str, jax.Array]]:
     """One bare jitted DDPG update, *without* a target update (for tests and overhead benchmarks).
 
     Args:
       batch: obs [B, O], goal [B, G], action [B, A], reward [B], next_obs [B, O].
+      target_smoothing: (std, clip) of TD3's target-policy noise (`AgentConfig.target_smoothing`), or None.
 
     Returns:
       (new state, {"critic_loss": [], "actor_loss": [], "q_mean": []}).
     """
     _check_batch(batch, state, ("B",), "update_step")
-    return _update_step_jit(state, batch)
+    return _update_step_jit(state, batch, target_smoothing=target_smoothing)
 
 
-@partial(jax.jit, static_argnames=("target_update_every",))
-def _update_many_jit(state: AgentState, batches: dict[str, jax.Array], target_update_every: int):
+@partial(jax.jit, static_argnames=("target_update_every", "target_smoothing"))
+def _update_many_jit(state: AgentState, batches: dict[str, jax.Array], target_update_every: int,
+                     target_smoothing: tuple[float, float] | None):
     def body(s: AgentState, xs):
         i, batch = xs
-        s, metrics = _update(s, batch)
+        s, metrics = _update(s, batch, target_smoothing)
         # Updates are numbered 1..U within the call: the targets move after update k, 2k, 3k, ...
         s = jax.lax.cond((i + 1) % target_update_every == 0, _polyak, lambda s_: s_, s)
         return s, metrics
@@ -493,7 +568,8 @@ def _update_many_jit(state: AgentState, batches: dict[str, jax.Array], target_up
 
 
 def update_many(
-    state: AgentState, batches: dict[str, jax.Array], *, target_update_every: int
+    state: AgentState, batches: dict[str, jax.Array], *, target_update_every: int,
+    target_smoothing: tuple[float, float] | None = None,
 ) -> tuple[AgentState, dict[str, jax.Array]]:
     """U DDPG updates fused in one ``jax.lax.scan``, with a polyak target update after every
     ``target_update_every``-th update (updates numbered from 1 within this call).
@@ -505,6 +581,8 @@ def update_many(
       batches: obs [U, B, O], goal [U, B, G], action [U, B, A], reward [U, B], next_obs [U, B, O].
       target_update_every: static int >= 1 (each distinct value compiles once). If it does not divide U,
         the last U mod k updates are not followed by a target update in this call.
+      target_smoothing: (std, clip) of TD3's target-policy noise (`AgentConfig.target_smoothing`), or None for
+        the authors' plain target; static, like target_update_every.
 
     Returns:
       (new state, metrics) with the means over the U updates of critic_loss, actor_loss, q_mean.
@@ -520,4 +598,4 @@ def update_many(
             f"Fix: pass the number of updates per episode, e.g. target_update_every=20."
         )
     _check_batch(batches, state, ("U", "B"), "update_many")
-    return _update_many_jit(state, batches, int(target_update_every))
+    return _update_many_jit(state, batches, int(target_update_every), target_smoothing)

@@ -20,7 +20,8 @@ from ghgg.envs.scenes import SCENES
 _ADDED_LATER = {("curriculum", "graph_neighbourhood"): 1, ("agent", "return_steps"): 1, ("agent", "return_lambda"): 0.7,
                 (None, "preset"): "paper", ("replay", "actual_ratio"): 0.0,
                 ("curriculum", "learned_distance"): dataclasses.asdict(LearnedDistanceConfig()),
-                ("agent", "critic_layer_norm"): False}
+                ("agent", "critic_layer_norm"): False, ("agent", "twin_critics"): False,
+                ("agent", "target_noise"): 0.0, ("agent", "target_noise_clip"): 0.5}
 
 
 def without_later_defaults(raw: dict[str, Any]) -> dict[str, Any]:

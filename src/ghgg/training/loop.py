@@ -183,7 +183,8 @@ class Trainer:
             return None
         batches = self.replay.sample(self.rng, n_episodes * config.updates_per_episode, config.agent.batch_size,
                                      return_steps=config.agent.return_steps, return_lambda=config.agent.return_lambda)
-        self.state, metrics = agent.update_many(self.state, batches, target_update_every=config.target_update_every)
+        self.state, metrics = agent.update_many(self.state, batches, target_update_every=config.target_update_every,
+                                                 target_smoothing=config.agent.target_smoothing)
         return {k: float(v) for k, v in metrics.items()}
 
     def evaluate(self, n_episodes: int, rng: np.random.Generator) -> float:
