@@ -303,13 +303,13 @@ def count_work(monkeypatch, run_dir, rollout_batch, warmup_steps, iterations=2):
             counts[-1]["episodes"] += env.num_envs
         return real_rollout(env, *args, mode=mode, **kwargs)
 
-    def spy_update(state, batches, *, target_update_every):
+    def spy_update(state, batches, *, target_update_every, **options):
         updates = batches["reward"].shape[0]
         counts[-1]["updates"] += updates
         # update_many moves the targets after every k-th update of a call (tests/test_agent.py), so a call's
         # size decides its count: chunks that are not multiples of k would lose target updates here.
         counts[-1]["target_updates"] += updates // target_update_every
-        return real_update(state, batches, target_update_every=target_update_every)
+        return real_update(state, batches, target_update_every=target_update_every, **options)
 
     with monkeypatch.context() as patch:
         patch.setattr(train, "rollout", spy_rollout)
