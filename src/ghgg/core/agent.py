@@ -10,7 +10,8 @@ for the same dimensions and config.
 Reading order, top to bottom:
 
 1. :class:`AgentConfig` -- hyperparameters.
-2. Networks -- a plain MLP (tuple of ``{"w", "b"}`` layers), actor ``pi(o, g)`` and critic ``Q(o, g, a)``.
+2. Networks -- a plain MLP (tuple of ``{"w", "b"}`` layers), actor ``pi(o, g)`` and critic ``Q(o, g, a)``; the
+   critic optionally with layer norms, or as two stacked critics (TD3), both off in the authors' recipe.
 3. Normaliser -- running mean/std of observations and goals (baselines' ``Normalizer``).
 4. :func:`init_agent`, :func:`act`, :func:`value`, :func:`update_normalizers`.
 5. Losses and updates -- :func:`update_step` (one bare update), :func:`update_targets` (polyak),
@@ -299,7 +300,8 @@ def init_agent(key: jax.Array, obs_dim: int, goal_dim: int, action_dim: int, con
 
     Returns:
       AgentState. Its pytree structure and leaf shapes depend only on (O, G, A, hidden_size, hidden_layers,
-      critic_layer_norm, twin_critics: each critic array then has a leading axis of 2), so ``init_agent`` with the same arguments is a valid template for restoring a checkpoint.
+      critic_layer_norm, twin_critics: each critic array then has a leading axis of 2), so ``init_agent`` with the
+      same arguments is a valid template for restoring a checkpoint.
     """
     for name, v in (("obs_dim", obs_dim), ("goal_dim", goal_dim), ("action_dim", action_dim)):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
@@ -463,7 +465,7 @@ def actor_loss(actor_params: MLPParams, state: AgentState, batch: dict[str, jax.
     obs_n, goal_n = _norm_inputs(state, batch["obs"], batch["goal"])
     pi = actor_apply(actor_params, obs_n, goal_n)
     q_pi = critic_apply(state.critic_params, obs_n, goal_n, pi)
-    if q_pi.ndim == 2:
+    if _twin(state.critic_params):
         q_pi = q_pi[0]
     return -jnp.mean(q_pi) + state.hparams.action_l2 * jnp.mean(jnp.square(pi))
 

@@ -250,7 +250,8 @@ def print_plan_status(grids: list[dict], jobs: int) -> None:
         print(f"{row['state']:8s} {row['run_dir']} ({row['done']}/{row['iterations']} iterations)")
     remaining = [row for row in rows if row["state"] != "done"]
     left = sum(row["iterations"] - row["done"] for row in remaining)
-    line = f"sweep: {len(rows)} runs, {len(rows) - len(remaining)} done; {left} iterations to go in {len(remaining)} runs"
+    line = (f"sweep: {len(rows)} runs, {len(rows) - len(remaining)} done; {left} iterations to go in "
+            f"{len(remaining)} runs")
     measured = [row["wall_s"] for row in rows if row["wall_s"] is not None]
     if left and measured:
         per_iteration = sum(measured) / len(measured)
