@@ -162,7 +162,8 @@ FAKE_RUN_EPISODES = 4  # episodes per iteration in fake_run's goal files
 
 @pytest.fixture(scope="session")
 def fake_run():
-    """fake_run(root, name, success, *, method, seed, stop, scene, goals, progress): a run directory written by hand,
+    """fake_run(root, name, success, *, method, seed, stop, scene, goals, progress, preset): a run directory written
+    by hand,
     no training: config.json, progress.csv (test_success = `success`, goals_stopped = `stop` from iteration `stop`
     on) and, with `goals`, goals/NNNNNN.npz whose exploration goals of iteration i lie at x = 1.1 + 0.01 i (so a
     picture's points tell their iteration), FAKE_RUN_EPISODES = 4 an iteration."""
@@ -170,12 +171,12 @@ def fake_run():
 
 
 def _fake_run(root, name, success, *, method="ghgg", seed=0, stop=0, scene="FetchPushLabyrinth", goals=False,
-              progress=True):
+              progress=True, preset="paper"):
     run_dir = root / name
     (run_dir / "goals").mkdir(parents=True)
     (run_dir / "config.json").write_text(json.dumps({
         "ghgg_version": "0.1.0",
-        "config": {"scene": scene, "method": method, "seed": seed, "iterations": len(success)},
+        "config": {"scene": scene, "method": method, "seed": seed, "iterations": len(success), "preset": preset},
         "scene_definition": scene_to_dict(SCENES[scene])}))
     if progress:
         with open(run_dir / "progress.csv", "w", newline="") as handle:

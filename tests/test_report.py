@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from ghgg.analysis.report import RESULTS_END, RESULTS_START, judge_final, judge_first, write_report
-from ghgg.analysis.summary import first_reaching, moving_average, paper_curve
+from ghgg.analysis.summary import first_reaching, moving_average, paper_curve, write_summary
 
 
 @pytest.mark.parametrize("ours, completed, planned, low, high, expected", [
@@ -76,3 +76,27 @@ def test_a_setting_summarised_twice_is_refused(tmp_path):
         (tmp_path / f"{name}.json").write_text(json.dumps(fake_summary(None, None, 0.0, completed=10)))
     with pytest.raises(ValueError, match="summarised twice"):
         write_report([tmp_path / "a.json", tmp_path / "b.json"], tmp_path / "out.md")
+
+
+def test_runs_of_another_recipe_are_summarised_apart_and_tabled_beside_the_paper_recipe(tmp_path, fake_run):
+    ramp = lambda start: [0.0] * start + [1.0] * (40 - start)  # noqa: E731  smoothed: 0.8 at start + 2, 1.0 after
+    for seed in (0, 1, 2):
+        fake_run(tmp_path / "runs", f"paper-s{seed}", ramp(30), seed=seed, scene="FetchPickNoObstacle")
+        fake_run(tmp_path / "runs", f"plus-s{seed}", ramp(12), seed=seed, scene="FetchPickNoObstacle", preset="plus")
+    summary = write_summary([tmp_path / "runs"], tmp_path / "results" / "summary.json")
+    entries = summary["scenes"]["FetchPickNoObstacle"]
+    assert set(entries) == {"ghgg", "ghgg+plus"}  # two medians, never one of both recipes
+    assert entries["ghgg"]["preset"] == "paper" and entries["ghgg+plus"]["preset"] == "plus"
+    assert entries["ghgg"]["first_iteration"]["0.9"] == 33 and entries["ghgg+plus"]["first_iteration"]["0.9"] == 15
+    assert entries["ghgg+plus"]["paper"] == entries["ghgg"]["paper"]  # the paper's numbers beside both
+    table = write_report([tmp_path / "results" / "summary.json"], tmp_path / "results" / "README.md")
+    assert "G-HGG, plus" not in table and table.count("| [FetchPickNoObstacle](./) | G-HGG |") == 1
+    page = (tmp_path / "results" / "README.md").read_text()
+    paper_first = entries["ghgg"]["paper"]["first_iteration"]
+    row = (f"| [FetchPickNoObstacle](./) | G-HGG | plus | 3 | 14 / 32 / {paper_first['0.8']} | "
+           f"15 / 33 / {paper_first['0.9']} | 0.45 | 1.00 at 40 / 1.00 at 40 |")
+    assert "## Other recipes" in page and row in page
+    # Without runs of another recipe the page has no such section.
+    write_summary([tmp_path / "runs" / f"paper-s{seed}" for seed in (0, 1, 2)], tmp_path / "paper.json")
+    write_report([tmp_path / "paper.json"], tmp_path / "paper.md")
+    assert "Other recipes" not in (tmp_path / "paper.md").read_text()

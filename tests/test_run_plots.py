@@ -145,6 +145,17 @@ def test_curves_figure_overlays_the_paper_dashed_up_to_the_runs_length(curve_run
     assert "not smoothed" in figure.get_suptitle()
 
 
+def test_curves_of_another_recipe_are_their_own_line_beside_the_paper_recipe_and_the_paper_once(fake_run,
+                                                                                              tmp_path):
+    paper = [fake_run(tmp_path, f"paper-s{seed}", [0.0] * 10 + [1.0] * 10, seed=seed) for seed in (0, 1)]
+    plus = [fake_run(tmp_path, f"plus-s{seed}", [1.0] * 20, seed=seed, preset="plus") for seed in (0, 1)]
+    lines = _lines(plots.curves_figure(paper + plus, smooth=1).axes[0])
+    assert lines["G-HGG, 2 seeds"].get_ydata().tolist() == [0.0] * 10 + [1.0] * 10
+    assert lines["G-HGG, plus, 2 seeds"].get_ydata().tolist() == [1.0] * 20
+    assert to_hex(lines["G-HGG, plus, 2 seeds"].get_color()) != plots.METHOD_COLORS["ghgg"]
+    assert [k for k in lines if "paper" in k] == ["G-HGG, paper (5 runs)"]
+
+
 def test_plot_curves_writes_a_png(curve_runs, tmp_path):
     path = plots.plot_curves(curve_runs, tmp_path / "curves.png")
     assert path.read_bytes()[:8] == PNG_SIGNATURE and path.stat().st_size > 20_000

@@ -36,13 +36,13 @@ from typing import Any
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.cm import ScalarMappable
-from matplotlib.colors import Normalize, to_rgb
+from matplotlib.colors import Normalize, to_hex, to_rgb
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch, Rectangle
 from matplotlib.patheffects import withStroke
 
-from ghgg.analysis.summary import SMOOTH_WINDOW, curve_groups, load_run, paper_curve
+from ghgg.analysis.summary import SMOOTH_WINDOW, curve_groups, load_run, paper_curve, split_setting
 from ghgg.core.curriculum import Method
 from ghgg.core.graph import AUTHORS_FAR, ObstacleGraph
 from ghgg.envs.scenes import PAPER_SCENES, SHOULDER_XY, TABLE_TOP_Z, Box, Scene, gripper_reach, weld_words
@@ -417,12 +417,18 @@ def describe_graph(scene: Scene, out_png: str | os.PathLike, **graph_kwargs: Any
 
 # ------------------------------------------------------------------------------------------ run pictures
 
-def _method_label(method: str) -> str:
-    return METHOD_LABELS.get(method, method)
+def _method_label(setting: str) -> str:
+    """G-HGG, or "G-HGG, plus" for a `setting_key` of another recipe."""
+    method, preset = split_setting(setting)
+    label = METHOD_LABELS.get(method, method)
+    return label if preset == "paper" else f"{label}, {preset}"
 
 
-def _method_color(method: str) -> str:
-    return METHOD_COLORS.get(method, "#777777")
+def _method_color(setting: str) -> str:
+    """The method's colour; another recipe's runs in a darker shade of it."""
+    method, preset = split_setting(setting)
+    color = METHOD_COLORS.get(method, "#777777")
+    return color if preset == "paper" else to_hex(_shade(color, 0.45))
 
 
 def _shade(color: str, amount: float) -> tuple[float, float, float]:
@@ -565,7 +571,8 @@ def curves_figure(run_dirs: Sequence[str | os.PathLike], *, paper: bool = True,
             ax.plot(it, group.median, color=color, linewidth=1.8, label=label, zorder=4)
             right = max(right, group.completed, max(group.lengths))
         if paper:
-            for method in [m for (group_scene, m) in groups if group_scene == scene]:
+            methods = dict.fromkeys(split_setting(m)[0] for (group_scene, m) in groups if group_scene == scene)
+            for method in methods:  # the paper's curve once per method, whatever recipes ours ran
                 curve = paper_curve(scene, method)
                 if curve is None:
                     continue

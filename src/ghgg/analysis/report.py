@@ -40,6 +40,7 @@ from ghgg.analysis.summary import (
     moving_average,
     paper_curve,
     paper_curves,
+    split_setting,
 )
 
 FINAL_TOLERANCE = 0.02
@@ -171,6 +172,48 @@ def results_table(settings: dict[str, dict[str, tuple[Path, dict[str, Any]]]], *
     return "\n".join(lines)
 
 
+def recipe_table(settings: dict[str, dict[str, tuple[Path, dict[str, Any]]]], *, link_root: Path) -> str | None:
+    """The markdown table of the runs of other recipes than the paper's (`--preset plus`), each beside the paper
+    recipe's runs of the same scene and method in the summaries and beside the paper; None when there are none."""
+    lines = ["| scene | method | recipe | seeds | first ≥ 0.8: recipe / paper recipe / paper | first ≥ 0.9: recipe / "
+             "paper recipe / paper | first 0.9, recipe ÷ paper recipe | final: recipe / paper recipe |",
+             "|---|---|---|---|---|---|---|---|"]
+    order = {name: i for i, name in enumerate(SCENE_ORDER)}
+    rows = sorted(((scene, key) for scene, methods in settings.items() for key in methods
+                   if split_setting(key)[1] != "paper"), key=lambda k: (order.get(k[0], len(order)), k))
+    for scene, key in rows:
+        method, preset = split_setting(key)
+        path, stats = settings[scene][key]
+        base = settings[scene].get(method, (None, None))[1]
+        paper = stats.get("paper") or {}
+
+        def first(entry: dict[str, Any] | None, threshold: str) -> str:
+            return "–" if not entry else _iteration(entry["first_iteration"][threshold])
+
+        def final(entry: dict[str, Any] | None) -> str:
+            value = entry and entry["final_median_smoothed"]
+            return "–" if value is None else f"{value:.2f} at {entry['iterations_completed']}"
+
+        ratio = "–"
+        if base and stats["first_iteration"]["0.9"] and base["first_iteration"]["0.9"]:
+            ratio = f"{stats['first_iteration']['0.9'] / base['first_iteration']['0.9']:.2f}"
+        link = Path(os.path.relpath(Path(path).parent.resolve(), link_root.resolve()))
+        lines.append(f"| [{scene}]({link.as_posix()}/) | {METHOD_NAMES.get(method, method)} | {preset} | "
+                     f"{stats['runs']} | {first(stats, '0.8')} / {first(base, '0.8')} / {first(paper, '0.8')} | "
+                     f"{first(stats, '0.9')} / {first(base, '0.9')} / {first(paper, '0.9')} | {ratio} | "
+                     f"{final(stats)} / {final(base)} |")
+    return "\n".join(lines) if rows else None
+
+
+RECIPES_INTRO = """## Other recipes
+
+Runs of another recipe than the paper's (`ghgg train --preset plus`), each beside the runs of the paper recipe of
+the same scene and method among these summaries ("paper recipe", "–" where there are none) and the paper's median;
+the same smoothing. "Recipe ÷ paper recipe": the recipe's first iteration at 0.9 over the paper recipe's (0.5: in
+half the iterations). Not judged against the paper's band: these runs are not the paper's setting.
+"""
+
+
 PAGE_INTRO = """# Results against the paper
 
 Made by `ghgg report` from the summaries of the results folders; do not edit by hand. Each number is the
@@ -187,9 +230,11 @@ threshold first reached after it is judged on what our runs show by then.
 def write_report(summaries: Sequence[str | Path], out: str | Path, readme: str | Path | None = None) -> str:
     """Write the results page to `out` (and its table into `readme` between the markers); returns the table."""
     out = Path(out)
-    table = results_table(load_summaries(summaries), link_root=out.parent)
+    settings = load_summaries(summaries)
+    table = results_table(settings, link_root=out.parent)
+    recipes = recipe_table(settings, link_root=out.parent)
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(PAGE_INTRO + "\n" + table + "\n")
+    out.write_text(PAGE_INTRO + "\n" + table + "\n" + ("" if recipes is None else f"\n{RECIPES_INTRO}\n{recipes}\n"))
     if readme is not None:
         readme = Path(readme)
         text = readme.read_text()

@@ -80,6 +80,18 @@ THRESHOLDS = (0.5, 0.8, 0.9)
 """Success rates whose first iteration is reported (the paper's table)."""
 METHODS = ("ghgg", "hgg", "her", "ldhgg")
 """Method order in summaries and plots."""
+
+
+def setting_key(method: str, preset: str = "paper") -> str:
+    """How summaries and plots name a method run from a recipe: "ghgg" with the paper's (the default), "ghgg+plus"
+    with `--preset plus`, so that runs of two recipes are never one median."""
+    return method if preset == "paper" else f"{method}+{preset}"
+
+
+def split_setting(key: str) -> tuple[str, str]:
+    """(method, preset) of a `setting_key`."""
+    method, _, preset = key.partition("+")
+    return method, preset or "paper"
 SCENE_ORDER = ("FetchPushLabyrinth", "FetchPickObstacle", "FetchPickNoObstacle", "FetchPickAndThrow",
                "FetchPush", "FetchPickAndPlace")
 _TOLERANCE = 1e-9  # a smoothed 0.8 may come out as 0.7999999999999999
@@ -147,6 +159,7 @@ class RunCurve:
     stop_iteration: int  # iteration at which the stop condition fired (goals_stopped), 0: never
     commit: str = NOT_RECORDED  # the code that made the run (`read_provenance`)
     machine: str = NOT_RECORDED  # the machine that made it
+    preset: str = "paper"  # the recipe it started from (config.preset)
 
 
 @dataclass
@@ -264,7 +277,7 @@ def load_run(run_dir: str | Path) -> RunCurve:
         test_success=np.asarray(progress.get("test_success", []), float),
         env_steps=np.asarray(progress.get("env_steps", []), float),
         stop_iteration=int(stopped[-1]) if len(stopped) and math.isfinite(stopped[-1]) else 0,
-        **read_provenance(run_dir))
+        preset=config.preset, **read_provenance(run_dir))
 
 
 def find_runs(paths: Iterable[str | Path]) -> list[Path]:
@@ -283,19 +296,20 @@ def find_runs(paths: Iterable[str | Path]) -> list[Path]:
 
 
 def _order(key: tuple[str, str]) -> tuple:
-    scene, method = key
+    scene, setting = key
+    method, preset = split_setting(setting)
     return (SCENE_ORDER.index(scene) if scene in SCENE_ORDER else len(SCENE_ORDER), scene,
-            METHODS.index(method) if method in METHODS else len(METHODS), method)
+            METHODS.index(method) if method in METHODS else len(METHODS), method, preset != "paper", preset)
 
 
 def curve_groups(run_dirs: Iterable[str | Path], *, smooth: int = SMOOTH_WINDOW) -> dict[tuple[str, str], CurveGroup]:
-    """The runs grouped by (scene, method), in scene then method (ghgg, hgg, her) order, each group's runs in
-    seed order, with their median curves (see `CurveGroup`)."""
+    """The runs grouped by (scene, method's `setting_key`), in scene then method (ghgg, hgg, her) order, the paper
+    recipe before the others, each group's runs in seed order, with their median curves (see `CurveGroup`)."""
     moving_average(np.zeros(1), smooth)  # check the window before reading anything
     grouped: dict[tuple[str, str], list[RunCurve]] = {}
     for run_dir in find_runs(run_dirs):
         run = load_run(run_dir)
-        grouped.setdefault((run.scene, run.method), []).append(run)
+        grouped.setdefault((run.scene, setting_key(run.method, run.preset)), []).append(run)
     return {key: CurveGroup(*key, sorted(grouped[key], key=lambda r: (r.seed, str(r.run_dir))), smooth)
             for key in sorted(grouped, key=_order)}
 
@@ -370,7 +384,8 @@ def summarize(run_dirs: Iterable[str | Path], *, smooth: int = SMOOTH_WINDOW) ->
 
         {"ghgg_version", "smoothing": {...}, "thresholds": [0.5, 0.8, 0.9],
          "made_by": {"commits": {commit: [run_dir, ...]}, "machines": {machine: [run_dir, ...]}},
-         "scenes": {scene: {method: {
+         "scenes": {scene: {method: {         # method: "ghgg", or "ghgg+plus" for runs of --preset plus
+             "preset",                                          # the recipe of the runs ("paper", "plus")
              "runs", "seeds", "run_dirs",                       # one entry per run, in seed order
              "commits", "machines",                             # per run, from provenance.json (or "not recorded")
              "iterations_completed",                            # iterations every run has (min over seeds)
@@ -402,7 +417,8 @@ def summarize(run_dirs: Iterable[str | Path], *, smooth: int = SMOOTH_WINDOW) ->
             "stop_iteration": [r.stop_iteration for r in group.runs],
             "per_seed": [{"seed": r.seed, "iterations": len(r.iterations),
                           **curve_stats(r.iterations, r.test_success, smooth)} for r in group.runs],
-            "paper": _paper_stats(scene, method, smooth, group.completed),
+            "preset": split_setting(method)[1],
+            "paper": _paper_stats(scene, split_setting(method)[0], smooth, group.completed),
         }
     runs = [run for group in groups.values() for run in group.runs]
     made_by = {kind: {value: [str(r.run_dir) for r in runs if getattr(r, attribute) == value]
