@@ -9,7 +9,15 @@ import pytest
 import scipy.sparse.csgraph
 
 from ghgg.analysis.plots import describe_graph
-from ghgg.core.graph import AUTHORS_FAR, GraphError, ObstacleGraph, density_failures, raised_obstacles
+from ghgg.core.graph import (
+    AUTHORS_FAR,
+    GraphError,
+    LineOfSightGraph,
+    ObstacleGraph,
+    _segments_hit_box,
+    density_failures,
+    raised_obstacles,
+)
 from ghgg.envs.scenes import SCENES, Box, GoalDistribution, GripperMode
 
 LABYRINTH = SCENES["FetchPushLabyrinth"]
@@ -383,3 +391,51 @@ def test_a_distance_that_is_no_length_is_named_with_the_point_and_the_reason(tmp
     result = describe_graph(throw, tmp_path / "throw.png")
     assert result["graph_distance"] == AUTHORS_FAR and result["graph_distance_text"].startswith(
         "no graph distance: the goal centre lies inside obstacles[1], obstacles[5]")
+
+
+# ------------------------------------------------------------------------------------------------ line of sight
+
+def test_segments_hit_a_box_when_they_cross_touch_or_start_inside_it_and_not_when_they_pass():
+    low, high = np.zeros(3), np.ones(3)
+    starts = np.array([[-1, 0.5, 0.5], [-1, 2, 0.5], [-1, 1, 0.5], [0.5, 0.5, 0.5], [-1, 0.5, 0.5], [2, 2, 2],
+                       [0.5, 2, 0.5]])
+    steps = np.array([[3, 0, 0], [3, 0, 0], [3, 0, 0], [0, 0, 0], [0.5, 0, 0], [-0.5, -0.5, -0.5], [0, -1, 0]])
+    hits = _segments_hit_box(starts, steps, low, high)
+    # across / parallel above / along the face / a point inside / stops short / stops short, diagonal / ends on it
+    assert hits.tolist() == [True, False, True, True, False, False, True]
+    assert not _segments_hit_box(starts[6:], np.array([[0, -0.9, 0]]), low, high)[0]  # ends 10 cm short of it
+    # Broadcasting as LineOfSightGraph uses it: starts [C, 1, 3] against steps [C, K, 3].
+    assert _segments_hit_box(starts[:, None], steps[:, None].repeat(2, axis=1), low, high).shape == (7, 2)
+
+
+def test_line_of_sight_is_the_straight_line_where_no_obstacle_stands_between_and_the_graph_where_one_does():
+    graph = ObstacleGraph(LABYRINTH, out_of_field="extend", dtype=np.float64)
+    los = LineOfSightGraph(graph)
+    start = np.array([1.20, 0.94, 0.425])
+    behind_the_wall, in_view = np.array([1.20, 0.56, 0.425]), np.array([1.25, 0.90, 0.425])
+    d = los.distance(start, np.stack([behind_the_wall, in_view]))
+    assert d[0] == graph.distance(start, behind_the_wall[None])[0] == pytest.approx(0.86, abs=0.03)
+    assert d[1] == pytest.approx(np.linalg.norm(in_view - start))
+    # Without obstacles it is the Euclidean distance, so a block lifted by less than half a layer is nearer a
+    # raised goal than one on the table, as the graph (4 cm layers on FetchPickNoObstacle) cannot tell.
+    scene = SCENES["FetchPickNoObstacle"]
+    flat = LineOfSightGraph(ObstacleGraph(scene, out_of_field="extend"))
+    rest, lifted, goal = np.array([1.30, 0.75, 0.425]), np.array([1.30, 0.75, 0.44]), np.array([[1.30, 0.75, 0.60]])
+    assert flat.distance(lifted, goal)[0] < flat.distance(rest, goal)[0]
+    assert flat.graph.distance(lifted, goal)[0] == flat.graph.distance(rest, goal)[0]
+    rng = np.random.default_rng(0)
+    points, targets = rng.uniform(scene.field.low, scene.field.high, (20, 30, 3)), scene.goal.sample(rng, 7)
+    np.testing.assert_allclose(flat.distance(points, targets),
+                               np.linalg.norm(points[..., None, :] - targets, axis=-1), rtol=1e-6)
+    # A point the authors' rule puts far away (outside the field) stays there.
+    authors = LineOfSightGraph(ObstacleGraph(scene))
+    assert authors.distance(np.array([1.30, 0.75, 0.10]), goal)[0] == AUTHORS_FAR
+
+
+def test_the_curriculum_uses_the_line_of_sight_only_when_asked():
+    from ghgg.core.curriculum import CurriculumConfig, Method, make_metric
+
+    scene = SCENES["FetchPickObstacle"]
+    assert isinstance(make_metric(scene, Method.GHGG, CurriculumConfig()), ObstacleGraph)
+    metric = make_metric(scene, Method.GHGG, CurriculumConfig(line_of_sight=True))
+    assert isinstance(metric, LineOfSightGraph) and metric.graph.shape == scene.graph_shape

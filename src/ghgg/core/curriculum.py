@@ -24,7 +24,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from ghgg.core.checks import FieldChecks, is_integer
-from ghgg.core.graph import GRAPH_MARGIN, ObstacleGraph, OutOfField
+from ghgg.core.graph import GRAPH_MARGIN, LineOfSightGraph, ObstacleGraph, OutOfField
 from ghgg.core.learned_distance import LearnedDistance, LearnedDistanceConfig
 
 if TYPE_CHECKING:  # the scene model is read, never imported: core sits below ghgg.envs
@@ -74,6 +74,9 @@ class CurriculumConfig:
     # most lattice steps per axis a graph edge spans: 1 is the authors' 26-neighbourhood; 2 or 3 bring slanted paths
     # within 4.9 / 2.5 % of the straight line (ghgg.core.graph), at 3.5 / 9 times the edges
     graph_neighbourhood: int = 1
+    # G-HGG's distance is the straight line's wherever it misses every obstacle, the graph's elsewhere
+    # (ghgg.core.graph.LineOfSightGraph); False: the authors' graph distance everywhere
+    line_of_sight: bool = False
     learned_distance: LearnedDistanceConfig = field(default_factory=LearnedDistanceConfig)  # LD-HGG's distance
 
     def __post_init__(self) -> None:
@@ -88,6 +91,7 @@ class CurriculumConfig:
         check.integer("graph_neighbourhood", minimum=1,
                       fix="e.g. curriculum.graph_neighbourhood=1 (the authors' 26-neighbourhood), 2 or 3")
         check.flag("goal_noise")
+        check.flag("line_of_sight")
         if self.stop_fraction is not None:
             check.number("stop_fraction", low=0, high=1,
                          fix="e.g. curriculum.stop_fraction=0.3, 1 (never stop) or none (the scene's)")
@@ -289,5 +293,6 @@ def make_metric(scene: Scene, method: Method, config: CurriculumConfig, seed: in
         return LearnedDistance(config.learned_distance, seed)  # reads nothing of the scene
     graph = ObstacleGraph(scene, shape=config.graph_shape or scene.graph_shape, margin=config.graph_margin,
                           out_of_field=config.out_of_field, neighbourhood=config.graph_neighbourhood)
-    graph.prepare_targets()
-    return graph
+    metric = LineOfSightGraph(graph) if config.line_of_sight else graph
+    metric.prepare_targets()
+    return metric

@@ -77,6 +77,7 @@ if TYPE_CHECKING:  # the scene model is read, never imported: core sits below gh
 __all__ = [
     "AUTHORS_FAR",
     "DensityFailure",
+    "LineOfSightGraph",
     "GRAPH_MARGIN",
     "GraphError",
     "ObstacleGraph",
@@ -695,6 +696,63 @@ class ObstacleGraph:
             return
         self._rows, self._row_vertices = rows, vertices
         self._row_of_vertex[vertices] = np.arange(vertices.size, dtype=np.int32)
+
+
+class LineOfSightGraph:
+    """An `ObstacleGraph`'s distance where an obstacle stands between a point and a target, the straight line's
+    where none does (`curriculum.line_of_sight`; not the authors').
+
+    The lattice rounds every point to its nearest vertex, so on a coarse lattice a block lifted by less than half a
+    layer (FetchPickNoObstacle's lattice: 4 cm layers) is as far from a raised goal as a block left on the table, and
+    the matching under the graph picks raised goals for fewer targets than under the Euclidean distance
+    (results/pick_noobstacle/finger_start/README.md). A straight segment that misses every obstacle box of the graph
+    (grown by its margin, raised as it raises them) is a path the graph only approximates, and it is taken as it
+    is. A point the graph gives `AUTHORS_FAR` or no path keeps that distance.
+    """
+
+    def __init__(self, graph: ObstacleGraph) -> None:
+        self.graph = graph
+        self._boxes = [(center - half - graph.margin, center + half + graph.margin)
+                       for center, half in graph._obstacles]  # (low, high) [3] each
+
+    def prepare_targets(self) -> None:
+        self.graph.prepare_targets()
+
+    def distance(self, points: np.ndarray, targets: np.ndarray, *, chunk: int = 8192) -> np.ndarray:
+        """points [..., 3], targets [K, 3] (or [3]) -> [..., K] metres, in the graph's dtype."""
+        graph_distance = self.graph.distance(points, targets, chunk=chunk)
+        points = _as_points(points, "points")
+        targets = np.atleast_2d(_as_points(targets, "targets"))
+        flat_points = points.reshape(-1, 3)
+        flat = graph_distance.reshape(flat_points.shape[0], targets.shape[0])  # [P, K]
+        for start in range(0, flat_points.shape[0], chunk):
+            begin = flat_points[start:start + chunk, None, :]  # [C, 1, 3]
+            step = targets[None, :, :] - begin  # [C, K, 3]
+            blocked = np.zeros(step.shape[:2], bool)
+            for low, high in self._boxes:
+                blocked |= _segments_hit_box(begin, step, low, high)
+            block = flat[start:start + chunk]
+            straight = ~blocked & (block < AUTHORS_FAR)
+            block[straight] = np.linalg.norm(step, axis=-1)[straight]
+        return flat.reshape(graph_distance.shape)
+
+
+def _segments_hit_box(start: np.ndarray, step: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
+    """Whether each segment start + t·step, t ∈ [0, 1], meets the closed box [low, high] (slab test); start and
+    step broadcast to [..., 3], the result is [...] bool. The box is grown by the boundary tolerance."""
+    low, high = low - _EPS, high + _EPS
+    shape = np.broadcast_shapes(start.shape, step.shape)[:-1]
+    t_enter, t_leave = np.zeros(shape), np.ones(shape)
+    miss = np.zeros(shape, bool)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for axis in range(3):
+            s, v = np.broadcast_to(start[..., axis], shape), step[..., axis]
+            parallel = v == 0
+            miss |= parallel & ((s < low[axis]) | (s > high[axis]))
+            t_low, t_high = (low[axis] - s) / v, (high[axis] - s) / v
+            np.maximum(t_enter, np.where(parallel, -np.inf, np.minimum(t_low, t_high)), out=t_enter)
+            np.minimum(t_leave, np.where(parallel, np.inf, np.maximum(t_low, t_high)), out=t_leave)
+    return (t_enter <= t_leave) & ~miss
 
 
 def _edge_offsets(reach: int) -> list[tuple[int, int, int]]:

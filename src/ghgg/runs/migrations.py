@@ -21,7 +21,8 @@ _ADDED_LATER = {("curriculum", "graph_neighbourhood"): 1, ("agent", "return_step
                 (None, "preset"): "paper", ("replay", "actual_ratio"): 0.0,
                 ("curriculum", "learned_distance"): dataclasses.asdict(LearnedDistanceConfig()),
                 ("agent", "critic_layer_norm"): False, ("agent", "twin_critics"): False,
-                ("agent", "target_noise"): 0.0, ("agent", "target_noise_clip"): 0.5}
+                ("agent", "target_noise"): 0.0, ("agent", "target_noise_clip"): 0.5,
+                ("curriculum", "line_of_sight"): False}
 
 
 def without_later_defaults(raw: dict[str, Any]) -> dict[str, Any]:
