@@ -426,7 +426,7 @@ def test_line_of_sight_is_the_straight_line_where_no_obstacle_stands_between_and
     rng = np.random.default_rng(0)
     points, targets = rng.uniform(scene.field.low, scene.field.high, (20, 30, 3)), scene.goal.sample(rng, 7)
     np.testing.assert_allclose(flat.distance(points, targets),
-                               np.linalg.norm(points[..., None, :] - targets, axis=-1), rtol=1e-6)
+                               np.linalg.norm(points[..., None, :] - targets, axis=-1), rtol=1e-5)  # float32
     # A point the authors' rule puts far away (outside the field) stays there.
     authors = LineOfSightGraph(ObstacleGraph(scene))
     assert authors.distance(np.array([1.30, 0.75, 0.10]), goal)[0] == AUTHORS_FAR

@@ -726,8 +726,8 @@ class LineOfSightGraph:
         flat_points = points.reshape(-1, 3)
         flat = graph_distance.reshape(flat_points.shape[0], targets.shape[0])  # [P, K]
         for start in range(0, flat_points.shape[0], chunk):
-            begin = flat_points[start:start + chunk, None, :]  # [C, 1, 3]
-            step = targets[None, :, :] - begin  # [C, K, 3]
+            begin = flat_points[start:start + chunk, None, :].astype(np.float32)  # [C, 1, 3]
+            step = targets[None, :, :].astype(np.float32) - begin  # [C, K, 3]
             blocked = np.zeros(step.shape[:2], bool)
             for low, high in self._boxes:
                 blocked |= _segments_hit_box(begin, step, low, high)
@@ -739,20 +739,22 @@ class LineOfSightGraph:
 
 def _segments_hit_box(start: np.ndarray, step: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
     """Whether each segment start + t·step, t ∈ [0, 1], meets the closed box [low, high] (slab test); start and
-    step broadcast to [..., 3], the result is [...] bool. The box is grown by the boundary tolerance."""
+    step broadcast to [..., 3], the result is [...] bool. The box is grown by the boundary tolerance.
+
+    Per axis the segment is inside the slab for t between (low - start) / step and (high - start) / step; a step of
+    0 gives ±inf there (inside the slab: no bound; outside: an empty interval), and fmin / fmax pass over the NaN
+    of a start exactly on a grown face, which is never a lattice-scale case."""
     low, high = low - _EPS, high + _EPS
-    shape = np.broadcast_shapes(start.shape, step.shape)[:-1]
-    t_enter, t_leave = np.zeros(shape), np.ones(shape)
-    miss = np.zeros(shape, bool)
+    t_enter = t_leave = None
     with np.errstate(divide="ignore", invalid="ignore"):
         for axis in range(3):
-            s, v = np.broadcast_to(start[..., axis], shape), step[..., axis]
-            parallel = v == 0
-            miss |= parallel & ((s < low[axis]) | (s > high[axis]))
-            t_low, t_high = (low[axis] - s) / v, (high[axis] - s) / v
-            np.maximum(t_enter, np.where(parallel, -np.inf, np.minimum(t_low, t_high)), out=t_enter)
-            np.minimum(t_leave, np.where(parallel, np.inf, np.maximum(t_low, t_high)), out=t_leave)
-    return (t_enter <= t_leave) & ~miss
+            inverse = 1.0 / step[..., axis]
+            t_low = (low[axis] - start[..., axis]) * inverse
+            t_high = (high[axis] - start[..., axis]) * inverse
+            near, far = np.fmin(t_low, t_high), np.fmax(t_low, t_high)
+            t_enter = near if t_enter is None else np.maximum(t_enter, near, out=t_enter)
+            t_leave = far if t_leave is None else np.minimum(t_leave, far, out=t_leave)
+    return (np.maximum(t_enter, 0.0) <= np.minimum(t_leave, 1.0))
 
 
 def _edge_offsets(reach: int) -> list[tuple[int, int, int]]:
