@@ -9,15 +9,8 @@ import pytest
 import scipy.sparse.csgraph
 
 from ghgg.analysis.plots import describe_graph
-from ghgg.core.graph import (
-    AUTHORS_FAR,
-    GraphError,
-    LineOfSightGraph,
-    ObstacleGraph,
-    _segments_hit_box,
-    density_failures,
-    raised_obstacles,
-)
+from ghgg.core.graph import AUTHORS_FAR, GraphError, ObstacleGraph, density_failures, raised_obstacles
+from ghgg.core.line_of_sight import LineOfSightGraph, _segments_hit_box
 from ghgg.envs.scenes import SCENES, Box, GoalDistribution, GripperMode
 
 LABYRINTH = SCENES["FetchPushLabyrinth"]

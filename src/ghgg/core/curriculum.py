@@ -24,7 +24,8 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from ghgg.core.checks import FieldChecks, is_integer
-from ghgg.core.graph import GRAPH_MARGIN, LineOfSightGraph, ObstacleGraph, OutOfField
+from ghgg.core.graph import GRAPH_MARGIN, ObstacleGraph, OutOfField
+from ghgg.core.line_of_sight import LineOfSightGraph
 from ghgg.core.learned_distance import LearnedDistance, LearnedDistanceConfig
 
 if TYPE_CHECKING:  # the scene model is read, never imported: core sits below ghgg.envs
@@ -75,7 +76,7 @@ class CurriculumConfig:
     # within 4.9 / 2.5 % of the straight line (ghgg.core.graph), at 3.5 / 9 times the edges
     graph_neighbourhood: int = 1
     # G-HGG's distance is the straight line's wherever it misses every obstacle, the graph's elsewhere
-    # (ghgg.core.graph.LineOfSightGraph); False: the authors' graph distance everywhere
+    # (ghgg.core.line_of_sight); False: the authors' graph distance everywhere
     line_of_sight: bool = False
     learned_distance: LearnedDistanceConfig = field(default_factory=LearnedDistanceConfig)  # LD-HGG's distance
 

@@ -77,7 +77,6 @@ if TYPE_CHECKING:  # the scene model is read, never imported: core sits below gh
 __all__ = [
     "AUTHORS_FAR",
     "DensityFailure",
-    "LineOfSightGraph",
     "GRAPH_MARGIN",
     "GraphError",
     "ObstacleGraph",
@@ -696,65 +695,6 @@ class ObstacleGraph:
             return
         self._rows, self._row_vertices = rows, vertices
         self._row_of_vertex[vertices] = np.arange(vertices.size, dtype=np.int32)
-
-
-class LineOfSightGraph:
-    """An `ObstacleGraph`'s distance where an obstacle stands between a point and a target, the straight line's
-    where none does (`curriculum.line_of_sight`; not the authors').
-
-    The lattice rounds every point to its nearest vertex, so on a coarse lattice a block lifted by less than half a
-    layer (FetchPickNoObstacle's lattice: 4 cm layers) is as far from a raised goal as a block left on the table, and
-    the matching under the graph picks raised goals for fewer targets than under the Euclidean distance
-    (results/pick_noobstacle/finger_start/README.md). A straight segment that misses every obstacle box of the graph
-    (grown by its margin, raised as it raises them) is a path the graph only approximates, and it is taken as it
-    is. A point the graph gives `AUTHORS_FAR` or no path keeps that distance.
-    """
-
-    def __init__(self, graph: ObstacleGraph) -> None:
-        self.graph = graph
-        self._boxes = [(center - half - graph.margin, center + half + graph.margin)
-                       for center, half in graph._obstacles]  # (low, high) [3] each
-
-    def prepare_targets(self) -> None:
-        self.graph.prepare_targets()
-
-    def distance(self, points: np.ndarray, targets: np.ndarray, *, chunk: int = 8192) -> np.ndarray:
-        """points [..., 3], targets [K, 3] (or [3]) -> [..., K] metres, in the graph's dtype."""
-        graph_distance = self.graph.distance(points, targets, chunk=chunk)
-        points = _as_points(points, "points")
-        targets = np.atleast_2d(_as_points(targets, "targets"))
-        flat_points = points.reshape(-1, 3)
-        flat = graph_distance.reshape(flat_points.shape[0], targets.shape[0])  # [P, K]
-        for start in range(0, flat_points.shape[0], chunk):
-            begin = flat_points[start:start + chunk, None, :].astype(np.float32)  # [C, 1, 3]
-            step = targets[None, :, :].astype(np.float32) - begin  # [C, K, 3]
-            blocked = np.zeros(step.shape[:2], bool)
-            for low, high in self._boxes:
-                blocked |= _segments_hit_box(begin, step, low, high)
-            block = flat[start:start + chunk]
-            straight = ~blocked & (block < AUTHORS_FAR)
-            block[straight] = np.linalg.norm(step, axis=-1)[straight]
-        return flat.reshape(graph_distance.shape)
-
-
-def _segments_hit_box(start: np.ndarray, step: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
-    """Whether each segment start + t·step, t ∈ [0, 1], meets the closed box [low, high] (slab test); start and
-    step broadcast to [..., 3], the result is [...] bool. The box is grown by the boundary tolerance.
-
-    Per axis the segment is inside the slab for t between (low - start) / step and (high - start) / step; a step of
-    0 gives ±inf there (inside the slab: no bound; outside: an empty interval), and fmin / fmax pass over the NaN
-    of a start exactly on a grown face, which is never a lattice-scale case."""
-    low, high = low - _EPS, high + _EPS
-    t_enter = t_leave = None
-    with np.errstate(divide="ignore", invalid="ignore"):
-        for axis in range(3):
-            inverse = 1.0 / step[..., axis]
-            t_low = (low[axis] - start[..., axis]) * inverse
-            t_high = (high[axis] - start[..., axis]) * inverse
-            near, far = np.fmin(t_low, t_high), np.fmax(t_low, t_high)
-            t_enter = near if t_enter is None else np.maximum(t_enter, near, out=t_enter)
-            t_leave = far if t_leave is None else np.minimum(t_leave, far, out=t_leave)
-    return (np.maximum(t_enter, 0.0) <= np.minimum(t_leave, 1.0))
 
 
 def _edge_offsets(reach: int) -> list[tuple[int, int, int]]:
