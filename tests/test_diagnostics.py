@@ -138,7 +138,7 @@ TINY_PICK = TrainConfig(
 
 # The scene's own lattice (not the run's 14 x 19 x 3, which trains as before) is the one `diagnose matching` redoes
 # the matching on, 4 times finer in z for two of its metrics: FetchPickNoObstacle's 31 x 31 x 11 made that half a
-# minute of shortest paths; on 11 x 11 x 5 the same nine matchings take a second.
+# minute of shortest paths; on 11 x 11 x 5 the same ten matchings take a second.
 TINY_PICK_SCENE = SCENES["FetchPickNoObstacle"].replace(graph_shape=(11, 11, 5))
 
 
@@ -165,8 +165,9 @@ def test_diagnose_matching_redoes_the_runs_matching_under_every_metric(tiny_pick
     assert main(["diagnose", "matching", str(tiny_pick_run), "--tasks", "3"]) == 0
     rows = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
     metrics = list(dict.fromkeys(row["metric"] for row in rows))
-    assert metrics[:3] == ["euclidean", "graph", "graph_authors_field"] and len(metrics) == 9
-    assert [row["value_term"] for row in rows] == [True, False] * 9
+    assert metrics[:3] == ["euclidean", "graph", "graph_authors_field"] and len(metrics) == 10
+    assert "line_of_sight" in metrics
+    assert [row["value_term"] for row in rows] == [True, False] * 10
     assert {row["iteration"] for row in rows} == {2}
     for row in rows:
         assert 0 <= row["goals_lifted_share"] <= 1 and row["mean_distance"] >= 0

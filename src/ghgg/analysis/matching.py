@@ -8,8 +8,9 @@ unpickled, a running run's directory can be read), draws target tasks from the s
 without the value term, under: the Euclidean distance (HGG); the scene's graph (G-HGG) with each off-field rule; the
 same field in layers 4 times closer; the field of the authors' earlier DistanceMesh (all on the scene's lattice with
 the authors' 26 neighbours, whatever the run used); and the scene's graph and the one with 4 times closer layers,
-with edges up to 3 lattice steps (`curriculum.graph_neighbourhood=3`); and the Euclidean distance between the
-lattice points that points and targets round to, on both lattices. One row per matching: the goals' heights and
+with edges up to 3 lattice steps (`curriculum.graph_neighbourhood=3`); the scene's graph with the authors' field
+and the line of sight (`curriculum.line_of_sight`); and the Euclidean distance between the lattice points that
+points and targets round to, on both lattices. One row per matching: the goals' heights and
 the share of them at raised points, the mean distance and value terms of the chosen points, the pool's share of
 trajectories that raise the block, and how much cheaper the best raised point is than the best one at rest, for
 the mean target.
@@ -103,7 +104,9 @@ def compare_matching(run_dir: str | Path, tasks: int = 50, seed: int = 0) -> Ite
                 ("graph_authors_mesh", Method.GHGG, {**authors, "out_of_field": OutOfField.AUTHORS},
                  authors_mesh_scene(scene)),
                 ("graph_neighbourhood3", Method.GHGG, wide, scene),
-                (f"graph_{'x'.join(map(str, fine))}_neighbourhood3", Method.GHGG, {**wide, "graph_shape": fine}, scene)]
+                (f"graph_{'x'.join(map(str, fine))}_neighbourhood3", Method.GHGG, {**wide, "graph_shape": fine}, scene),
+                ("line_of_sight", Method.GHGG,
+                 {**authors, "out_of_field": OutOfField.AUTHORS, "line_of_sight": True}, scene)]
     rounded = {"euclidean_rounded": LatticeRoundedEuclidean(scene, scene.graph_shape),
                f"euclidean_rounded_{'x'.join(map(str, fine))}": LatticeRoundedEuclidean(scene, fine)}
     variants += [(name, Method.HGG, {}, scene) for name in rounded]
