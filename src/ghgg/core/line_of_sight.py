@@ -66,4 +66,4 @@ def _segments_hit_box(start: np.ndarray, step: np.ndarray, low: np.ndarray, high
             near, far = np.fmin(t_low, t_high), np.fmax(t_low, t_high)
             t_enter = near if t_enter is None else np.maximum(t_enter, near, out=t_enter)
             t_leave = far if t_leave is None else np.minimum(t_leave, far, out=t_leave)
-    return (np.maximum(t_enter, 0.0) <= np.minimum(t_leave, 1.0))
+    return np.maximum(t_enter, 0.0) <= np.minimum(t_leave, 1.0)
