@@ -25,6 +25,19 @@ def test_runs_from_a_root_and_a_single_run_directory_are_summarised_together(fak
     assert f"wrote {out / 'curves.png'}" in wrote and f"wrote {out / 'summary.json'}" in wrote
 
 
+def test_a_run_short_of_its_iterations_is_collected_and_named_as_unfinished(fake_run, tmp_path, capsys):
+    done = fake_run(tmp_path / "a", "FetchPushLabyrinth-ghgg-s0", [0.0, 0.5, 1.0])
+    going = fake_run(tmp_path / "a", "FetchPushLabyrinth-ghgg-s1", [0.0, 0.0], seed=1)
+    config = json.loads((going / "config.json").read_text())
+    config["config"]["iterations"] = 300
+    (going / "config.json").write_text(json.dumps(config))
+    assert collect(tmp_path / "a", tmp_path / "results") == 0
+    assert (tmp_path / "results" / "runs" / going.name / "progress.csv").is_file()
+    err = capsys.readouterr().err
+    assert f"note: {going} has 2 of its 300 iterations; collect it again when it has finished" in err
+    assert f"note: {done}" not in err
+
+
 def test_a_runs_provenance_is_kept_beside_its_progress_and_an_older_run_without_one_is_collected_as_it_is(
         fake_run, tmp_path):
     new = fake_run(tmp_path / "runs", "FetchPushLabyrinth-ghgg-s0", [0.0, 0.5])

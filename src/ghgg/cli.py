@@ -249,10 +249,13 @@ def _summary(args: argparse.Namespace) -> int:
 
 
 def _collect(args: argparse.Namespace) -> int:
-    from ghgg.analysis.collect import collect_runs
+    from ghgg.analysis.collect import collect_runs, unfinished_runs
 
     for path in collect_runs(args.runs, args.out, goals=args.goals):
         _wrote(path)
+    for run_dir, done, planned in unfinished_runs(args.runs):
+        print(f"note: {run_dir} has {done} of its {planned} iterations; collect it again when it has finished",
+              file=sys.stderr)
     return 0
 
 

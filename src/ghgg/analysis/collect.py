@@ -29,9 +29,9 @@ from ghgg.analysis.diagnostics import block_paths, goal_heights, goal_regions, g
 from ghgg.analysis.plots import plot_curves, plot_goals
 from ghgg.analysis.summary import find_runs, write_summary
 from ghgg.envs.scenes import GripperMode
-from ghgg.runs.rundir import load_run_config
+from ghgg.runs.rundir import load_run_config, progress_lines
 
-__all__ = ["COPIED_FILES", "collect_runs", "merge_rows", "write_rows"]
+__all__ = ["COPIED_FILES", "collect_runs", "merge_rows", "unfinished_runs", "write_rows"]
 
 COPIED_FILES = ("config.json", "progress.csv", "provenance.json")
 """What of a run is kept in OUT/runs/<run>/; provenance.json only where the run wrote one."""
@@ -57,6 +57,17 @@ def write_rows(path: Path, rows: list[dict]) -> bool:
         writer.writeheader()
         writer.writerows(rows)
     return True
+
+
+def unfinished_runs(runs: Sequence[str | Path]) -> list[tuple[Path, int, int]]:
+    """(run directory, iterations done, iterations planned) of each run under `runs` short of its config's length:
+    collecting one is allowed (its replay-derived rows are kept), and its summary will change when it goes on."""
+    short = []
+    for run_dir in find_runs(runs):
+        done, planned = len(progress_lines(run_dir / "progress.csv")), load_run_config(run_dir)[0].iterations
+        if done < planned:
+            short.append((run_dir, done, planned))
+    return short
 
 
 def collect_runs(runs: Sequence[str | Path], out: str | Path, goals: Sequence[str] = ()) -> list[Path]:
