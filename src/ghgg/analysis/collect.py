@@ -29,7 +29,8 @@ from ghgg.analysis.diagnostics import block_paths, goal_heights, goal_regions, g
 from ghgg.analysis.plots import plot_curves, plot_goals
 from ghgg.analysis.summary import find_runs, write_summary
 from ghgg.envs.scenes import GripperMode
-from ghgg.runs.rundir import load_run_config, progress_lines
+from ghgg.runs.rundir import load_run_config
+from ghgg.runs.sweep import completed_iterations
 
 __all__ = ["COPIED_FILES", "collect_runs", "merge_rows", "unfinished_runs", "write_rows"]
 
@@ -64,7 +65,7 @@ def unfinished_runs(runs: Sequence[str | Path]) -> list[tuple[Path, int, int]]:
     collecting one is allowed (its replay-derived rows are kept), and its summary will change when it goes on."""
     short = []
     for run_dir in find_runs(runs):
-        done, planned = len(progress_lines(run_dir / "progress.csv")), load_run_config(run_dir)[0].iterations
+        done, planned = completed_iterations(run_dir), load_run_config(run_dir)[0].iterations
         if done < planned:
             short.append((run_dir, done, planned))
     return short

@@ -162,14 +162,28 @@ def results_table(settings: dict[str, dict[str, tuple[Path, dict[str, Any]]]], *
         verdict = judge_setting(scene, method, stats)
         if verdict is None:
             continue  # not a setting of the paper
-        # Relative, so that the page's links work wherever it lies (out/results.md as much as results/README.md).
-        link = Path(os.path.relpath(Path(path).parent.resolve(), link_root.resolve()))
+        link = _folder_link(path, link_root)
         progress = "" if verdict["completed"] >= verdict["planned"] else \
             f", {verdict['completed']}/{verdict['planned']} it."
-        lines.append(f"| [{scene}]({link.as_posix()}/) | {name} | {verdict['runs']}{progress} | "
+        lines.append(f"| [{scene}]({link}/) | {name} | {verdict['runs']}{progress} | "
                      f"{verdict['first'][0.8].cell()} | {verdict['first'][0.9].cell()} | "
                      f"at it. {verdict['completed']}: {verdict['final'].cell()} |")
     return "\n".join(lines)
+
+
+def _folder_link(summary_path: Path, link_root: Path) -> str:
+    """The summary's folder relative to link_root, so that the page's links work wherever it lies (out/results.md as
+    much as results/README.md)."""
+    return Path(os.path.relpath(Path(summary_path).parent.resolve(), link_root.resolve())).as_posix()
+
+
+def _first_cell(entry: dict[str, Any] | None, threshold: str) -> str:
+    return "–" if not entry else _iteration(entry["first_iteration"][threshold])
+
+
+def _final_cell(entry: dict[str, Any] | None) -> str:
+    value = entry and entry["final_median_smoothed"]
+    return "–" if value is None else f"{value:.2f} at {entry['iterations_completed']}"
 
 
 def recipe_table(settings: dict[str, dict[str, tuple[Path, dict[str, Any]]]], *, link_root: Path) -> str | None:
@@ -186,22 +200,13 @@ def recipe_table(settings: dict[str, dict[str, tuple[Path, dict[str, Any]]]], *,
         path, stats = settings[scene][key]
         base = settings[scene].get(method, (None, None))[1]
         paper = stats.get("paper") or {}
-
-        def first(entry: dict[str, Any] | None, threshold: str) -> str:
-            return "–" if not entry else _iteration(entry["first_iteration"][threshold])
-
-        def final(entry: dict[str, Any] | None) -> str:
-            value = entry and entry["final_median_smoothed"]
-            return "–" if value is None else f"{value:.2f} at {entry['iterations_completed']}"
-
         ratio = "–"
         if base and stats["first_iteration"]["0.9"] and base["first_iteration"]["0.9"]:
             ratio = f"{stats['first_iteration']['0.9'] / base['first_iteration']['0.9']:.2f}"
-        link = Path(os.path.relpath(Path(path).parent.resolve(), link_root.resolve()))
-        lines.append(f"| [{scene}]({link.as_posix()}/) | {METHOD_NAMES.get(method, method)} | {preset} | "
-                     f"{stats['runs']} | {first(stats, '0.8')} / {first(base, '0.8')} / {first(paper, '0.8')} | "
-                     f"{first(stats, '0.9')} / {first(base, '0.9')} / {first(paper, '0.9')} | {ratio} | "
-                     f"{final(stats)} / {final(base)} |")
+        first = {t: " / ".join(_first_cell(entry, t) for entry in (stats, base, paper)) for t in ("0.8", "0.9")}
+        lines.append(f"| [{scene}]({_folder_link(path, link_root)}/) | {METHOD_NAMES.get(method, method)} | "
+                     f"{preset} | {stats['runs']} | {first['0.8']} | {first['0.9']} | {ratio} | "
+                     f"{_final_cell(stats)} / {_final_cell(base)} |")
     return "\n".join(lines) if rows else None
 
 
@@ -243,6 +248,6 @@ def write_report(summaries: Sequence[str | Path], out: str | Path, readme: str |
                              "where the table should go")
         head, rest = text.split(RESULTS_START, 1)
         _, tail = rest.split(RESULTS_END, 1)
-        readme_table = results_table(load_summaries(summaries), link_root=readme.parent)
+        readme_table = results_table(settings, link_root=readme.parent)
         readme.write_text(f"{head}{RESULTS_START}\n{readme_table}\n{RESULTS_END}{tail}")
     return table

@@ -80,6 +80,10 @@ THRESHOLDS = (0.5, 0.8, 0.9)
 """Success rates whose first iteration is reported (the paper's table)."""
 METHODS = ("ghgg", "hgg", "her", "ldhgg")
 """Method order in summaries and plots."""
+SCENE_ORDER = ("FetchPushLabyrinth", "FetchPickObstacle", "FetchPickNoObstacle", "FetchPickAndThrow",
+               "FetchPush", "FetchPickAndPlace")
+_TOLERANCE = 1e-9  # a smoothed 0.8 may come out as 0.7999999999999999
+NOT_RECORDED = "not recorded"
 
 
 def setting_key(method: str, preset: str = "paper") -> str:
@@ -92,10 +96,6 @@ def split_setting(key: str) -> tuple[str, str]:
     """(method, preset) of a `setting_key`."""
     method, _, preset = key.partition("+")
     return method, preset or "paper"
-SCENE_ORDER = ("FetchPushLabyrinth", "FetchPickObstacle", "FetchPickNoObstacle", "FetchPickAndThrow",
-               "FetchPush", "FetchPickAndPlace")
-_TOLERANCE = 1e-9  # a smoothed 0.8 may come out as 0.7999999999999999
-NOT_RECORDED = "not recorded"
 
 
 # ----------------------------------------------------------------------------------------------- curves

@@ -222,8 +222,8 @@ def plan_status(grids: list[dict]) -> list[dict]:
     for grid in grids:
         for scene_name, method, seed in list(grid_cells(grid)):
             run_dir = Path(grid["root"]) / run_name(load_scene(scene_name).name, method, seed)
-            done = completed_iterations(run_dir) if (run_dir / "config.json").exists() else 0
-            if not run_dir.exists():
+            done = completed_iterations(run_dir)
+            if not (run_dir / "config.json").exists():  # as cell_command decides it
                 state = "new"
             elif run_in_use(run_dir):
                 state = "in use"
