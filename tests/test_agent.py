@@ -39,6 +39,20 @@ def make_batch(rng: np.random.Generator, *lead: int) -> dict[str, np.ndarray]:
     }
 
 
+def repeated(batch: dict[str, np.ndarray], times: int) -> dict[str, np.ndarray]:
+    """The same batch `times` times: [times, B, ...], the layout update_many takes."""
+    return {k: np.broadcast_to(v, (times, *v.shape)).copy() for k, v in batch.items()}
+
+
+def fit_one_batch(state: AgentState, batch: dict[str, np.ndarray], times: int):
+    """`times` updates on one batch with the targets frozen (target_update_every > times), so the regression target
+    is fixed: (critic loss before, after, the new state, the update's metrics)."""
+    before, _ = critic_loss(state.critic_params, state, batch)
+    new, metrics = update_many(state, repeated(batch, times), target_update_every=1000)
+    after, _ = critic_loss(new.critic_params, new, batch)
+    return float(before), float(after), new, metrics
+
+
 @pytest.fixture(scope="module")
 def state(agent_state) -> AgentState:
     """The session's agent (tests/conftest.py): init_agent(key 0) of O, G, A and CONFIG, with non-trivial
@@ -119,12 +133,8 @@ def test_critic_layer_norm_adds_scale_and_offset_to_hidden_layers_only_and_norma
 def test_critic_layer_norm_state_learns_and_its_scale_moves():
     config = AgentConfig(hidden_size=64, batch_size=32, critic_layer_norm=True)
     s = init_agent(jax.random.key(3), O, G, A, config)
-    batch = make_batch(np.random.default_rng(5), 64)
-    before, _ = critic_loss(s.critic_params, s, batch)
-    repeated = {k: np.broadcast_to(v, (50, *v.shape)).copy() for k, v in batch.items()}
-    new, _ = update_many(s, repeated, target_update_every=1000)
-    after, _ = critic_loss(new.critic_params, new, batch)
-    assert float(after) < 0.2 * float(before), (float(before), float(after))
+    before, after, new, _ = fit_one_batch(s, make_batch(np.random.default_rng(5), 64), 50)
+    assert after < 0.2 * before, (before, after)
     assert not np.allclose(new.critic_params[0]["scale"], 1.0)
     with pytest.raises(ValueError, match=r"agent\.critic_layer_norm: expected true or false, found 1"):
         AgentConfig(critic_layer_norm=1)
@@ -164,21 +174,18 @@ def test_twin_critics_are_two_independent_critics_whose_lower_target_the_loss_fi
 def test_twin_critics_learn_and_target_smoothing_changes_the_target_reproducibly():
     s = init_agent(jax.random.key(3), O, G, A, TWIN)
     batch = make_batch(np.random.default_rng(5), 64)
-    repeated = {k: np.broadcast_to(v, (30, *v.shape)).copy() for k, v in batch.items()}
-    before, _ = critic_loss(s.critic_params, s, batch)
-    new, _ = update_many(s, repeated, target_update_every=1000)
-    after, _ = critic_loss(new.critic_params, new, batch)
-    assert float(after) < 0.3 * float(before), (float(before), float(after))
+    before, after, new, _ = fit_one_batch(s, batch, 30)
+    assert after < 0.3 * before, (before, after)
     smoothing = AgentConfig(target_noise=0.2).target_smoothing
     assert smoothing == (0.2, 0.5) and AgentConfig().target_smoothing is None
     noisy, _ = critic_loss(s.critic_params, s, batch, smoothing)
-    assert not np.isclose(float(noisy), float(before))
+    assert not np.isclose(float(noisy), before)
     np.testing.assert_array_equal(critic_loss(s.critic_params, s, batch, smoothing)[0], noisy)  # same step: same noise
-    # A noise clipped to ±0 is none at all (a clip of 0 is refused as a setting, so reach it through std only).
+    # A noise of std 1e-9 changes nothing measurable (a clip of 0 is refused as a setting).
     tiny = critic_loss(s.critic_params, s, batch, (1e-9, 0.5))[0]
     np.testing.assert_allclose(tiny, before, rtol=1e-6)
-    smoothed, _ = update_many(s, repeated, target_update_every=1000, target_smoothing=smoothing)
-    again, _ = update_many(s, repeated, target_update_every=1000, target_smoothing=smoothing)
+    smoothed, _ = update_many(s, repeated(batch, 30), target_update_every=1000, target_smoothing=smoothing)
+    again, _ = update_many(s, repeated(batch, 30), target_update_every=1000, target_smoothing=smoothing)
     assert_trees_close(smoothed, again, rtol=0, atol=0)
     assert not np.allclose(smoothed.critic_params[0]["w"], new.critic_params[0]["w"])
     with pytest.raises(ValueError, match=r"agent\.target_noise: expected a finite number >= 0, found -0.1"):
@@ -335,13 +342,8 @@ def test_actor_loss_includes_action_l2_on_tanh_output(state):
 
 
 def test_updates_lower_the_critic_loss_on_a_fixed_batch(state):
-    batch = make_batch(np.random.default_rng(5), 64)
-    before, _ = critic_loss(state.critic_params, state, batch)
-    repeated = {k: np.broadcast_to(v, (50, *v.shape)).copy() for k, v in batch.items()}
-    # Targets frozen within the call (target_update_every > U), so the regression target is fixed.
-    new, metrics = update_many(state, repeated, target_update_every=1000)
-    after, _ = critic_loss(new.critic_params, new, batch)
-    assert float(after) < 0.2 * float(before), (float(before), float(after))
+    before, after, new, metrics = fit_one_batch(state, make_batch(np.random.default_rng(5), 64), 50)
+    assert after < 0.2 * before, (before, after)
     assert set(metrics) == {"critic_loss", "actor_loss", "q_mean"}
     assert all(np.shape(v) == () for v in metrics.values())
     assert_trees_close(new.target_critic_params, state.target_critic_params, rtol=0, atol=0)
