@@ -1,9 +1,9 @@
 """A candidate recipe on the push-forward task of tests/test_learning.py: a minute's check before a screening run.
 
     .venv/bin/python experiments/push_forward.py [--case LABEL=KEY=VALUE[,KEY=VALUE ...] ...] [--seeds 0 1 2]
-                                                 [--iterations 10] [--out results/plus/push_forward.jsonl]
+                                                 [--method her] [--iterations 10] [--out results/plus/push_forward.jsonl]
 
-HER on `ghgg.envs.scenes.PUSH_FORWARD` with the tiny learner of tests/test_learning.py (10 episodes and 100 updates
+HER (or --method hgg / ghgg) on `ghgg.envs.scenes.PUSH_FORWARD` with the tiny learner of tests/test_learning.py (10 episodes and 100 updates
 per iteration, 20 test episodes), each case's overrides on top, every case with every seed. Prints (and with --out
 writes) one JSON line per case and seed: its test success per iteration and the mean over iterations 5-10, the
 number tests/test_learning.py holds the `plus` preset to. The task is small and its seeds far apart (the paper
@@ -49,19 +49,19 @@ def parse_case(text: str) -> tuple[str, list[str]]:
     return label, overrides
 
 
-def run_case(overrides: list[str], seed: int, iterations: int, run_dir: Path) -> list[float]:
+def run_case(overrides: list[str], seed: int, iterations: int, run_dir: Path, method: str = "her") -> list[dict]:
     config = apply_overrides(
-        TrainConfig(method="her", iterations=iterations, seed=seed, episodes_per_iteration=10, rollout_batch=10,
+        TrainConfig(method=method, iterations=iterations, seed=seed, episodes_per_iteration=10, rollout_batch=10,
                     updates_per_episode=10, warmup_steps=500, eval_episodes=20,
                     agent=AgentConfig(hidden_size=64, batch_size=128)), overrides)
-    rows = TrainingRun.create(config, run_dir, scene=PUSH_FORWARD).run(progress=False)
-    return [row["test_success"] for row in rows]
+    return TrainingRun.create(config, run_dir, scene=PUSH_FORWARD).run(progress=False)
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--case", action="append", help=f"LABEL=KEY=VALUE[,...]; default {DEFAULT_CASES}")
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--method", choices=("her", "hgg", "ghgg"), default="her")
     parser.add_argument("--iterations", type=int, default=10)
     parser.add_argument("--out", help="also write the JSON lines here")
     args = parser.parse_args(argv)
@@ -70,9 +70,11 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as scratch:
         for seed in args.seeds:
             for label, overrides in cases:
-                success = run_case(overrides, seed, args.iterations, Path(scratch) / f"{label}-s{seed}")
+                rows = run_case(overrides, seed, args.iterations, Path(scratch) / f"{label}-s{seed}", args.method)
+                success = [row["test_success"] for row in rows]
                 early = success[EARLY]
-                row = {"case": label, "overrides": overrides, "seed": seed, "test_success": success,
+                row = {"case": label, "method": args.method, "overrides": overrides, "seed": seed,
+                       "test_success": success, "goals_stopped_at": rows[-1]["goals_stopped"] or None,
                        "mean_iterations_5_10": round(float(np.mean(early)), 3) if early else None}
                 lines.append(json.dumps(row))
                 print(lines[-1], flush=True)
