@@ -6,7 +6,7 @@ is left out and the next `--iterations` are timed. The cases run one after the o
 `--repeats` times interleaved (A B A B ...), and the fastest mean of each case is kept: the machine's speed drifts,
 so compare only the ratios within one run.
 
-    python benchmarks/recipes.py                                   # paper G-HGG, plus G-HGG, HGG, LD-HGG
+    python benchmarks/recipes.py                                   # paper G-HGG, plus G-HGG, HGG, LD-HGG, HER
     python benchmarks/recipes.py --case paper=ghgg --case u40=ghgg:updates_per_episode=40
 
 Prints one JSON object: per case the mean seconds per iteration and per phase, and `ratio` to the first case.
@@ -25,7 +25,8 @@ import numpy as np
 from ghgg.runs.recorder import TrainingRun
 from ghgg.training.config import TrainConfig, apply_overrides
 
-DEFAULT_CASES = ("paper=ghgg", "plus=ghgg:preset=plus", "hgg=hgg", "ldhgg=ldhgg")
+# HER's iteration is also the paper recipe's G-HGG iteration once its curriculum has stopped, which plus's never does
+DEFAULT_CASES = ("paper=ghgg", "plus=ghgg:preset=plus", "hgg=hgg", "ldhgg=ldhgg", "her=her")
 PHASES = ("wall_s", "sim_s", "update_s", "eval_s", "curriculum_s")
 
 

@@ -22,15 +22,30 @@ def test_her_learns_to_push_forward(tmp_path):
     assert success[-5:].mean() >= 0.7, success
 
 
-def test_the_plus_recipe_learns_to_push_forward_sooner_than_the_paper_recipe(tmp_path):
-    """The same seeded task and protocol: with ghgg's recipe HER's test success over iterations 5-10 is well above
-    the paper recipe's (measured: 0.82 against 0.33 with seed 1, 0.48 against 0.30 with seed 0)."""
-    early = {}
-    for preset in ("paper", "plus"):
-        config = apply_overrides(
-            TrainConfig(method="her", iterations=10, seed=1, episodes_per_iteration=10, rollout_batch=10,
-                        updates_per_episode=10, warmup_steps=500, eval_episodes=20,
-                        agent=AgentConfig(hidden_size=64, batch_size=128)), [f"preset={preset}"])
-        rows = TrainingRun.create(config, tmp_path / preset, scene=PUSH_FORWARD).run(progress=False)
-        early[preset] = np.mean([row["test_success"] for row in rows[4:10]])
-    assert early["plus"] >= early["paper"] + 0.2, early
+def test_the_plus_recipe_keeps_hggs_curriculum_going_where_the_paper_recipe_stops_and_leaves_her_alone(tmp_path):
+    """The same seeded push-forward task under both recipes. The paper's curriculum stops at iteration 2 there (its
+    goals start near the targets); plus's never does, and until that stop the two runs are one. HER has no
+    curriculum, so plus is the paper recipe for it, iteration for iteration. (plus does not learn this task sooner:
+    results/plus/push_forward_stop.jsonl, so the test holds it to what it changes, not to a speed-up.)"""
+    rows = {}
+    for method in ("her", "hgg"):
+        for preset in ("paper", "plus"):
+            config = apply_overrides(
+                TrainConfig(method=method, iterations=4, seed=0, episodes_per_iteration=10, rollout_batch=10,
+                            updates_per_episode=10, warmup_steps=500, eval_episodes=20,
+                            agent=AgentConfig(hidden_size=64, batch_size=128)), [f"preset={preset}"])
+            run_dir = tmp_path / f"{method}-{preset}"
+            rows[method, preset] = TrainingRun.create(config, run_dir, scene=PUSH_FORWARD).run(progress=False)
+
+    def learning(run):  # NaN losses where an iteration made no update (the warm-up)
+        return np.array([[row[key] for key in ("test_success", "explore_success", "critic_loss", "q_mean")]
+                         for row in run], dtype=float)
+
+    def same(a, b):
+        return np.array_equal(a, b, equal_nan=True)
+
+    assert same(learning(rows["her", "plus"]), learning(rows["her", "paper"]))
+    stopped_at = rows["hgg", "paper"][-1]["goals_stopped"]
+    assert 1 <= stopped_at < 4 and rows["hgg", "plus"][-1]["goals_stopped"] == 0
+    assert same(learning(rows["hgg", "plus"])[:stopped_at], learning(rows["hgg", "paper"])[:stopped_at])
+    assert not same(learning(rows["hgg", "plus"]), learning(rows["hgg", "paper"]))

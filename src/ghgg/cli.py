@@ -356,8 +356,9 @@ def _add_train(commands) -> None:
     train.add_argument("--iterations", type=int, help=f"default {TrainConfig.iterations}")
     train.add_argument("--preset", choices=sorted(PRESETS), default="paper",
                        help="the recipe to start from: paper (the authors' settings, the default) or plus (ghgg's "
-                            "improved recipe, still being chosen: today " + " ".join(PRESETS["plus"]) + ", which "
-                            "the screening found slower, so use paper for results; results/plus/README.md); "
+                            "improved recipe, " + " ".join(PRESETS["plus"]) + ": HGG's and G-HGG's curriculum "
+                            "never stops, HER is unchanged; chosen on the two pick scenes, its confirmation on all "
+                            "four is under way: results/plus/README.md); "
                             "KEY=VALUE overrides apply after it, and preset=NAME among them applies that recipe "
                             "where it stands")
     train.add_argument("--seed", type=int)

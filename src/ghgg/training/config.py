@@ -181,8 +181,9 @@ def apply_overrides(config: Any, overrides: list[str]) -> Any:
 PRESETS: dict[str, tuple[str, ...]] = {
     "paper": (),
     # ghgg's improved recipe, chosen on FetchPickNoObstacle and FetchPickObstacle only (results/plus/README.md):
-    # the critic's target is MHER(λ)'s λ-return over the 1..3-step relabelled returns.
-    "plus": ("agent.return_steps=3", "agent.return_lambda=0.7"),
+    # the curriculum never stops generating goals (δ_stop 1: the close fraction cannot exceed it). HER has no
+    # curriculum, so for HER it is the paper's recipe.
+    "plus": ("curriculum.stop_fraction=1",),
 }
 
 
