@@ -1,14 +1,15 @@
 """A candidate recipe on the push-forward task of tests/test_learning.py: a minute's check before a screening run.
 
     .venv/bin/python experiments/push_forward.py [--case LABEL=KEY=VALUE[,KEY=VALUE ...] ...] [--seeds 0 1 2]
-                                                 [--method her] [--iterations 10] [--out results/plus/push_forward.jsonl]
+                                                 [--method her] [--iterations 10]
+                                                 [--out results/plus/push_forward.jsonl]
 
-HER (or --method hgg / ghgg) on `ghgg.envs.scenes.PUSH_FORWARD` with the tiny learner of tests/test_learning.py (10 episodes and 100 updates
-per iteration, 20 test episodes), each case's overrides on top, every case with every seed. Prints (and with --out
-writes) one JSON line per case and seed: its test success per iteration and the mean over iterations 5-10, the
-number tests/test_learning.py holds the `plus` preset to. The task is small and its seeds far apart (the paper
-recipe: 0.30, 0.33 and 0.00 with seeds 0-2), so it can warn of a change that breaks learning, not rank two that
-do not.
+HER (or `--method hgg` / `ghgg`) on `ghgg.envs.scenes.PUSH_FORWARD` with the tiny learner of tests/test_learning.py
+(10 episodes and 100 updates per iteration, 20 test episodes), each case's overrides on top, every case with every
+seed. Prints (and with --out writes) one JSON line per case and seed: its test success per iteration, the mean over
+iterations 5-10, and the iteration at which HGG's or G-HGG's curriculum stopped (null: it did not). The task is
+small and its seeds far apart (the paper recipe, HER: 0.30, 0.33 and 0.00 with seeds 0-2), so it can warn of a
+change that breaks learning, not rank two that do not.
 """
 
 from __future__ import annotations

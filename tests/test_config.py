@@ -115,7 +115,8 @@ def test_presets_resolve_as_documented_and_paper_is_the_default():
     assert plus == apply_overrides(TrainConfig(), [*PRESETS["plus"], "preset=plus"])
     assert apply_overrides(plus, ["preset=paper"]) == TrainConfig()  # paper undoes plus
     assert plus.curriculum.stop_fraction == 1 and TrainConfig().curriculum.stop_fraction is None  # None: the scene's
-    assert apply_overrides(TrainConfig(), ["preset=plus", "curriculum.stop_fraction=0.6"]).curriculum.stop_fraction == 0.6
+    later = apply_overrides(TrainConfig(), ["preset=plus", "curriculum.stop_fraction=0.6"])
+    assert later.curriculum.stop_fraction == 0.6
     assert config_hash(apply_overrides(TrainConfig(), ["preset=paper"])) == config_hash(TrainConfig())
     with pytest.raises(ValueError, match=r"override 'preset=fast': expected one of the presets \['paper', 'plus'\]"):
         apply_overrides(TrainConfig(), ["preset=fast"])

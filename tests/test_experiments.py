@@ -260,8 +260,10 @@ def test_run_all_queues_results_plan_from_a_copy_of_the_committed_code(tmp_path)
 def test_push_forward_runs_each_case_with_each_seed_and_refuses_a_case_without_a_label_before_any_run():
     lines = [json.loads(line) for line in study("push_forward.py", "--case",
                                                 "explore=random_action_prob=0.2,action_noise_std=0.1",
-                                                "--seeds", "3", "4", "--iterations", "2", "--method", "hgg").splitlines()]
-    assert [(row["case"], row["method"], row["seed"]) for row in lines] == [("explore", "hgg", 3), ("explore", "hgg", 4)]
+                                                "--seeds", "3", "4", "--iterations", "2",
+                                                "--method", "hgg").splitlines()]
+    assert [(row["case"], row["method"], row["seed"]) for row in lines] == [("explore", "hgg", 3),
+                                                                            ("explore", "hgg", 4)]
     # HGG's curriculum cannot have stopped before its first iteration's end
     assert all(row["goals_stopped_at"] is None or 1 <= row["goals_stopped_at"] <= 2 for row in lines)
     assert lines[0]["overrides"] == ["random_action_prob=0.2", "action_noise_std=0.1"]
