@@ -273,6 +273,28 @@ def test_push_forward_runs_each_case_with_each_seed_and_refuses_a_case_without_a
     assert done.returncode != 0 and "expected LABEL=KEY=VALUE" in done.stderr
 
 
+def test_wall_clock_prices_iterations_after_the_stop_at_hers_and_refuses_a_benchmark_without_a_runs_case(
+        tmp_path, fake_run):
+    paper = fake_run(tmp_path, "paper-s0", [0.0] * 3 + [1.0] * 7, stop=3)  # smoothed 0.9 first at 6
+    plus = fake_run(tmp_path, "plus-s0", [0.0] * 2 + [1.0] * 8, preset="plus")  # at 5, never stopped
+    never = fake_run(tmp_path, "never-s0", [0.0] * 10, preset="plus")
+    benchmark = tmp_path / "recipes.json"
+    cases = {"paper": {"wall_s": 10.0}, "plus": {"wall_s": 10.0}, "her": {"wall_s": 8.0}}
+    benchmark.write_text(json.dumps({"scene": "FetchPushLabyrinth", "cases": cases}))
+    result = json.loads(study("wall_clock.py", "--benchmark", benchmark, "--group", "paper", paper,
+                              "--group", "plus", plus, "--group", "half", plus, never))
+    groups = result["groups"]
+    assert [(run["first_iteration"], run["stopped_at"], run["seconds"]) for run in groups["paper"]["runs"]] == [
+        (6, 3, 3 * 10.0 + 3 * 8.0)]
+    assert groups["plus"]["runs"][0]["seconds"] == 50.0 and groups["plus"]["ratio"] == round(50 / 54, 3)
+    assert groups["half"]["median_seconds"] is None and groups["half"]["ratio"] is None  # one of two never gets there
+    del cases["her"]
+    benchmark.write_text(json.dumps({"scene": "FetchPushLabyrinth", "cases": cases}))
+    done = subprocess.run([sys.executable, str(EXPERIMENTS / "wall_clock.py"), "--benchmark", str(benchmark),
+                           "--group", "paper", str(paper)], cwd=ROOT, capture_output=True, text=True)
+    assert done.returncode != 0 and "has no case her" in done.stderr
+
+
 def test_chgg_batch_choice_scores_a_runs_own_replay_both_ways_of_reading_d(tmp_path):
     run_dir = tmp_path / "FetchPickNoObstacle-ghgg-s0"
     config = TrainConfig(scene="FetchPickNoObstacle", method="ghgg", iterations=2, seed=0, episodes_per_iteration=2,
