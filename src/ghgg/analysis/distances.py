@@ -112,14 +112,16 @@ def agreement(learned: np.ndarray, graph: np.ndarray) -> float:
 
 
 def distance_figure(maps: dict[str, Any], *, title: str | None = None) -> Figure:
-    """One top-view panel per learned map and one for the graph's, on one colour scale (metres)."""
+    """The graph's top view first (what each learned map is read against), then one per learned map, on one
+    colour scale (metres); one row for up to five panels."""
     scene, start = maps["scene"], maps["start"]
-    panels = [(f"learned, iteration {i} (ρ = {agreement(m, maps['graph']):.2f} with the graph)", m)
-              for i, m in maps["learned"].items()] + [("G-HGG's graph", maps["graph"])]
+    panels = [("G-HGG's graph", maps["graph"])] + [
+        (f"learned, iteration {i} (ρ = {agreement(m, maps['graph']):.2f} with the graph)", m)
+        for i, m in maps["learned"].items()]
     finite = maps["graph"][np.isfinite(maps["graph"])]
     norm = Normalize(0.0, float(np.percentile(finite, 99)) if finite.size else 1.0)
     (x0, x1), (y0, y1) = view_limits(scene, "top")
-    columns = min(3, len(panels))
+    columns = min(5, len(panels))
     rows = -(-len(panels) // columns)
     width = 3.3 * columns
     figure = Figure(figsize=(width, rows * 3.3 * (y1 - y0) / (x1 - x0) + 1.0), layout="constrained")
