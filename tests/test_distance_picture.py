@@ -75,6 +75,10 @@ def test_the_maps_are_the_learned_distance_from_the_start_and_the_graphs(ldhgg_r
     assert np.hypot(maps["xs"][nearest[1]] - start[0], maps["ys"][nearest[0]] - start[1]) < 0.05
     assert np.isnan(graph).any()  # inside the walls
     assert agreement(graph, graph) == pytest.approx(1.0) and -1.0 <= agreement(learned, graph) <= 1.0
+    corner = np.array([maps["xs"][0], maps["ys"][0], start[2]])
+    assert maps["straight"][0, 0] == pytest.approx(np.linalg.norm(corner - start))
+    # the walls bend paths, so the straight line orders the layer's points less like the graph than the graph does
+    assert agreement(maps["straight"], graph) < 1.0 - 1e-3
 
 
 def test_ghgg_plot_distance_draws_and_says_what_it_drew(ldhgg_run, tmp_path, capsys):
@@ -84,6 +88,7 @@ def test_ghgg_plot_distance_draws_and_says_what_it_drew(ldhgg_run, tmp_path, cap
     captured = capsys.readouterr()
     result = json.loads(captured.out)
     assert result["iterations"] == [3] and set(result["agreement_with_graph"]) == {"3"}
+    assert 0.0 < result["straight_line_agreement_with_graph"] < 1.0
     assert captured.err == f"wrote {out}\n" and out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 

@@ -2,9 +2,12 @@
 
 An LD-HGG run keeps its learned distance at some iterations (``distance/NNNNNN.npz``, `ghgg.runs.recorder`). For
 each, the distance from the object start centre to every point of the field at the start's height is drawn over
-the scene's top view, with the obstacle graph's distance from the same point as the last panel, on one colour
+the scene's top view, after the obstacle graph's distance from the same point in the first panel, on one colour
 scale: where the learned distance has learned a wall, its contours bend round it as the graph's do.
-`agreement` puts a number on it: the rank correlation of the two over the layer's points the graph reaches.
+`agreement` puts a number on it: the rank correlation of the two over the layer's points the graph reaches. The
+straight line's own agreement with the graph (HGG's Euclidean distance, the "straight" map) is the bar: where a
+wall bends few of the layer's paths it is near 1 already, and a learned map has learned the wall only where it
+agrees better than that.
 """
 
 from __future__ import annotations
@@ -78,7 +81,7 @@ def distance_maps(run_dir: str | os.PathLike, iterations: list[int] | None = Non
 
     Returns:
         {"scene", "start", "xs", "ys", "learned": {iteration: [ny, nx]}, "graph": [ny, nx] (inf: unreachable,
-        nan: inside an obstacle), "iterations"}.
+        nan: inside an obstacle), "straight": [ny, nx] (the Euclidean distance), "iterations"}.
     """
     config, scene = load_run_config(Path(run_dir))
     available = distance_snapshots(run_dir)
@@ -101,7 +104,7 @@ def distance_maps(run_dir: str | os.PathLike, iterations: list[int] | None = Non
         inside |= obstacle.contains(points.reshape(-1, 3)).reshape(inside.shape)
     graph_map[inside] = np.nan
     return {"scene": scene, "start": start, "xs": xs, "ys": ys, "learned": learned, "graph": graph_map,
-            "iterations": list(iterations)}
+            "straight": np.linalg.norm(points - start, axis=-1), "iterations": list(iterations)}
 
 
 def agreement(learned: np.ndarray, graph: np.ndarray) -> float:
@@ -115,7 +118,8 @@ def distance_figure(maps: dict[str, Any], *, title: str | None = None) -> Figure
     """The graph's top view first (what each learned map is read against), then one per learned map, on one
     colour scale (metres); one row for up to five panels."""
     scene, start = maps["scene"], maps["start"]
-    panels = [("G-HGG's graph", maps["graph"])] + [
+    panels = [(f"G-HGG's graph (the straight line's ρ = {agreement(maps['straight'], maps['graph']):.2f})",
+               maps["graph"])] + [
         (f"learned, iteration {i} (ρ = {agreement(m, maps['graph']):.2f} with the graph)", m)
         for i, m in maps["learned"].items()]
     finite = maps["graph"][np.isfinite(maps["graph"])]
@@ -144,9 +148,11 @@ def distance_figure(maps: dict[str, Any], *, title: str | None = None) -> Figure
 
 def plot_distance(run_dir: str | os.PathLike, out_png: str | os.PathLike, *,
                   iterations: list[int] | None = None) -> dict[str, Any]:
-    """Write the picture of `distance_figure` for a run; returns {"png", "iterations", "agreement"}."""
+    """Write the picture of `distance_figure` for a run; returns {"png", "iterations", "agreement" (per
+    iteration), "straight_line_agreement"}."""
     maps = distance_maps(run_dir, iterations)
     path = save_figure(distance_figure(maps, title=f"{Path(run_dir).name}: learned distance and the graph's"),
                        out_png)
     return {"png": str(path), "iterations": maps["iterations"],
-            "agreement": {i: round(agreement(m, maps["graph"]), 4) for i, m in maps["learned"].items()}}
+            "agreement": {i: round(agreement(m, maps["graph"]), 4) for i, m in maps["learned"].items()},
+            "straight_line_agreement": round(agreement(maps["straight"], maps["graph"]), 4)}
