@@ -81,6 +81,24 @@ def test_the_maps_are_the_learned_distance_from_the_start_and_the_graphs(ldhgg_r
     assert agreement(maps["straight"], graph) < 1.0 - 1e-3
 
 
+def test_the_side_view_is_the_y_z_plane_through_the_start_and_a_bad_view_is_refused(ldhgg_run, tmp_path):
+    run_dir, _ = ldhgg_run
+    maps = distance_maps(run_dir, [3], view="side")
+    start = np.asarray(SCENE.object_start.center)
+    field = SCENE.field
+    assert maps["view"] == "side" and maps["xs"][[0, -1]].tolist() == [field.low[1], field.high[1]]
+    assert maps["ys"][[0, -1]].tolist() == [field.low[2], field.high[2]]  # heights, not x
+    top_corner = np.array([start[0], maps["xs"][0], maps["ys"][-1]])
+    assert maps["straight"][-1, 0] == pytest.approx(np.linalg.norm(top_corner - start))
+    grid = np.stack(np.broadcast_arrays(start[0], *np.meshgrid(maps["xs"], maps["ys"])), axis=-1)
+    expected = load_distance(run_dir, 3).distance(grid[::40, ::40], start[None])[..., 0]
+    np.testing.assert_allclose(maps["learned"][3][::40, ::40], expected, rtol=1e-6)
+    assert main(["plot", "distance", str(run_dir), "--view", "side", "--out", str(tmp_path / "side.png")]) == 0
+    assert (tmp_path / "side.png").read_bytes()[:4] == b"\x89PNG"
+    with pytest.raises(ValueError, match=r"--view: expected one of \['front', 'side', 'top'\], found 'up'"):
+        distance_maps(run_dir, [3], view="up")
+
+
 def test_ghgg_plot_distance_draws_and_says_what_it_drew(ldhgg_run, tmp_path, capsys):
     run_dir, _ = ldhgg_run
     out = tmp_path / "distance.png"

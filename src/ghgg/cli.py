@@ -214,7 +214,7 @@ def _plot_distance(args: argparse.Namespace) -> int:
             raise ValueError(f"--iterations: expected iterations separated by commas (e.g. 10,50,100), found "
                              f"{args.iterations!r}") from None
     out = Path(args.out) if args.out else OUT / "distance" / f"{Path(args.run_dir).resolve().name}.png"
-    result = distances.plot_distance(Path(args.run_dir), out, iterations=iterations)
+    result = distances.plot_distance(Path(args.run_dir), out, iterations=iterations, view=args.view)
     print(json.dumps({"iterations": result["iterations"], "agreement_with_graph": result["agreement"],
                       "straight_line_agreement_with_graph": result["straight_line_agreement"]}))
     _wrote(out)
@@ -484,6 +484,9 @@ def _add_plot_distance(pictures) -> None:
     distance.add_argument("run_dir", metavar="RUN_DIR", help="an LD-HGG run directory")
     distance.add_argument("--iterations", help="saved iterations to draw, e.g. 10,50,100 (default: 4 spread over "
                                                "the run, its last included)")
+    distance.add_argument("--view", choices=("top", "side", "front"), default="top",
+                          help="the plane through the object start: top (x-y at its height, the default), side "
+                               "(y-z: over FetchPickObstacle's wall) or front (x-z)")
     distance.add_argument("--out", help=f"the PNG (default {OUT / 'distance'}/<run>.png)")
     distance.set_defaults(func=_plot_distance, command="plot distance")
 

@@ -22,7 +22,7 @@ from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 from scipy.stats import spearmanr
 
-from ghgg.analysis.plots import draw_scene, save_figure, view_limits
+from ghgg.analysis.plots import VIEWS, draw_scene, save_figure, view_limits
 from ghgg.core.curriculum import Method
 from ghgg.core.graph import ObstacleGraph
 from ghgg.core.learned_distance import LearnedDistance
@@ -69,20 +69,29 @@ def load_distance(run_dir: str | os.PathLike, iteration: int, config: TrainConfi
     return distance
 
 
-def _grid(scene: Scene, height: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _grid(scene: Scene, start: np.ndarray, view: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The field's plane of `view` through `start`: (horizontal values, vertical values, points [v, h, 3])."""
+    h, v = VIEWS[view]
     low, high = scene.field.low, scene.field.high
-    xs, ys = np.linspace(low[0], high[0], GRID_POINTS), np.linspace(low[1], high[1], GRID_POINTS)
-    gx, gy = np.meshgrid(xs, ys)  # [y, x], as pcolormesh takes it
-    return xs, ys, np.stack([gx, gy, np.full_like(gx, height)], axis=-1)
+    hs, vs = np.linspace(low[h], high[h], GRID_POINTS), np.linspace(low[v], high[v], GRID_POINTS)
+    gh, gv = np.meshgrid(hs, vs)  # [v, h], as pcolormesh takes it
+    points = np.broadcast_to(start, gh.shape + (3,)).copy()
+    points[..., h], points[..., v] = gh, gv
+    return hs, vs, points
 
 
-def distance_maps(run_dir: str | os.PathLike, iterations: list[int] | None = None) -> dict[str, Any]:
-    """The learned distances (and the graph's) from the object start centre over the field at its height.
+def distance_maps(run_dir: str | os.PathLike, iterations: list[int] | None = None, view: str = "top"
+                  ) -> dict[str, Any]:
+    """The learned distances (and the graph's) from the object start centre over the field's plane of `view`
+    through it: "top" at the start's height, "side" (y, z) or "front" (x, z) through the start.
 
     Returns:
-        {"scene", "start", "xs", "ys", "learned": {iteration: [ny, nx]}, "graph": [ny, nx] (inf: unreachable,
-        nan: inside an obstacle), "straight": [ny, nx] (the Euclidean distance), "iterations"}.
+        {"scene", "start", "view", "xs", "ys" (the plane's horizontal and vertical values), "learned":
+        {iteration: [ny, nx]}, "graph": [ny, nx] (inf: unreachable, nan: inside an obstacle), "straight":
+        [ny, nx] (the Euclidean distance), "iterations"}.
     """
+    if view not in VIEWS:
+        raise ValueError(f"--view: expected one of {sorted(VIEWS)}, found {view!r}")
     config, scene = load_run_config(Path(run_dir))
     available = distance_snapshots(run_dir)
     if iterations is None:
@@ -93,7 +102,7 @@ def distance_maps(run_dir: str | os.PathLike, iterations: list[int] | None = Non
         raise ValueError(f"--iterations: {missing} not saved; {run_dir} has the learned distance of iterations "
                          f"{available}")
     start = np.asarray(scene.object_start.center, float)
-    xs, ys, points = _grid(scene, start[2])
+    xs, ys, points = _grid(scene, start, view)
     learned = {i: load_distance(run_dir, i, config).distance(points, start[None])[..., 0] for i in iterations}
     curriculum = config.curriculum
     graph = ObstacleGraph(scene, shape=curriculum.graph_shape or scene.graph_shape, margin=curriculum.graph_margin,
@@ -103,7 +112,7 @@ def distance_maps(run_dir: str | os.PathLike, iterations: list[int] | None = Non
     for obstacle in scene.obstacles:
         inside |= obstacle.contains(points.reshape(-1, 3)).reshape(inside.shape)
     graph_map[inside] = np.nan
-    return {"scene": scene, "start": start, "xs": xs, "ys": ys, "learned": learned, "graph": graph_map,
+    return {"scene": scene, "start": start, "view": view, "xs": xs, "ys": ys, "learned": learned, "graph": graph_map,
             "straight": np.linalg.norm(points - start, axis=-1), "iterations": list(iterations)}
 
 
@@ -124,33 +133,40 @@ def distance_figure(maps: dict[str, Any], *, title: str | None = None) -> Figure
         for i, m in maps["learned"].items()]
     finite = maps["graph"][np.isfinite(maps["graph"])]
     norm = Normalize(0.0, float(np.percentile(finite, 99)) if finite.size else 1.0)
-    (x0, x1), (y0, y1) = view_limits(scene, "top")
+    view = maps["view"]
+    (x0, x1), (y0, y1) = view_limits(scene, view)
     columns = min(5, len(panels))
     rows = -(-len(panels) // columns)
     width = 3.3 * columns
     figure = Figure(figsize=(width, rows * 3.3 * (y1 - y0) / (x1 - x0) + 1.0), layout="constrained")
     axes = figure.subplots(rows, columns, squeeze=False)
     for ax, (label, values) in zip(axes.flat, panels):
-        draw_scene(ax, scene, view="top", legend=False, title=label)
+        draw_scene(ax, scene, view=view, legend=False, title=label)
         ax.pcolormesh(maps["xs"], maps["ys"], np.ma.masked_invalid(values), cmap="viridis", norm=norm,
                       shading="nearest", alpha=0.85, zorder=0.5)
         ax.contour(maps["xs"], maps["ys"], np.ma.masked_invalid(values), levels=np.arange(0.1, norm.vmax, 0.1),
                    colors="white", linewidths=0.5, zorder=0.6)
-        ax.plot(*start[:2], marker="*", color="#d62728", markersize=9, zorder=11)
+        ax.plot(*start[list(VIEWS[view])], marker="*", color="#d62728", markersize=9, zorder=11)
         ax.title.set_fontsize(7)
     for ax in list(axes.flat)[len(panels):]:
         ax.axis("off")
     figure.colorbar(ScalarMappable(norm, "viridis"), ax=axes, shrink=0.8,
-                    label=f"distance from the object start (★) at z = {start[2]:.3f} m (m)")
+                    label=f"distance from the object start ★ (m)\nin the plane {_plane(view, start)}")
     figure.suptitle(title or f"{scene.name}: LD-HGG's learned distance and G-HGG's graph", fontsize=9)
     return figure
 
 
+def _plane(view: str, start: np.ndarray) -> str:
+    """The coordinate a view's plane holds fixed, in words: "z = 0.425 m"."""
+    fixed = ({0, 1, 2} - set(VIEWS[view])).pop()
+    return f"{'xyz'[fixed]} = {start[fixed]:.3f} m"
+
+
 def plot_distance(run_dir: str | os.PathLike, out_png: str | os.PathLike, *,
-                  iterations: list[int] | None = None) -> dict[str, Any]:
+                  iterations: list[int] | None = None, view: str = "top") -> dict[str, Any]:
     """Write the picture of `distance_figure` for a run; returns {"png", "iterations", "agreement" (per
     iteration), "straight_line_agreement"}."""
-    maps = distance_maps(run_dir, iterations)
+    maps = distance_maps(run_dir, iterations, view)
     path = save_figure(distance_figure(maps, title=f"{Path(run_dir).name}: learned distance and the graph's"),
                        out_png)
     return {"png": str(path), "iterations": maps["iterations"],
