@@ -1,9 +1,10 @@
 """LD-HGG's learned distance beside G-HGG's graph distance, from a run's saved snapshots (``ghgg plot distance``).
 
 An LD-HGG run keeps its learned distance at some iterations (``distance/NNNNNN.npz``, `ghgg.runs.recorder`). For
-each, the distance from the object start centre to every point of the field at the start's height is drawn over
-the scene's top view, after the obstacle graph's distance from the same point in the first panel, on one colour
-scale: where the learned distance has learned a wall, its contours bend round it as the graph's do.
+each, the distance from the object start centre to every point of a plane of the field through it (the top
+view at the start's height by default, or the side or front view) is drawn over the scene, after the obstacle
+graph's distance from the same point in the first panel, on one colour scale: where the learned distance has
+learned a wall, its contours bend round it as the graph's do.
 `agreement` puts a number on it: the rank correlation of the two over the layer's points the graph reaches. The
 straight line's own agreement with the graph (HGG's Euclidean distance, the "straight" map) is the bar: where a
 wall bends few of the layer's paths it is near 1 already, and a learned map has learned the wall only where it
@@ -112,8 +113,8 @@ def distance_maps(run_dir: str | os.PathLike, iterations: list[int] | None = Non
     for obstacle in scene.obstacles:
         inside |= obstacle.contains(points.reshape(-1, 3)).reshape(inside.shape)
     graph_map[inside] = np.nan
-    return {"scene": scene, "start": start, "view": view, "xs": xs, "ys": ys, "learned": learned, "graph": graph_map,
-            "straight": np.linalg.norm(points - start, axis=-1), "iterations": list(iterations)}
+    return {"scene": scene, "start": start, "view": view, "xs": xs, "ys": ys, "learned": learned,
+            "graph": graph_map, "straight": np.linalg.norm(points - start, axis=-1), "iterations": list(iterations)}
 
 
 def agreement(learned: np.ndarray, graph: np.ndarray) -> float:
@@ -124,8 +125,8 @@ def agreement(learned: np.ndarray, graph: np.ndarray) -> float:
 
 
 def distance_figure(maps: dict[str, Any], *, title: str | None = None) -> Figure:
-    """The graph's top view first (what each learned map is read against), then one per learned map, on one
-    colour scale (metres); one row for up to five panels."""
+    """The graph's panel first (what each learned map is read against), then one per learned map, in the maps'
+    view, on one colour scale (metres); one row for up to five panels."""
     scene, start = maps["scene"], maps["start"]
     panels = [(f"G-HGG's graph (the straight line's ρ = {agreement(maps['straight'], maps['graph']):.2f})",
                maps["graph"])] + [
