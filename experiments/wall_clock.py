@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from ghgg.analysis.summary import first_reaching, load_run, moving_average
+from ghgg.runs.rundir import RunDirectoryError
 
 
 def active_case(method: str, preset: str) -> str:
@@ -78,8 +79,14 @@ def main(argv: list[str] | None = None) -> int:
         if not run_dirs:
             parser.error(f"--group {label}: expected a label and at least one run directory")
         groups[label] = [Path(run_dir) for run_dir in run_dirs]
-    benchmark = json.loads(Path(args.benchmark).read_text())
-    needed = {"her"} | {active_case(load_run(d).method, load_run(d).preset) for dirs in groups.values() for d in dirs}
+    try:
+        benchmark = json.loads(Path(args.benchmark).read_text())
+        runs = [load_run(run_dir) for run_dirs in groups.values() for run_dir in run_dirs]
+    except (OSError, ValueError, RunDirectoryError) as error:  # JSONDecodeError is a ValueError
+        parser.error(str(error))
+    if not isinstance(benchmark, dict) or not isinstance(benchmark.get("cases"), dict):
+        parser.error(f"{args.benchmark}: not the output of benchmarks/recipes.py (no \"cases\")")
+    needed = {"her"} | {active_case(run.method, run.preset) for run in runs}
     if missing := sorted(needed - set(benchmark["cases"])):
         parser.error(f"{args.benchmark} has no case {', '.join(missing)}: run benchmarks/recipes.py with "
                      f"--case {missing[0]}=METHOD[:KEY=VALUE...]")

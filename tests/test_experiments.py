@@ -293,6 +293,9 @@ def test_wall_clock_prices_iterations_after_the_stop_at_hers_and_refuses_a_bench
     done = subprocess.run([sys.executable, str(EXPERIMENTS / "wall_clock.py"), "--benchmark", str(benchmark),
                            "--group", "paper", str(paper)], cwd=ROOT, capture_output=True, text=True)
     assert done.returncode != 0 and "has no case her" in done.stderr
+    done = subprocess.run([sys.executable, str(EXPERIMENTS / "wall_clock.py"), "--benchmark", str(benchmark),
+                           "--group", "paper", str(tmp_path / "missing")], cwd=ROOT, capture_output=True, text=True)
+    assert done.returncode == 2 and "missing does not exist" in done.stderr and "Traceback" not in done.stderr
 
 
 def test_chgg_batch_choice_scores_a_runs_own_replay_both_ways_of_reading_d(tmp_path):
