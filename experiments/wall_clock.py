@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ghgg.analysis.summary import first_reaching, load_run, moving_average
+from ghgg.analysis.summary import RunCurve, first_reaching, load_run, moving_average
 from ghgg.runs.rundir import RunDirectoryError
 
 
@@ -32,8 +32,7 @@ def active_case(method: str, preset: str) -> str:
     return method  # hgg, ldhgg (the same work under either recipe) and her
 
 
-def run_seconds(run_dir: Path, seconds: dict[str, float], threshold: float) -> dict:
-    run = load_run(run_dir)
+def run_seconds(run: RunCurve, seconds: dict[str, float], threshold: float) -> dict:
     first = first_reaching(run.iterations, moving_average(run.test_success), threshold)
     active = seconds[active_case(run.method, run.preset)]
     stopped = run.stop_iteration or None  # the last iteration the curriculum ran (0: it never stopped)
@@ -41,7 +40,7 @@ def run_seconds(run_dir: Path, seconds: dict[str, float], threshold: float) -> d
     if first is not None:
         with_curriculum = first if stopped is None else min(first, stopped)
         cost = with_curriculum * active + (first - with_curriculum) * seconds["her"]
-    return {"run": str(run_dir), "scene": run.scene, "first_iteration": first, "stopped_at": stopped,
+    return {"run": str(run.run_dir), "scene": run.scene, "first_iteration": first, "stopped_at": stopped,
             "seconds": None if cost is None else round(cost, 1)}
 
 
@@ -51,11 +50,11 @@ def median_or_none(values: list[float | None]) -> float | None:
     return None if math.isinf(middle) else round(middle, 1)
 
 
-def wall_clock(groups: dict[str, list[Path]], benchmark: dict, threshold: float) -> dict:
+def wall_clock(groups: dict[str, list[RunCurve]], benchmark: dict, threshold: float) -> dict:
     seconds = {label: case["wall_s"] for label, case in benchmark["cases"].items()}
     result, reference = {}, None
-    for label, run_dirs in groups.items():
-        runs = [run_seconds(run_dir, seconds, threshold) for run_dir in run_dirs]
+    for label, group in groups.items():
+        runs = [run_seconds(run, seconds, threshold) for run in group]
         median = median_or_none([run["seconds"] for run in runs])
         if reference is None:
             reference = median
@@ -75,18 +74,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", help="also write the JSON here")
     args = parser.parse_args(argv)
     groups = {}
-    for label, *run_dirs in args.group:
-        if not run_dirs:
-            parser.error(f"--group {label}: expected a label and at least one run directory")
-        groups[label] = [Path(run_dir) for run_dir in run_dirs]
     try:
+        for label, *run_dirs in args.group:
+            if not run_dirs:
+                parser.error(f"--group {label}: expected a label and at least one run directory")
+            groups[label] = [load_run(run_dir) for run_dir in run_dirs]
         benchmark = json.loads(Path(args.benchmark).read_text())
-        runs = [load_run(run_dir) for run_dirs in groups.values() for run_dir in run_dirs]
     except (OSError, ValueError, RunDirectoryError) as error:  # JSONDecodeError is a ValueError
         parser.error(str(error))
     if not isinstance(benchmark, dict) or not isinstance(benchmark.get("cases"), dict):
         parser.error(f"{args.benchmark}: not the output of benchmarks/recipes.py (no \"cases\")")
-    needed = {"her"} | {active_case(run.method, run.preset) for run in runs}
+    needed = {"her"} | {active_case(run.method, run.preset) for group in groups.values() for run in group}
     if missing := sorted(needed - set(benchmark["cases"])):
         parser.error(f"{args.benchmark} has no case {', '.join(missing)}: run benchmarks/recipes.py with "
                      f"--case {missing[0]}=METHOD[:KEY=VALUE...]")
