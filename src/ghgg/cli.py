@@ -477,8 +477,9 @@ def _add_plot_goals(pictures) -> None:
 def _add_plot_distance(pictures) -> None:
     distance = pictures.add_parser(
         "distance", help="an LD-HGG run's learned distance over the scene at a few iterations, beside the graph's",
-        description="The learned distance from the object start over the field at its height, at some of the "
-                    "iterations the run saved it (every 10th and its last), beside G-HGG's graph distance on one "
+        description="The learned distance from the object start over a plane of the field through it (--view), at "
+                    "some of the iterations the run saved it (every 10th and its last), beside G-HGG's graph "
+                    "distance on one "
                     "colour scale; prints each panel's rank correlation with the graph, and the straight line's, the "
                     "bar a learned distance must clear to show it has learned a wall (JSON).")
     distance.add_argument("run_dir", metavar="RUN_DIR", help="an LD-HGG run directory")
