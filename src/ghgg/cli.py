@@ -607,12 +607,14 @@ def _add_diagnose(commands) -> None:
 
 def _add_compare(commands) -> None:
     compare = commands.add_parser("compare", help="groups of runs, or rollout schedules, on one picture (JSON rows)",
-                                  description="Runs of one scene and method on one picture, with their numbers "
-                                              "as JSON; `ghgg compare WHAT --help` gives the options of each.")
+                                  description="Runs of one scene on one picture, with their numbers as JSON; "
+                                              "`ghgg compare WHAT --help` gives the options of each.")
     kinds = compare.add_subparsers(dest="comparison", required=True, metavar="WHAT")
     groups = kinds.add_parser("groups", help="groups of runs: median and band per group, and the paper's",
                               description="Each group's smoothed median over seeds and 25-75 % band, with the "
-                                          "paper's.")
+                                          "paper's for each method; then per group and per run the first "
+                                          "iterations at 0.5 / 0.8 / 0.9 (JSON). The groups share one scene, each "
+                                          "is of one method.")
     groups.add_argument("--group", nargs="+", action="append", required=True, metavar=("LABEL", "RUN_DIR"),
                         help="a label and its run directories; repeat for each group (at most 4)")
     groups.add_argument("--out", default=str(OUT / "compare_groups.png"),
