@@ -30,6 +30,7 @@ from matplotlib.figure import Figure
 from ghgg.analysis.plots import save_figure
 from ghgg.analysis.summary import first_reaching, load_run, moving_average
 from ghgg.runs.rundir import load_run_config
+from result_pages import replace_between  # a sibling script
 
 PAPER_RUNS = {"FetchPickNoObstacle": Path("results/pick_noobstacle/finger_start/runs"),
               "FetchPickObstacle": Path("results/pick_obstacle/finger_start/runs")}
@@ -39,6 +40,8 @@ THRESHOLDS = (0.5, 0.9)
 AT = (40, 60, 80, 100)
 EARLY_LIFTS = (11, 40)
 """Iterations over which the exploration's lifts are averaged (`ghgg diagnose pick`'s `lifted`)."""
+NOT_CANDIDATES = ("confirm",)
+"""Folders beside the candidates' that hold other runs: the chosen recipe's confirmation (results/plus/confirm/)."""
 COLORS = ("#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e")
 STYLES = ("-", "--", ":")
 TABLE_START = "<!-- screening table: experiments/screening.py --out results/plus --readme results/plus/README.md -->"
@@ -84,7 +87,7 @@ def run_dirs(candidate_dir: Path) -> list[Path]:
 def screening(screen: Path, control: str = "paper_control") -> list[dict]:
     controls = {run_dir.name: run_dir for run_dir in run_dirs(screen / control)}
     rows = []
-    for candidate_dir in sorted(p for p in screen.iterdir() if p.is_dir()):
+    for candidate_dir in sorted(p for p in screen.iterdir() if p.is_dir() and p.name not in NOT_CANDIDATES):
         for run_dir in run_dirs(candidate_dir):
             config, scene = load_run_config(run_dir)
             candidate = read(run_dir)
@@ -183,12 +186,7 @@ def main(argv: list[str] | None = None) -> int:
     for name in ("screening.json", "screening.md", "screening.png"):
         print(f"wrote {out / name}")
     if args.readme:
-        page = Path(args.readme).read_text()
-        if TABLE_START not in page or TABLE_END not in page:
-            raise SystemExit(f"screening: {args.readme} has no lines {TABLE_START!r} and {TABLE_END!r}")
-        before, rest = page.split(TABLE_START, 1)
-        after = rest.split(TABLE_END, 1)[1]
-        Path(args.readme).write_text(f"{before}{TABLE_START}\n{markdown(rows)}{TABLE_END}{after}")
+        replace_between(Path(args.readme), TABLE_START, TABLE_END, markdown(rows))
         print(f"wrote {args.readme}")
     return 0
 

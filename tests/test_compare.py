@@ -23,7 +23,7 @@ def test_groups_give_each_groups_first_iterations_and_smoothed_median(fake_run, 
     # A step from 0 to 1 at iteration 8, smoothed over 5 iterations: 0.4 at 7, 0.6 at 8, 0.8 at 9, 1.0 at 10.
     first_runs = first.pop("runs")
     assert first == {"group": "before", "method": "ghgg", "seeds": [0, 1, 2], "iterations": 120, "first_0.5": 8,
-                     "first_0.8": 9, "first_0.9": 10, "at_100": 1.0}
+                     "first_0.8": 9, "first_0.9": 10, "at_100": 1.0, "final": 1.0}
     assert first_runs[0] == {"seed": 0, "iterations": 120, "stop_iteration": None, "first_0.5": 8, "first_0.8": 9,
                              "first_0.9": 10}
     assert second["group"] == "after" and second["first_0.5"] == 4 and second["seeds"] == [0, 1]

@@ -2,7 +2,6 @@
 beside the committed paper-recipe run of its seed, each read over the same iterations."""
 
 import dataclasses
-import importlib.util
 import json
 import subprocess
 import sys
@@ -27,7 +26,7 @@ def screening_config(tiny_config) -> TrainConfig:
 def test_screening_puts_each_candidate_beside_the_control_and_the_control_beside_the_committed_run(
         make_run, tiny_config, tmp_path):
     scene = SCENES["FetchPickObstacle"].replace(max_episode_steps=10)
-    for folder, iterations in (("paper_control", 2), ("tiny", 3), ("alone", 3)):
+    for folder, iterations in (("paper_control", 2), ("tiny", 3), ("alone", 3), ("confirm", 3)):
         config = dataclasses.replace(screening_config(tiny_config), iterations=iterations,
                                      seed=2 if folder == "alone" else 1)
         make_run(Path("screen", folder, f"FetchPickObstacle-ghgg-s{config.seed}"), config, scene=scene)
@@ -36,7 +35,7 @@ def test_screening_puts_each_candidate_beside_the_control_and_the_control_beside
                           text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     rows = {row["candidate"]: row for row in json.loads((tmp_path / "out" / "screening.json").read_text())}
-    assert set(rows) == {"paper_control", "tiny", "alone"}
+    assert set(rows) == {"paper_control", "tiny", "alone"}  # confirm/ holds the recipe's runs, no candidate's
     control, candidate, alone = rows["paper_control"], rows["tiny"], rows["alone"]
     assert (candidate["scene"], candidate["seed"], candidate["ours"]["iterations"]) == ("FetchPickObstacle", 1, 3)
     # The candidate's reference is the control's run of its seed, as far as that goes (2 of 3 iterations).
@@ -55,10 +54,9 @@ def test_screening_puts_each_candidate_beside_the_control_and_the_control_beside
     assert (tmp_path / "out" / "screening.png").read_bytes()[:4] == b"\x89PNG"
 
 
-def test_early_lifts_read_the_saved_pick_diagnostics_of_iterations_11_to_40_only(tmp_path):
-    spec = importlib.util.spec_from_file_location("screening", ROOT / "experiments" / "screening.py")
-    screening = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(screening)
+def test_early_lifts_read_the_saved_pick_diagnostics_of_iterations_11_to_40_only(tmp_path, monkeypatch):
+    monkeypatch.syspath_prepend(str(ROOT / "experiments"))  # as the script finds its siblings
+    import screening
     run_dir = tmp_path / "candidate" / "runs" / "FetchPickNoObstacle-ghgg-s0"
     run_dir.mkdir(parents=True)
     assert screening.early_lifts(run_dir, 80) is None  # no diagnostics saved

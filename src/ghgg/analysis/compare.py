@@ -11,7 +11,7 @@ after a correction) or single runs that differ in their rollout schedule.
 :func:`groups_figure`: each group's median over seeds with the 25-75 % band (both smoothed as in
 `ghgg.analysis.summary`), with the paper's median and band of each method drawn; per group its method, the seeds,
 the first iterations at 0.5 / 0.8 / 0.9 of the smoothed median, the smoothed median at iterations 100, 150, 200,
-250, 300, and per run the same first iterations of its own smoothed curve and the iteration its curriculum stopped.
+250, 300 and at the last iteration every run completed ("final"), and per run the same first iterations of its own smoothed curve and the iteration its curriculum stopped.
 The groups share one scene; each group is of one method, and groups may differ in method (e.g. HGG, G-HGG and
 LD-HGG on one scene).
 
@@ -95,6 +95,7 @@ def groups_figure(groups: Sequence[tuple[str, Sequence[str | Path]]]) -> tuple[F
         rows.append({"group": label, "method": group.method, "seeds": group.seeds, "iterations": group.completed,
                      **{f"first_{t:g}": first_reaching(group.iterations, group.median, t) for t in THRESHOLDS},
                      **{f"at_{i}": round(by_iteration[i], 3) for i in CHECKPOINTS if i in by_iteration},
+                     "final": round(float(group.median[-1]), 3) if group.completed else None,
                      "runs": [_run_row(run) for run in runs]})
         ax.fill_between(group.iterations, group.q25, group.q75, color=color, alpha=0.2, lw=0)
         ax.plot(group.iterations, group.median, color=color, lw=2.0, label=f"{label} (median of {len(runs)})")
