@@ -6,13 +6,13 @@
 
 Each page is a list of comparisons of one scene: groups of runs, each a label, a method and where its runs lie
 (a pattern under results/, as `ghgg collect` leaves them), and what the page judges them by (the paper's number, or
-the issue's goal). Runs not collected yet are left out, and a group without runs is listed as "not run yet", so a
-page can be made while its queue is under way. For each comparison with runs: a picture (`ghgg compare groups`:
+the issue's goal). Only finished runs count: one that has not reached its planned iterations is listed as under way,
+and a group without finished runs as "not run yet", so a page can be made while its queue runs. For each comparison with runs: a picture (`ghgg compare groups`:
 each group's smoothed median and band, the paper's curve of each method) and rows (its JSON). The numbers are those
 of `ghgg summary`: the first iteration at which the 5-iteration centred moving average of the median over seeds
 reaches a success rate; where the groups' seeds differ, the same numbers over the seeds every group has are given as
-well, so that a setting of 2 seeds is read beside the reference's same 2 seeds. Writes PAGE/<name>.png,
-PAGE/<page>.json, and the markdown tables between the page's markers in PAGE/README.md (with --readme).
+well, so that a setting of 2 seeds is read beside the reference's same 2 seeds. Writes FOLDER/<comparison>.png and
+FOLDER/<page>.json, and (with --readme) the markdown tables between the markers of the page's README.
 """
 
 from __future__ import annotations
@@ -79,6 +79,10 @@ def _at(first: int | None) -> str:
     return "not reached" if first is None else str(first)
 
 
+def _reaches(reach: float, first: int | None) -> str:
+    return f"{reach:g} not reached" if first is None else f"{reach:g} at {first}"
+
+
 def third_seed_lines(rows: list[dict], threshold: str = "first_0.8") -> list[str]:
     """The groups of two runs whose first 0.8 differ by more than THIRD_SEED_GAP iterations (or one never got there)."""
     lines = []
@@ -143,12 +147,11 @@ def goal(label: str, *, reach: float | None = None, by: int | None = None, withi
         if within_of is not None:
             deadline = None if reference is None or reference[key] is None else reference[key] + by
         if deadline is None:
-            return [f"{label}: {reach:g} at {_at(first)} (no reference to judge it by)"]
+            return [f"{label}: {_reaches(reach, first)} (no reference to judge it by)"]
         if first is not None and first <= deadline:
             return [f"{label}: {reach:g} at {first}, by {deadline}: met"]
-        late = "not reached" if first is None else f"{first - deadline} iterations late"
-        return [f"{label}: {reach:g} at {_at(first)}, goal {deadline}: missed ({late}, {row['iterations']} "
-                f"iterations run)"]
+        late = f"in {row['iterations']} iterations" if first is None else f"{first - deadline} iterations late"
+        return [f"{label}: {_reaches(reach, first)}, goal {deadline}: missed ({late})"]
 
     return judge
 
@@ -223,16 +226,30 @@ PAGES = {"ablations": ABLATIONS, "learned-distance": LEARNED_DISTANCE, "confirma
 
 # ------------------------------------------------------------------------------------------------- making them
 
-def group_runs(results: Path, group: Group, seeds: set[int] | None = None) -> list[Path]:
-    runs = sorted(Path(p) for p in glob.glob(str(results / group.pattern)) if (Path(p) / "progress.csv").exists())
-    return runs if seeds is None else [run for run in runs if load_run(run).seed in seeds]
+def group_runs(results: Path, group: Group, seeds: set[int] | None = None) -> tuple[list[Path], list[str]]:
+    """The group's finished runs (of `seeds`, if given), and a note for each unfinished one."""
+    finished, under_way = [], []
+    for path in sorted(Path(p) for p in glob.glob(str(results / group.pattern))):
+        if not (path / "progress.csv").exists():
+            continue
+        run = load_run(path)
+        if seeds is not None and run.seed not in seeds:
+            continue
+        done = int(run.iterations[-1]) if len(run.iterations) else 0
+        if done >= run.planned_iterations:
+            finished.append(path)
+        else:
+            under_way.append(f"{path.name} ({done} of {run.planned_iterations})")
+    return finished, under_way
 
 
 def compare(results: Path, comparison: Comparison) -> dict:
-    """The comparison's rows over every run, and over the seeds all its groups with runs share."""
-    found = [(group, group_runs(results, group)) for group in comparison.groups]
-    present = [(group, runs) for group, runs in found if runs]
-    entry = {"name": comparison.name, "title": comparison.title, "not_run_yet": [g.label for g, runs in found if not runs],
+    """The comparison's rows over every finished run, and over the seeds all its groups with runs share."""
+    found = [(group, *group_runs(results, group)) for group in comparison.groups]
+    present = [(group, runs) for group, runs, _ in found if runs]
+    entry = {"name": comparison.name, "title": comparison.title,
+             "not_run_yet": [g.label for g, runs, _ in found if not runs],
+             "under_way": [note for _, _, notes in found for note in notes],
              "paper": {group.label: group.paper for group in comparison.groups if group.paper}}
     if not present:
         return {**entry, "rows": [], "common_seeds": [], "rows_common_seeds": [], "verdicts": [],
@@ -242,7 +259,7 @@ def compare(results: Path, comparison: Comparison) -> dict:
         figure = None
     common = set.intersection(*(set(row["seeds"]) for row in rows))
     if common and any(set(row["seeds"]) != common for row in rows):
-        _, common_rows = groups_figure([(g.label, group_runs(results, g, common)) for g, _ in present])
+        _, common_rows = groups_figure([(g.label, group_runs(results, g, common)[0]) for g, _ in present])
     else:
         common_rows = rows
     judged = common_rows if comparison.judge_common_seeds else rows
@@ -258,7 +275,8 @@ def _cell(value) -> str:
 def markdown(entry: dict, paper_column: str) -> str:
     lines = [f"### {entry['title']}", ""]
     if not entry["rows"]:
-        return "\n".join(lines + [f"Not run yet: {', '.join(entry['not_run_yet'])}.", ""])
+        under_way = f" Under way: {', '.join(entry['under_way'])}." if entry["under_way"] else ""
+        return "\n".join(lines + [f"Not run yet: {', '.join(entry['not_run_yet'])}.{under_way}", ""])
     common = {row["group"]: row for row in entry["rows_common_seeds"]}
     same_seeds = entry["rows_common_seeds"] is not entry["rows"] and entry["common_seeds"]
     seeds_text = ", ".join(map(str, entry["common_seeds"]))
@@ -276,6 +294,8 @@ def markdown(entry: dict, paper_column: str) -> str:
         lines.append("| " + " | ".join(map(str, cells)) + " |")
     lines += [f"| {label} | not run yet |" + " |" * (len(header) - 2) for label in entry["not_run_yet"]]
     lines.append("")
+    if entry["under_way"]:
+        lines += [f"Under way, left out: {', '.join(entry['under_way'])}.", ""]
     if entry["verdicts"]:
         over = f"over seeds {seeds_text}" if entry["verdicts_over_common_seeds"] else "over each group's seeds"
         lines += [f"Judged {over}:", *(f"- {verdict}" for verdict in entry["verdicts"]), ""]

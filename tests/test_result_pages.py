@@ -79,8 +79,7 @@ def test_the_learned_distance_page_judges_ldhgg_by_the_issues_goals(fake_run, tm
     entries = {e["name"]: e for e in result_pages.make_page("learned-distance", results, readme=False)}
 
     # Judged over LD-HGG's own seeds, not only those HGG and G-HGG share with it.
-    assert entries["FetchPickObstacle"]["verdicts"] == [
-        "LD-HGG: 0.9 at 162, goal 150: missed (12 iterations late, 200 iterations run)"]
+    assert entries["FetchPickObstacle"]["verdicts"] == ["LD-HGG: 0.9 at 162, goal 150: missed (12 iterations late)"]
     assert [row["method"] for row in entries["FetchPickObstacle"]["rows"]] == ["hgg", "ghgg", "ldhgg"]
     assert entries["FetchPickNoObstacle"]["verdicts"] == ["LD-HGG: 0.9 at 70, by 71: met"]  # HGG's 61 + 10
     assert entries["FetchPushLabyrinth"]["verdicts"] == [] and entries["FetchPushLabyrinth"]["rows"] == []
@@ -91,7 +90,12 @@ def test_the_confirmation_page_judges_plus_by_its_goals_and_refuses_a_page_witho
     results, scene = tmp_path / "results", "FetchPushLabyrinth"
     runs(fake_run, results / "labyrinth/runs", scene, "ghgg", {s: step(210, 300) for s in (0, 1, 2)})
     runs(fake_run, results / "plus/confirm/runs", scene, "ghgg", {s: step(80, 300) for s in (0, 1, 2)})
-    runs(fake_run, results / "plus/confirm/runs", "FetchPickAndThrow", "ghgg", {s: [0.6] * 50 for s in (0, 1)})
+    runs(fake_run, results / "plus/confirm/runs", "FetchPickAndThrow", "ghgg", {s: [0.6] * 600 for s in (0, 1)})
+    under_way = fake_run(results / "plus/confirm/runs", "FetchPickAndThrow-ghgg-s2", [0.0] * 50, seed=2,
+                         scene="FetchPickAndThrow")
+    config = json.loads((under_way / "config.json").read_text())
+    config["config"]["iterations"] = 600  # planned, not made yet
+    (under_way / "config.json").write_text(json.dumps(config))
     (results / "plus").mkdir(exist_ok=True)
     (results / "plus/README.md").write_text("# no markers\n")
 
@@ -101,6 +105,9 @@ def test_the_confirmation_page_judges_plus_by_its_goals_and_refuses_a_page_witho
     entries = {e["name"]: e for e in json.loads((results / "plus/confirm/confirmation.json").read_text())}
     assert entries["FetchPushLabyrinth-ghgg"]["verdicts"] == [
         "plus: 0.8 at 81, by 82: met", "plus: 0.9 at 82, by 121: met", "plus: final 1.0 at 300 (goal ≥ 0.95): met"]
-    assert entries["FetchPickAndThrow-ghgg"]["verdicts"] == ["plus: final 0.6 at 50 (goal ≥ 0.75): missed"]
+    # The unfinished third run is left out of the numbers, and said to be under way.
+    assert entries["FetchPickAndThrow-ghgg"]["verdicts"] == ["plus: final 0.6 at 600 (goal ≥ 0.75): missed"]
+    assert entries["FetchPickAndThrow-ghgg"]["under_way"] == ["FetchPickAndThrow-ghgg-s2 (50 of 600)"]
+    assert entries["FetchPickAndThrow-ghgg"]["rows"][0]["seeds"] == [0, 1]
     assert (results / "plus/confirm/FetchPushLabyrinth-ghgg.png").exists()
     assert (results / "plus/README.md").read_text() == "# no markers\n"
