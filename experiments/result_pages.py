@@ -41,6 +41,7 @@ class Group:
     label: str
     pattern: str  # run directories, a glob under the results folder
     paper: str = ""  # what the paper (or the goal) says of this group, shown beside ours
+    never_stopped: bool = False  # only the runs whose curriculum never stopped (a paper-recipe run that is plus's)
 
 
 @dataclass(frozen=True)
@@ -204,6 +205,13 @@ def _recipes(scene: str, method: str, paper: str) -> tuple[Group, ...]:
     return (Group("paper recipe", f"{paper}/{scene}-{method}-s*"), Group("plus", f"plus/confirm/runs/{scene}-{method}-s*"))
 
 
+def _same_runs(scene: str, paper: str) -> tuple[Group, ...]:
+    """HGG where the paper recipe's curriculum never stops: plus, which differs only in never stopping, is the same
+    run of each seed (results/plan.toml)."""
+    return (Group("paper recipe", f"{paper}/{scene}-hgg-s*"),
+            Group("plus = the paper recipe's runs that never stopped", f"{paper}/{scene}-hgg-s*", never_stopped=True))
+
+
 CONTROL = "plus/paper_control/runs"  # on the pick scenes the paper recipe of the same code and machine
 CONFIRMATION = Page("plus/confirm", "plus/README.md", (
     Comparison("FetchPickNoObstacle-ghgg", "FetchPickNoObstacle, G-HGG", _recipes("FetchPickNoObstacle", "ghgg", CONTROL),
@@ -216,9 +224,11 @@ CONFIRMATION = Page("plus/confirm", "plus/README.md", (
     Comparison("FetchPickAndThrow-ghgg", "FetchPickAndThrow, G-HGG", _recipes("FetchPickAndThrow", "ghgg",
                                                                             "pick_and_throw/runs"),
                goal("plus", final=0.75)),
-    *(Comparison(f"{scene}-hgg", f"{scene}, HGG", _recipes(scene, "hgg", paper)) for scene, paper in (
-        ("FetchPickNoObstacle", PICK["FetchPickNoObstacle"]), ("FetchPickObstacle", PICK["FetchPickObstacle"]),
-        ("FetchPushLabyrinth", "labyrinth/runs"), ("FetchPickAndThrow", "pick_and_throw/runs"))),
+    Comparison("FetchPickNoObstacle-hgg", "FetchPickNoObstacle, HGG", _recipes("FetchPickNoObstacle", "hgg",
+                                                                            PICK["FetchPickNoObstacle"])),
+    *(Comparison(f"{scene}-hgg", f"{scene}, HGG", _same_runs(scene, paper)) for scene, paper in (
+        ("FetchPickObstacle", PICK["FetchPickObstacle"]), ("FetchPushLabyrinth", "labyrinth/runs"),
+        ("FetchPickAndThrow", "pick_and_throw/runs"))),
 ))
 
 PAGES = {"ablations": ABLATIONS, "learned-distance": LEARNED_DISTANCE, "confirmation": CONFIRMATION}
@@ -228,7 +238,7 @@ PAGES = {"ablations": ABLATIONS, "learned-distance": LEARNED_DISTANCE, "confirma
 
 def group_runs(results: Path, group: Group, seeds: set[int] | None = None) -> tuple[list[Path], list[str]]:
     """The group's finished runs (of `seeds`, if given), and a note for each unfinished one."""
-    finished, under_way = [], []
+    finished, left_out = [], []
     for path in sorted(Path(p) for p in glob.glob(str(results / group.pattern))):
         if not (path / "progress.csv").exists():
             continue
@@ -236,11 +246,14 @@ def group_runs(results: Path, group: Group, seeds: set[int] | None = None) -> tu
         if seeds is not None and run.seed not in seeds:
             continue
         done = int(run.iterations[-1]) if len(run.iterations) else 0
-        if done >= run.planned_iterations:
+        if group.never_stopped and run.stop_iteration:
+            left_out.append(f"{path.name} (its curriculum stopped at {run.stop_iteration}, so plus's run of this "
+                             f"seed differs from it and is not made)")
+        elif done >= run.planned_iterations:
             finished.append(path)
         else:
-            under_way.append(f"{path.name} ({done} of {run.planned_iterations})")
-    return finished, under_way
+            left_out.append(f"{path.name} (under way: {done} of {run.planned_iterations})")
+    return finished, left_out
 
 
 def compare(results: Path, comparison: Comparison) -> dict:
@@ -249,13 +262,13 @@ def compare(results: Path, comparison: Comparison) -> dict:
     present = [(group, runs) for group, runs, _ in found if runs]
     entry = {"name": comparison.name, "title": comparison.title,
              "not_run_yet": [g.label for g, runs, _ in found if not runs],
-             "under_way": [note for _, _, notes in found for note in notes],
+             "left_out": [note for _, _, notes in found for note in notes],
              "paper": {group.label: group.paper for group in comparison.groups if group.paper}}
     if not present:
         return {**entry, "rows": [], "common_seeds": [], "rows_common_seeds": [], "verdicts": [],
                 "verdicts_over_common_seeds": comparison.judge_common_seeds, "figure": None}
     figure, rows = groups_figure([(group.label, runs) for group, runs in present])
-    if len(present) < 2:  # a reference alone is no comparison to look at
+    if len({tuple(runs) for _, runs in present}) < 2:  # a reference alone, or the same runs twice, is no picture
         figure = None
     common = set.intersection(*(set(row["seeds"]) for row in rows))
     if common and any(set(row["seeds"]) != common for row in rows):
@@ -275,8 +288,8 @@ def _cell(value) -> str:
 def markdown(entry: dict, paper_column: str) -> str:
     lines = [f"### {entry['title']}", ""]
     if not entry["rows"]:
-        under_way = f" Under way: {', '.join(entry['under_way'])}." if entry["under_way"] else ""
-        return "\n".join(lines + [f"Not run yet: {', '.join(entry['not_run_yet'])}.{under_way}", ""])
+        left_out = f" Left out: {', '.join(entry['left_out'])}." if entry["left_out"] else ""
+        return "\n".join(lines + [f"Not run yet: {', '.join(entry['not_run_yet'])}.{left_out}", ""])
     common = {row["group"]: row for row in entry["rows_common_seeds"]}
     same_seeds = entry["rows_common_seeds"] is not entry["rows"] and entry["common_seeds"]
     seeds_text = ", ".join(map(str, entry["common_seeds"]))
@@ -294,8 +307,8 @@ def markdown(entry: dict, paper_column: str) -> str:
         lines.append("| " + " | ".join(map(str, cells)) + " |")
     lines += [f"| {label} | not run yet |" + " |" * (len(header) - 2) for label in entry["not_run_yet"]]
     lines.append("")
-    if entry["under_way"]:
-        lines += [f"Under way, left out: {', '.join(entry['under_way'])}.", ""]
+    if entry["left_out"]:
+        lines += [f"Left out: {', '.join(entry['left_out'])}.", ""]
     if entry["verdicts"]:
         over = f"over seeds {seeds_text}" if entry["verdicts_over_common_seeds"] else "over each group's seeds"
         lines += [f"Judged {over}:", *(f"- {verdict}" for verdict in entry["verdicts"]), ""]

@@ -1,16 +1,21 @@
 """The improved recipe's confirmation in results/plan.toml is the paper-recipe runs' protocol with `preset=plus` on
 top, on all four scenes: nothing else may differ, and each plus run has a paper-recipe run of its seed (committed,
-experiments/paper_grid.toml, or queued), or the comparison says nothing of the recipe."""
+experiments/paper_grid.toml, or queued), or the comparison says nothing of the recipe. Where no plus run is
+queued, the paper-recipe runs are the plus runs, which holds only while their curriculum never stopped."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
+from ghgg.analysis.summary import load_run
 from ghgg.envs.scenes import PAPER_SCENES
 from ghgg.runs.sweep import read_plan
 
 ROOT = Path(__file__).resolve().parents[1]
 PLUS = "preset=plus"
+HGG_NEVER_STOPPED = {"FetchPickObstacle": "results/pick_obstacle/finger_start/runs",
+                     "FetchPushLabyrinth": "results/labyrinth/runs", "FetchPickAndThrow": "results/pick_and_throw/runs"}
+"""The scenes whose paper-recipe HGG runs never stopped, so that plus (which only never stops) is the same run."""
 
 
 def cells(plan: Path) -> dict[tuple, set[tuple]]:
@@ -39,7 +44,17 @@ def test_each_plus_run_has_a_paper_recipe_run_of_its_seed_with_the_same_protocol
     seeds: dict[tuple, set[int]] = {}
     for scene, method, seed in plus:
         seeds.setdefault((scene, method), set()).add(seed)
-    # G-HGG and HGG on every scene, three seeds; FetchPickAndThrow's G-HGG two, as its committed runs (600 each)
-    expected = {(scene, method): {0, 1} if (scene, method) == ("FetchPickAndThrow", "ghgg") else {0, 1, 2}
-                for scene in PAPER_SCENES for method in ("ghgg", "hgg")}
+    # G-HGG on every scene, three seeds (FetchPickAndThrow two, as its committed runs of 600 each); HGG where its
+    # paper-recipe curriculum stops, and on the other scenes 3 paper-recipe seeds, committed or queued.
+    expected = {(scene, "ghgg"): {0, 1} if scene == "FetchPickAndThrow" else {0, 1, 2} for scene in PAPER_SCENES}
+    expected |= {(scene, "hgg"): {0, 1, 2} for scene in PAPER_SCENES if scene not in HGG_NEVER_STOPPED}
     assert seeds == expected
+    for scene in HGG_NEVER_STOPPED:
+        assert {seed for (s, method, seed, recipe) in paper if (s, method) == (scene, "hgg")} >= {0, 1, 2}
+
+
+def test_where_no_plus_hgg_run_is_queued_every_committed_paper_recipe_hgg_run_never_stopped():
+    for scene, folder in HGG_NEVER_STOPPED.items():
+        runs = [load_run(run_dir) for run_dir in sorted((ROOT / folder).glob(f"{scene}-hgg-s*"))]
+        assert runs and all(run.method == "hgg" and run.stop_iteration == 0 for run in runs), scene
+        assert all(len(run.iterations) == run.planned_iterations for run in runs), scene

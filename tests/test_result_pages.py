@@ -91,11 +91,14 @@ def test_the_confirmation_page_judges_plus_by_its_goals_and_refuses_a_page_witho
     runs(fake_run, results / "labyrinth/runs", scene, "ghgg", {s: step(210, 300) for s in (0, 1, 2)})
     runs(fake_run, results / "plus/confirm/runs", scene, "ghgg", {s: step(80, 300) for s in (0, 1, 2)})
     runs(fake_run, results / "plus/confirm/runs", "FetchPickAndThrow", "ghgg", {s: [0.6] * 600 for s in (0, 1)})
-    under_way = fake_run(results / "plus/confirm/runs", "FetchPickAndThrow-ghgg-s2", [0.0] * 50, seed=2,
+    left_out = fake_run(results / "plus/confirm/runs", "FetchPickAndThrow-ghgg-s2", [0.0] * 50, seed=2,
                          scene="FetchPickAndThrow")
-    config = json.loads((under_way / "config.json").read_text())
+    config = json.loads((left_out / "config.json").read_text())
     config["config"]["iterations"] = 600  # planned, not made yet
-    (under_way / "config.json").write_text(json.dumps(config))
+    (left_out / "config.json").write_text(json.dumps(config))
+    hgg = results / "pick_obstacle/finger_start/runs"
+    runs(fake_run, hgg, "FetchPickObstacle", "hgg", {0: [0.0] * 200, 1: [0.0] * 200})
+    runs(fake_run, hgg, "FetchPickObstacle", "hgg", {2: [0.0] * 200}, stop=120)
     (results / "plus").mkdir(exist_ok=True)
     (results / "plus/README.md").write_text("# no markers\n")
 
@@ -107,7 +110,13 @@ def test_the_confirmation_page_judges_plus_by_its_goals_and_refuses_a_page_witho
         "plus: 0.8 at 81, by 82: met", "plus: 0.9 at 82, by 121: met", "plus: final 1.0 at 300 (goal ≥ 0.95): met"]
     # The unfinished third run is left out of the numbers, and said to be under way.
     assert entries["FetchPickAndThrow-ghgg"]["verdicts"] == ["plus: final 0.6 at 600 (goal ≥ 0.75): missed"]
-    assert entries["FetchPickAndThrow-ghgg"]["under_way"] == ["FetchPickAndThrow-ghgg-s2 (50 of 600)"]
+    assert entries["FetchPickAndThrow-ghgg"]["left_out"] == ["FetchPickAndThrow-ghgg-s2 (under way: 50 of 600)"]
     assert entries["FetchPickAndThrow-ghgg"]["rows"][0]["seeds"] == [0, 1]
     assert (results / "plus/confirm/FetchPushLabyrinth-ghgg.png").exists()
+    # Where plus is the paper recipe's run of a seed, only while that run's curriculum never stopped.
+    paper, plus = entries["FetchPickObstacle-hgg"]["rows"]
+    assert paper["seeds"] == [0, 1, 2] and plus["seeds"] == [0, 1]
+    assert entries["FetchPickObstacle-hgg"]["left_out"] == [
+        "FetchPickObstacle-hgg-s2 (its curriculum stopped at 120, so plus's run of this seed differs from it and is "
+        "not made)"]
     assert (results / "plus/README.md").read_text() == "# no markers\n"
