@@ -29,6 +29,10 @@ from pathlib import Path
 from ghgg.analysis.compare import COMPARE_DPI, groups_figure
 from ghgg.analysis.plots import save_figure
 from ghgg.analysis.summary import load_run
+from wall_clock import wall_clock  # a sibling script
+
+BENCHMARK = "benchmarks/recipes_plus.json"
+"""Under the results folder: the one benchmark run whose seconds per iteration price every run's iterations."""
 
 THIRD_SEED_GAP = 40
 """The ablation issue's rule: a third seed where two seeds' first 0.8 differ by more than this many iterations."""
@@ -51,6 +55,8 @@ class Comparison:
     groups: tuple[Group, ...]
     judge: Callable[[list[dict]], list[str]] | None = None  # verdict lines from the rows
     judge_common_seeds: bool = False  # judge the rows over the seeds every group has (settings against a reference)
+    wall_clock: float | None = None  # also the groups' wall-clock to this success (experiments/wall_clock.py)
+    wall_clock_goal: float | None = None  # the largest ratio of the last group's wall-clock to the first's
     paper_column: str = "paper"
 
 
@@ -157,6 +163,21 @@ def goal(label: str, *, reach: float | None = None, by: int | None = None, withi
     return judge
 
 
+def wall_clock_line(timing: dict, goal_ratio: float | None) -> str:
+    """The last group's wall-clock to the threshold against the first's, at one benchmark run's seconds."""
+    (reference, first), *_, (label, last) = timing["groups"].items()
+    seconds = {name: "never" if g["median_seconds"] is None else f"{g['median_seconds'] / 3600:.2f} h"
+               for name, g in ((reference, first), (label, last))}
+    text = (f"wall-clock to {timing['threshold']:g} (the median run's iterations at the seconds of "
+            f"results/{BENCHMARK}): {label} {seconds[label]} against the {reference}'s {seconds[reference]}")
+    ratio = last["ratio"]
+    text += "" if ratio is None else f", {ratio:.2f}×"
+    if goal_ratio is None:
+        return text
+    met = ratio is not None and ratio <= goal_ratio
+    return text + f" (goal ≤ {goal_ratio:g}×): {'met' if met else 'missed'}"
+
+
 def goals(*judges: Callable[[list[dict]], list[str]]) -> Callable[[list[dict]], list[str]]:
     return lambda rows: list(dict.fromkeys(line for judge in judges for line in judge(rows)))  # "not run yet" once
 
@@ -215,12 +236,13 @@ def _same_runs(scene: str, paper: str) -> tuple[Group, ...]:
 CONTROL = "plus/paper_control/runs"  # on the pick scenes the paper recipe of the same code and machine
 CONFIRMATION = Page("plus/confirm", "plus/README.md", (
     Comparison("FetchPickNoObstacle-ghgg", "FetchPickNoObstacle, G-HGG", _recipes("FetchPickNoObstacle", "ghgg", CONTROL),
-               goal("plus", reach=0.9, by=51)),
+               goal("plus", reach=0.9, by=51), wall_clock=0.9),
     Comparison("FetchPickObstacle-ghgg", "FetchPickObstacle, G-HGG", _recipes("FetchPickObstacle", "ghgg", CONTROL),
-               goal("plus", reach=0.9, by=59)),
+               goal("plus", reach=0.9, by=59), wall_clock=0.9),
     Comparison("FetchPushLabyrinth-ghgg", "FetchPushLabyrinth, G-HGG", _recipes("FetchPushLabyrinth", "ghgg",
                                                                               "labyrinth/runs"),
-               goals(goal("plus", reach=0.8, by=82), goal("plus", reach=0.9, by=121, final=0.95))),
+               goals(goal("plus", reach=0.8, by=82), goal("plus", reach=0.9, by=121, final=0.95)),
+               wall_clock=0.9, wall_clock_goal=0.5),
     Comparison("FetchPickAndThrow-ghgg", "FetchPickAndThrow, G-HGG", _recipes("FetchPickAndThrow", "ghgg",
                                                                             "pick_and_throw/runs"),
                goal("plus", final=0.75)),
@@ -277,6 +299,10 @@ def compare(results: Path, comparison: Comparison) -> dict:
         common_rows = rows
     judged = common_rows if comparison.judge_common_seeds else rows
     verdicts = comparison.judge(judged) if comparison.judge and (common or not comparison.judge_common_seeds) else []
+    if comparison.wall_clock is not None and len(present) > 1:
+        entry["wall_clock"] = wall_clock({g.label: [load_run(r) for r in runs] for g, runs in present},
+                                         json.loads((results / BENCHMARK).read_text()), comparison.wall_clock)
+        verdicts.append(wall_clock_line(entry["wall_clock"], comparison.wall_clock_goal))
     return {**entry, "rows": rows, "common_seeds": sorted(common), "rows_common_seeds": common_rows,
             "verdicts": verdicts, "verdicts_over_common_seeds": comparison.judge_common_seeds, "figure": figure}
 

@@ -52,11 +52,11 @@ def median_or_none(values: list[float | None]) -> float | None:
 
 def wall_clock(groups: dict[str, list[RunCurve]], benchmark: dict, threshold: float) -> dict:
     seconds = {label: case["wall_s"] for label, case in benchmark["cases"].items()}
-    result, reference = {}, None
-    for label, group in groups.items():
+    result = {}
+    for index, (label, group) in enumerate(groups.items()):
         runs = [run_seconds(run, seconds, threshold) for run in group]
         median = median_or_none([run["seconds"] for run in runs])
-        if reference is None:
+        if index == 0:  # the reference, even where it never reaches the threshold
             reference = median
         result[label] = {"runs": runs, "median_first_iteration": median_or_none([r["first_iteration"] for r in runs]),
                          "median_seconds": median,

@@ -288,6 +288,10 @@ def test_wall_clock_prices_iterations_after_the_stop_at_hers_and_refuses_a_bench
         (6, 3, 3 * 10.0 + 3 * 8.0)]
     assert groups["plus"]["runs"][0]["seconds"] == 50.0 and groups["plus"]["ratio"] == round(50 / 54, 3)
     assert groups["half"]["median_seconds"] is None and groups["half"]["ratio"] is None  # one of two never gets there
+    # A reference that never gets there has no seconds to divide by: no ratio, not the next group's own 1.0.
+    slow = json.loads(study("wall_clock.py", "--benchmark", benchmark, "--group", "paper", never, "--group", "plus",
+                            plus))["groups"]
+    assert slow["paper"]["ratio"] is None and slow["plus"]["median_seconds"] == 50.0 and slow["plus"]["ratio"] is None
     del cases["her"]
     benchmark.write_text(json.dumps({"scene": "FetchPushLabyrinth", "cases": cases}))
     done = subprocess.run([sys.executable, str(EXPERIMENTS / "wall_clock.py"), "--benchmark", str(benchmark),

@@ -20,9 +20,11 @@ def step(at: int, n: int) -> list[float]:
     return [1.0 if i >= at else 0.0 for i in range(1, n + 1)]
 
 
-def runs(fake_run, folder: Path, scene: str, method: str, curves: dict[int, list[float]], stop: int = 0) -> None:
+def runs(fake_run, folder: Path, scene: str, method: str, curves: dict[int, list[float]], stop: int = 0,
+         preset: str = "paper") -> None:
     for seed, success in curves.items():
-        fake_run(folder, f"{scene}-{method}-s{seed}", success, scene=scene, method=method, seed=seed, stop=stop)
+        fake_run(folder, f"{scene}-{method}-s{seed}", success, scene=scene, method=method, seed=seed, stop=stop,
+                 preset=preset)
 
 
 def with_markers(page: Path, folder: str) -> None:
@@ -88,8 +90,11 @@ def test_the_learned_distance_page_judges_ldhgg_by_the_issues_goals(fake_run, tm
 
 def test_the_confirmation_page_judges_plus_by_its_goals_and_refuses_a_page_without_markers(fake_run, tmp_path):
     results, scene = tmp_path / "results", "FetchPushLabyrinth"
-    runs(fake_run, results / "labyrinth/runs", scene, "ghgg", {s: step(210, 300) for s in (0, 1, 2)})
-    runs(fake_run, results / "plus/confirm/runs", scene, "ghgg", {s: step(80, 300) for s in (0, 1, 2)})
+    runs(fake_run, results / "labyrinth/runs", scene, "ghgg", {s: step(210, 300) for s in (0, 1, 2)}, stop=100)
+    runs(fake_run, results / "plus/confirm/runs", scene, "ghgg", {s: step(80, 300) for s in (0, 1, 2)}, preset="plus")
+    (results / "benchmarks").mkdir(parents=True)
+    (results / "benchmarks/recipes_plus.json").write_text(json.dumps({"scene": scene, "cases": {
+        "paper": {"wall_s": 10.0}, "plus": {"wall_s": 12.0}, "her": {"wall_s": 8.0}}}))
     runs(fake_run, results / "plus/confirm/runs", "FetchPickAndThrow", "ghgg", {s: [0.6] * 600 for s in (0, 1)})
     left_out = fake_run(results / "plus/confirm/runs", "FetchPickAndThrow-ghgg-s2", [0.0] * 50, seed=2,
                          scene="FetchPickAndThrow")
@@ -106,8 +111,12 @@ def test_the_confirmation_page_judges_plus_by_its_goals_and_refuses_a_page_witho
         result_pages.main(["confirmation", "--results", str(results), "--readme"])
 
     entries = {e["name"]: e for e in json.loads((results / "plus/confirm/confirmation.json").read_text())}
+    # Wall-clock: the paper recipe's 212 iterations, 100 with its curriculum (10 s) and 112 after its stop (HER's
+    # 8 s), against plus's 82 at 12 s: 984 s against 1,896 s.
     assert entries["FetchPushLabyrinth-ghgg"]["verdicts"] == [
-        "plus: 0.8 at 81, by 82: met", "plus: 0.9 at 82, by 121: met", "plus: final 1.0 at 300 (goal ≥ 0.95): met"]
+        "plus: 0.8 at 81, by 82: met", "plus: 0.9 at 82, by 121: met", "plus: final 1.0 at 300 (goal ≥ 0.95): met",
+        "wall-clock to 0.9 (the median run's iterations at the seconds of results/benchmarks/recipes_plus.json): "
+        "plus 0.27 h against the paper recipe's 0.53 h, 0.52× (goal ≤ 0.5×): missed"]
     # The unfinished third run is left out of the numbers, and said to be under way.
     assert entries["FetchPickAndThrow-ghgg"]["verdicts"] == ["plus: final 0.6 at 600 (goal ≥ 0.75): missed"]
     assert entries["FetchPickAndThrow-ghgg"]["left_out"] == ["FetchPickAndThrow-ghgg-s2 (under way: 50 of 600)"]
