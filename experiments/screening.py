@@ -28,9 +28,9 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ghgg.analysis.plots import save_figure
+from ghgg.analysis.report import replace_between_markers
 from ghgg.analysis.summary import first_reaching, load_run, moving_average
 from ghgg.runs.rundir import load_run_config
-from result_pages import replace_between  # a sibling script
 
 PAPER_RUNS = {"FetchPickNoObstacle": Path("results/pick_noobstacle/finger_start/runs"),
               "FetchPickObstacle": Path("results/pick_obstacle/finger_start/runs")}
@@ -186,7 +186,10 @@ def main(argv: list[str] | None = None) -> int:
     for name in ("screening.json", "screening.md", "screening.png"):
         print(f"wrote {out / name}")
     if args.readme:
-        replace_between(Path(args.readme), TABLE_START, TABLE_END, markdown(rows))
+        try:
+            replace_between_markers(args.readme, TABLE_START, TABLE_END, markdown(rows))
+        except ValueError as error:
+            raise SystemExit(f"screening: {error}") from None
         print(f"wrote {args.readme}")
     return 0
 

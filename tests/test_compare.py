@@ -2,6 +2,7 @@
 
 import json
 
+from ghgg.analysis.compare import groups_figure
 from ghgg.cli import main
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
@@ -49,6 +50,11 @@ def test_groups_of_different_methods_share_a_picture_each_with_its_paper_curve(f
     hgg = fake_run(tmp_path, "hgg", step(6, 30), method="hgg", scene="FetchPickObstacle")
     ghgg = [fake_run(tmp_path, f"ghgg-s{seed}", step(3, 30), seed=seed, scene="FetchPickObstacle") for seed in (0, 1)]
     ldhgg = fake_run(tmp_path, "ldhgg", step(12, 30), method="ldhgg", scene="FetchPickObstacle", stop=7)
+    figure, _ = groups_figure([("HGG", [hgg]), ("G-HGG", ghgg), ("LD-HGG", [ldhgg])])
+    labels = [line.get_label() for line in figure.axes[0].get_lines()]
+    # Each method's paper curve where the paper has one (none for LD-HGG, which is ghgg's).
+    assert labels == ["HGG (median of 1)", "G-HGG (median of 2)", "LD-HGG (median of 1)",
+                      "paper HGG (median of 5)", "paper G-HGG (median of 5)"]
     out = tmp_path / "methods.png"
     assert main(["compare", "groups", "--out", str(out), "--group", "HGG", str(hgg), "--group", "G-HGG",
                  *map(str, ghgg), "--group", "LD-HGG", str(ldhgg)]) == 0

@@ -5,6 +5,7 @@ queued, the paper-recipe runs are the plus runs, which holds only while their cu
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from ghgg.analysis.summary import load_run
@@ -13,9 +14,8 @@ from ghgg.runs.sweep import read_plan
 
 ROOT = Path(__file__).resolve().parents[1]
 PLUS = "preset=plus"
-HGG_NEVER_STOPPED = {"FetchPickObstacle": "results/pick_obstacle/finger_start/runs",
-                     "FetchPushLabyrinth": "results/labyrinth/runs", "FetchPickAndThrow": "results/pick_and_throw/runs"}
-"""The scenes whose paper-recipe HGG runs never stopped, so that plus (which only never stops) is the same run."""
+sys.path.insert(0, str(ROOT / "experiments"))
+from result_pages import HGG_NEVER_STOPPED  # noqa: E402  (the confirmation page's: its plus runs are these)
 
 
 def cells(plan: Path) -> dict[tuple, set[tuple]]:
@@ -55,6 +55,6 @@ def test_each_plus_run_has_a_paper_recipe_run_of_its_seed_with_the_same_protocol
 
 def test_where_no_plus_hgg_run_is_queued_every_committed_paper_recipe_hgg_run_never_stopped():
     for scene, folder in HGG_NEVER_STOPPED.items():
-        runs = [load_run(run_dir) for run_dir in sorted((ROOT / folder).glob(f"{scene}-hgg-s*"))]
+        runs = [load_run(run_dir) for run_dir in sorted((ROOT / "results" / folder).glob(f"{scene}-hgg-s*"))]
         assert runs and all(run.method == "hgg" and run.stop_iteration == 0 for run in runs), scene
         assert all(len(run.iterations) == run.planned_iterations for run in runs), scene

@@ -55,7 +55,7 @@ def test_screening_puts_each_candidate_beside_the_control_and_the_control_beside
 
 
 def test_early_lifts_read_the_saved_pick_diagnostics_of_iterations_11_to_40_only(tmp_path, monkeypatch):
-    monkeypatch.syspath_prepend(str(ROOT / "experiments"))  # as the script finds its siblings
+    monkeypatch.syspath_prepend(str(ROOT / "experiments"))  # as a script's siblings find it
     import screening
     run_dir = tmp_path / "candidate" / "runs" / "FetchPickNoObstacle-ghgg-s0"
     run_dir.mkdir(parents=True)

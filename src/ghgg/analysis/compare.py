@@ -10,10 +10,11 @@ after a correction) or single runs that differ in their rollout schedule.
 
 :func:`groups_figure`: each group's median over seeds with the 25-75 % band (both smoothed as in
 `ghgg.analysis.summary`), with the paper's median and band of each method drawn; per group its method, the seeds,
-the first iterations at 0.5 / 0.8 / 0.9 of the smoothed median, the smoothed median at iterations 100, 150, 200,
-250, 300 and at the last iteration every run completed ("final"), and per run the same first iterations of its own smoothed curve and the iteration its curriculum stopped.
-The groups share one scene; each group is of one method, and groups may differ in method (e.g. HGG, G-HGG and
-LD-HGG on one scene).
+the iterations every run completed, the first iterations at 0.5 / 0.8 / 0.9 of the smoothed median, the smoothed
+median at iterations 100, 150, 200, 250, 300 and at the last iteration every run completed ("final"), and per run
+its iterations, the same first iterations of its own smoothed curve and the iteration its curriculum stopped. The
+groups share one scene; each group is of one method, and groups may differ in method (e.g. HGG, G-HGG and LD-HGG
+on one scene).
 
 :func:`schedules_figure`: each run on its own (5-iteration centred moving average of its test success), coloured
 by its `rollout_batch`, with the paper's median; per run the seed, rollout_batch, stop iteration, the first
@@ -59,7 +60,7 @@ def _finish(ax: Axes) -> None:
 def _run_row(run) -> dict:
     """One run's own numbers: its length, stop iteration and first iterations of its smoothed test success."""
     smoothed = moving_average(run.test_success)
-    return {"seed": run.seed, "iterations": int(run.iterations[-1]) if len(run.iterations) else 0,
+    return {"seed": run.seed, "iterations": len(run.iterations),
             "stop_iteration": run.stop_iteration or None,
             **{f"first_{t:g}": first_reaching(run.iterations, smoothed, t) for t in THRESHOLDS}}
 

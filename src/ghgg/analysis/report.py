@@ -242,12 +242,20 @@ def write_report(summaries: Sequence[str | Path], out: str | Path, readme: str |
     out.write_text(PAGE_INTRO + "\n" + table + "\n" + ("" if recipes is None else f"\n{RECIPES_INTRO}\n{recipes}\n"))
     if readme is not None:
         readme = Path(readme)
-        text = readme.read_text()
-        if RESULTS_START not in text or RESULTS_END not in text:
-            raise ValueError(f"{readme}: no results markers; put the lines\n{RESULTS_START}\n{RESULTS_END}\n"
-                             "where the table should go")
-        head, rest = text.split(RESULTS_START, 1)
-        _, tail = rest.split(RESULTS_END, 1)
-        readme_table = results_table(settings, link_root=readme.parent)
-        readme.write_text(f"{head}{RESULTS_START}\n{readme_table}\n{RESULTS_END}{tail}")
+        replace_between_markers(readme, RESULTS_START, RESULTS_END,
+                                results_table(settings, link_root=readme.parent) + "\n")
     return table
+
+
+def replace_between_markers(page: str | Path, start: str, end: str, text: str) -> None:
+    """Replace what lies between the lines `start` and `end` of the file `page` with `text` (ending in a newline).
+
+    Raises:
+        ValueError: the page lacks either marker (it is left as it was).
+    """
+    page = Path(page)
+    content = page.read_text()
+    if start not in content or end not in content:
+        raise ValueError(f"{page}: no markers; put the lines\n{start}\n{end}\nwhere the table should go")
+    head, rest = content.split(start, 1)
+    page.write_text(f"{head}{start}\n{text}{end}{rest.split(end, 1)[1]}")
