@@ -2,6 +2,7 @@
 
 import csv
 import json
+import shutil
 
 import numpy as np
 
@@ -63,6 +64,19 @@ def test_a_collected_run_of_another_configuration_is_not_replaced(fake_run, tmp_
     [line] = capsys.readouterr().err.splitlines()
     assert line.startswith("ghgg collect: error: ") and "another configuration" in line
     assert (out / "runs" / "FetchPushLabyrinth-ghgg-s0" / "progress.csv").read_text() == kept
+
+
+def test_a_run_extended_since_it_was_collected_replaces_its_copy(fake_run, tmp_path, capsys):
+    run_dir = fake_run(tmp_path / "runs", "FetchPushLabyrinth-ghgg-s0", [0.0, 0.5, 1.0])
+    out = tmp_path / "results"
+    assert collect(tmp_path / "runs", out) == 0
+    shutil.rmtree(run_dir)
+    fake_run(tmp_path / "runs", "FetchPushLabyrinth-ghgg-s0", [0.0, 0.5, 1.0, 1.0, 1.0])  # the same run, 2 more
+
+    assert collect(tmp_path / "runs", out) == 0
+    copy = out / "runs" / "FetchPushLabyrinth-ghgg-s0"
+    assert json.loads((copy / "config.json").read_text())["config"]["iterations"] == 5
+    assert len((copy / "progress.csv").read_text().splitlines()) == 1 + 5
 
 
 def test_two_runs_of_one_name_are_refused_and_named(fake_run, tmp_path, capsys):

@@ -6,7 +6,7 @@
 RUNS are sweep roots or single run directories, OUT the last path (give --goals after it). For every run under RUNS
 :func:`collect_runs` copies config.json, progress.csv and provenance.json (where the run wrote one; older runs did
 not) to OUT/runs/<run>/, refusing to replace a run collected there from another configuration (as a same-named run
-of an earlier rule would). Then, from every run in OUT/runs/ (also those collected earlier, whose checkpoints may be
+of an earlier rule would); a run extended since it was collected (`--resume RUN --iterations N`) replaces its copy. Then, from every run in OUT/runs/ (also those collected earlier, whose checkpoints may be
 gone), it writes OUT/curves.png (median and IQR per method, the paper's curve overlaid) and OUT/summary.json; for
 the runs named with --goals OUT/goals_<run>.png (and OUT/goals_<run>_side.png, heights, in scenes where the block
 can be lifted).
@@ -21,6 +21,7 @@ collect during a run to cover all of it.
 from __future__ import annotations
 
 import csv
+import json
 import shutil
 from collections.abc import Sequence
 from pathlib import Path
@@ -71,6 +72,22 @@ def unfinished_runs(runs: Sequence[str | Path]) -> list[tuple[Path, int, int]]:
     return short
 
 
+def _same_run(collected: Path, run_dir: Path) -> bool:
+    """Whether the run collected at `collected` is `run_dir`, or an earlier stretch of it: a run extended with
+    `ghgg train --resume RUN --iterations N` has a larger config.iterations and more rows of progress, its earlier
+    rows unchanged."""
+    if (collected / "config.json").read_bytes() == (run_dir / "config.json").read_bytes():
+        return True
+    configs = [json.loads((folder / "config.json").read_text()) for folder in (collected, run_dir)]
+    for config in configs:
+        if isinstance(config.get("config"), dict):
+            config["config"].pop("iterations", None)
+    if configs[0] != configs[1] or not (collected / "progress.csv").is_file():
+        return False
+    earlier = (collected / "progress.csv").read_text().splitlines()
+    return (run_dir / "progress.csv").read_text().splitlines()[:len(earlier)] == earlier
+
+
 def collect_runs(runs: Sequence[str | Path], out: str | Path, goals: Sequence[str] = ()) -> list[Path]:
     """Gather the runs under `runs` into the results folder `out` (see the module docstring).
 
@@ -94,8 +111,7 @@ def collect_runs(runs: Sequence[str | Path], out: str | Path, goals: Sequence[st
     copies = [(run_dir, out / "runs" / run_dir.name) for run_dir in run_dirs
               if (out / "runs" / run_dir.name).resolve() != run_dir.resolve()]
     for run_dir, target in copies:
-        if (target / "config.json").is_file() and \
-                (target / "config.json").read_bytes() != (run_dir / "config.json").read_bytes():
+        if (target / "config.json").is_file() and not _same_run(target, run_dir):
             raise ValueError(f"{target} holds a run of another configuration than {run_dir}; move it away first")
     written: list[Path] = []
     for run_dir, target in copies:
