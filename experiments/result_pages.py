@@ -20,6 +20,7 @@ FOLDER/<page>.json, and (with --readme) the markdown tables between the markers 
 from __future__ import annotations
 
 import argparse
+import csv
 import functools
 import glob
 import json
@@ -61,6 +62,7 @@ class Comparison:
     title: str
     groups: tuple[Group, ...]
     judge: Judge | None = None
+    notes: Callable[[dict[str, list[Path]]], list[str]] | None = None  # lines read from the runs of each group label
     wall_clock: float | None = None  # also the groups' wall-clock to this success (experiments/wall_clock.py)
     wall_clock_goal: float | None = None  # the largest ratio of the last group's wall-clock to the first's
 
@@ -149,6 +151,22 @@ def lattice_tolerance(reference: str) -> Judge:
     return judge
 
 
+def stop_points(never: str, fractions: tuple[float, ...]) -> Callable[[dict[str, list[Path]]], list[str]]:
+    """Where a never-stopping run's close fraction first exceeds each δ_stop: a run of that δ_stop and seed, made
+    with the same code on the same machine, is the never-stopping run up to there (and all of it if never)."""
+    def notes(runs: dict[str, list[Path]]) -> list[str]:
+        lines = []
+        for run_dir in runs.get(never, []):
+            with open(run_dir / "progress.csv", newline="") as handle:
+                close = [(int(row["iteration"]), float(row["close_fraction"])) for row in csv.DictReader(handle)]
+            firsts = [next((i for i, value in close if value > fraction), None) for fraction in fractions]
+            where = ", ".join(f"{fraction:g} at {_at(first, len(close))}" for fraction, first in zip(fractions, firsts))
+            lines.append(f"{never}, seed {_load(run_dir).seed}: its close fraction first exceeds {where}; until "
+                         f"then the run of that δ_stop and seed is this one")
+        return lines
+    return notes
+
+
 def goal(label: str, *, reach: float | None = None, by: int | None = None, within_of: str | None = None,
          final: float | None = None) -> Judge:
     """A verdict on group `label`, over its own seeds: its median reaches `reach` (0.5, 0.8 or 0.9) by iteration `by`
@@ -209,7 +227,7 @@ ABLATIONS = Page("ablations", "ablations/README.md", (
         Group("0.6", "ablations/stop_0.6/runs/FetchPushLabyrinth-ghgg-s*", "177"),
         Group("0.9", "ablations/stop_0.9/runs/FetchPushLabyrinth-ghgg-s*", "252"),
         Group("never", "plus/confirm/runs/FetchPushLabyrinth-ghgg-s*", "269"),
-    ), stop_order(STOP_REFERENCE)),
+    ), stop_order(STOP_REFERENCE), notes=stop_points("never", (0.6, 0.9))),
     Comparison("lattice_FetchPushLabyrinth", "the lattice on FetchPushLabyrinth (first 0.8)", (
         Group(FINE_LATTICE, "labyrinth/runs/FetchPushLabyrinth-ghgg-s*", "165"),
         Group("14×19×5 = 1,330", "ablations/lattice_1330/runs/FetchPushLabyrinth-ghgg-s*", "172"),
@@ -329,6 +347,8 @@ def compare(results: Path, comparison: Comparison) -> dict:
     if common and not same_seeds:
         _, common_rows = groups_figure([(g.label, group_runs(results, g, common)[0]) for g, _ in present])
     verdicts = comparison.judge(rows, common_rows if common else []) if comparison.judge else []
+    if comparison.notes is not None:
+        verdicts += comparison.notes({group.label: runs for group, runs in present})
     if comparison.wall_clock is not None and len(present) > 1:
         benchmark = json.loads((results / BENCHMARK).read_text())
         if missing := _missing_cases(present, benchmark):

@@ -162,16 +162,16 @@ FAKE_RUN_EPISODES = 4  # episodes per iteration in fake_run's goal files
 
 @pytest.fixture(scope="session")
 def fake_run():
-    """fake_run(root, name, success, *, method, seed, stop, scene, goals, progress, preset): a run directory written
-    by hand,
+    """fake_run(root, name, success, *, method, seed, stop, scene, goals, progress, preset, close): a run directory
+    written by hand,
     no training: config.json, progress.csv (test_success = `success`, goals_stopped = `stop` from iteration `stop`
-    on) and, with `goals`, goals/NNNNNN.npz whose exploration goals of iteration i lie at x = 1.1 + 0.01 i (so a
+    on, close_fraction = `close` or 0) and, with `goals`, goals/NNNNNN.npz whose exploration goals of iteration i lie at x = 1.1 + 0.01 i (so a
     picture's points tell their iteration), FAKE_RUN_EPISODES = 4 an iteration."""
     return _fake_run
 
 
 def _fake_run(root, name, success, *, method="ghgg", seed=0, stop=0, scene="FetchPushLabyrinth", goals=False,
-              progress=True, preset="paper"):
+              progress=True, preset="paper", close=None):
     run_dir = root / name
     (run_dir / "goals").mkdir(parents=True)
     (run_dir / "config.json").write_text(json.dumps({
@@ -185,7 +185,7 @@ def _fake_run(root, name, success, *, method="ghgg", seed=0, stop=0, scene="Fetc
             for iteration, value in enumerate(success, start=1):
                 row = dict.fromkeys(PROGRESS_COLUMNS, 0)
                 row.update(iteration=iteration, test_success=value, goals_stopped=stop if stop and iteration >= stop
-                           else 0)
+                           else 0, close_fraction=0 if close is None else close[iteration - 1])
                 writer.writerow([row[c] for c in PROGRESS_COLUMNS])
     if goals:
         k = FAKE_RUN_EPISODES

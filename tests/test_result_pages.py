@@ -21,10 +21,10 @@ def step(at: int, n: int) -> list[float]:
 
 
 def runs(fake_run, folder: Path, scene: str, method: str, curves: dict[int, list[float]], stop: int = 0,
-         preset: str = "paper") -> None:
+         preset: str = "paper", close: list[float] | None = None) -> None:
     for seed, success in curves.items():
         fake_run(folder, f"{scene}-{method}-s{seed}", success, scene=scene, method=method, seed=seed, stop=stop,
-                 preset=preset)
+                 preset=preset, close=close)
 
 
 def with_markers(page: Path, folder: str) -> None:
@@ -41,8 +41,9 @@ def test_the_ablation_page_orders_settings_over_common_seeds_and_asks_third_seed
                                                                 2: step(60, 300)}, stop=80)
     runs(fake_run, results / "ablations/stop_0.6/runs", scene, "ghgg", {0: step(110, 300), 1: step(170, 300)})
     runs(fake_run, results / "ablations/stop_0.9/runs", scene, "ghgg", {0: step(120, 300), 1: step(120, 300)})
+    # The never-stopping runs' close fraction passes 0.6 at 71 and never 0.9.
     runs(fake_run, results / "plus/confirm/runs", scene, "ghgg", {0: step(200, 300), 1: [0.0] * 300,
-                                                                  2: step(100, 300)})
+                                                                  2: step(100, 300)}, close=[0.5] * 70 + [0.7] * 230)
     runs(fake_run, results / "ablations/lattice_1330/runs", scene, "ghgg", {0: step(160, 300), 1: step(160, 300)})
     runs(fake_run, results / "ablations/lattice_532/runs", scene, "ghgg", {0: step(180, 300), 1: step(180, 300)})
     with_markers(results / "ablations/README.md", "ablations")
@@ -57,7 +58,9 @@ def test_the_ablation_page_orders_settings_over_common_seeds_and_asks_third_seed
     assert stop["verdicts"] == [
         "0.3 (the paper's) before 0.9 (seeds 0, 1): does not hold (150 against 121)",
         "0.3 (the paper's) before never (seeds 0, 1): holds (150 against not by 300)",
-        "0.6: its two seeds reach 0.8 at 111 and 171, more than 40 apart: a third seed is due"]
+        "0.6: its two seeds reach 0.8 at 111 and 171, more than 40 apart: a third seed is due",
+        *(f"never, seed {seed}: its close fraction first exceeds 0.6 at 71, 0.9 at not by 300; until then the run "
+          "of that δ_stop and seed is this one" for seed in (0, 1, 2))]
     assert lattice["verdicts"] == [
         "14×19×5 = 1,330 (seeds 0, 1): 161 against 150 (+7.3%): within 15%",
         "14×19×2 = 532 (seeds 0, 1): 181 against 150 (+20.7%): beyond 15%"]
