@@ -6,10 +6,11 @@
 RUNS are sweep roots or single run directories, OUT the last path (give --goals after it). For every run under RUNS
 :func:`collect_runs` copies config.json, progress.csv and provenance.json (where the run wrote one; older runs did
 not) to OUT/runs/<run>/, refusing to replace a run collected there from another configuration (as a same-named run
-of an earlier rule would); a run extended since it was collected (`--resume RUN --iterations N`) replaces its copy. Then, from every run in OUT/runs/ (also those collected earlier, whose checkpoints may be
-gone), it writes OUT/curves.png (median and IQR per method, the paper's curve overlaid) and OUT/summary.json; for
-the runs named with --goals OUT/goals_<run>.png (and OUT/goals_<run>_side.png, heights, in scenes where the block
-can be lifted).
+of an earlier rule would); a run extended since it was collected (`--resume RUN --iterations N`) replaces its
+copy. Then, from every run in OUT/runs/ (also those collected earlier, whose checkpoints may be gone), it writes
+OUT/curves.png (median and IQR per method, the paper's curve overlaid) and OUT/summary.json; for the runs named
+with --goals OUT/goals_<run>.png (and OUT/goals_<run>_side.png, heights, in scenes where the block can be
+lifted).
 
 For FetchPushLabyrinth runs it also writes OUT/goal_regions.csv and OUT/block_paths.csv
 (`ghgg.analysis.diagnostics.goal_regions` and `block_paths`, per run and iteration), and for scenes whose goals lie
