@@ -218,7 +218,8 @@ def wall_clock_line(timing: dict, lengths: dict[str, int], goal_ratio: float | N
 
 # ------------------------------------------------------------------------------------------------- the pages
 
-PICK = {"FetchPickObstacle": "pick_obstacle/finger_start/runs", "FetchPickNoObstacle": "pick_noobstacle/finger_start/runs"}
+PICK = {"FetchPickObstacle": "pick_obstacle/finger_start/runs",
+        "FetchPickNoObstacle": "pick_noobstacle/finger_start/runs"}
 STOP_REFERENCE, FINE_LATTICE = "0.3 (the paper's)", "31×31×11 = 10,571 (the paper's)"
 
 ABLATIONS = Page("ablations", "ablations/README.md", (
@@ -258,7 +259,8 @@ LEARNED_DISTANCE = Page("learned_distance", "learned_distance/README.md", (
 
 
 def _recipes(scene: str, method: str, paper: str) -> tuple[Group, ...]:
-    return (Group("paper recipe", f"{paper}/{scene}-{method}-s*"), Group("plus", f"plus/confirm/runs/{scene}-{method}-s*"))
+    return (Group("paper recipe", f"{paper}/{scene}-{method}-s*"),
+            Group("plus", f"plus/confirm/runs/{scene}-{method}-s*"))
 
 
 HGG_NEVER_STOPPED = {"FetchPickObstacle": PICK["FetchPickObstacle"], "FetchPushLabyrinth": "labyrinth/runs",
@@ -274,8 +276,8 @@ def _same_runs(scene: str, paper: str) -> tuple[Group, ...]:
 
 CONTROL = "plus/paper_control/runs"  # on the pick scenes the paper recipe of the same code and machine
 CONFIRMATION = Page("plus/confirm", "plus/README.md", (
-    Comparison("FetchPickNoObstacle-ghgg", "FetchPickNoObstacle, G-HGG", _recipes("FetchPickNoObstacle", "ghgg", CONTROL),
-               goal("plus", reach=0.9, by=51), wall_clock=0.9),
+    Comparison("FetchPickNoObstacle-ghgg", "FetchPickNoObstacle, G-HGG",
+               _recipes("FetchPickNoObstacle", "ghgg", CONTROL), goal("plus", reach=0.9, by=51), wall_clock=0.9),
     Comparison("FetchPickObstacle-ghgg", "FetchPickObstacle, G-HGG", _recipes("FetchPickObstacle", "ghgg", CONTROL),
                goal("plus", reach=0.9, by=59), wall_clock=0.9),
     Comparison("FetchPushLabyrinth-ghgg", "FetchPushLabyrinth, G-HGG", _recipes("FetchPushLabyrinth", "ghgg",
@@ -287,7 +289,8 @@ CONFIRMATION = Page("plus/confirm", "plus/README.md", (
                goal("plus", final=0.75)),
     Comparison("FetchPickNoObstacle-hgg", "FetchPickNoObstacle, HGG", _recipes("FetchPickNoObstacle", "hgg",
                                                                             PICK["FetchPickNoObstacle"])),
-    *(Comparison(f"{scene}-hgg", f"{scene}, HGG", _same_runs(scene, paper)) for scene, paper in HGG_NEVER_STOPPED.items()),
+    *(Comparison(f"{scene}-hgg", f"{scene}, HGG", _same_runs(scene, paper))
+      for scene, paper in HGG_NEVER_STOPPED.items()),
 ))
 
 PAGES = {"ablations": ABLATIONS, "learned-distance": LEARNED_DISTANCE, "confirmation": CONFIRMATION}

@@ -87,7 +87,8 @@ def test_the_learned_distance_page_judges_ldhgg_by_the_issues_goals_on_its_own_s
          {0: [0.0] * 200, 1: step(100, 200), 2: step(100, 200)})
     no_obstacle = results / "pick_noobstacle/finger_start/runs"
     runs(fake_run, no_obstacle, "FetchPickNoObstacle", "hgg", {s: step(59, 150) for s in (0, 1, 2)})
-    runs(fake_run, results / "learned_distance/runs", "FetchPickNoObstacle", "ldhgg", {s: step(68, 150) for s in (0, 1)})
+    runs(fake_run, results / "learned_distance/runs", "FetchPickNoObstacle", "ldhgg",
+         {s: step(68, 150) for s in (0, 1)})
     (results / "learned_distance/runs/FetchPushLabyrinth-ldhgg-s0").mkdir(parents=True)
     (results / "learned_distance/runs/FetchPushLabyrinth-ldhgg-s0/progress.csv").write_text("")
 
