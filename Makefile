@@ -15,7 +15,7 @@ EXTRAS ?= test
 # Test processes of `make test` (pytest-xdist): most tests wait on the runs they start, so two share 2 cores well.
 TEST_JOBS ?= 2
 
-.PHONY: venv train test test-slow bench constraints clean
+.PHONY: venv train test test-slow bench pages constraints clean
 
 $(BIN)/ghgg: pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
@@ -34,6 +34,10 @@ test: venv
 
 test-slow: venv
 	$(BIN)/python -m pytest -q -m slow
+
+# The tables and pictures of the pages beyond the paper, from the runs collected under results/ (ghgg collect).
+pages: venv
+	for page in confirmation learned-distance ablations; do $(BIN)/python experiments/result_pages.py $$page --readme || exit 1; done
 
 bench: venv
 	$(BIN)/python benchmarks/sim_throughput.py
