@@ -35,7 +35,7 @@ from ghgg.analysis.plots import save_figure
 from ghgg.analysis.report import replace_between_markers
 from ghgg.analysis.summary import load_run
 from ghgg.runs.rundir import RunDirectoryError
-from wall_clock import active_case, wall_clock  # a sibling script
+from wall_clock import missing_cases, wall_clock  # a sibling script
 
 BENCHMARK = "benchmarks/recipes_plus.json"
 """Under the results folder: the one benchmark run whose seconds per iteration price every run's iterations."""
@@ -112,28 +112,32 @@ def _seeds(rows: Rows) -> str:
     return ", ".join(map(str, rows[0]["seeds"])) if rows else ""
 
 
-def stop_order(reference: str) -> Judge:
-    """δ_stop: the paper's order is `reference` (0.3) before 0.9 and before never, over the common seeds."""
+def _against(reference: str, without: str, verdicts: Callable[[dict, Rows], list[str]]) -> Judge:
+    """A judge of the settings against the group `reference` over the common seeds (`verdicts(its row, the rows)`),
+    then the third seeds each setting's own runs call for."""
     def judge(rows: Rows, common: Rows) -> list[str]:
         first = _row(common, reference)
-        if first is None:
-            return [f"{reference}: not run yet, so no order to judge"] + third_seed_lines(rows)
+        lines = [f"{reference}: not run yet, so {without}"] if first is None else verdicts(first, common)
+        return lines + third_seed_lines(rows)
+    return judge
+
+
+def stop_order(reference: str) -> Judge:
+    """δ_stop: the paper's order is `reference` (0.3) before 0.9 and before never, over the common seeds."""
+    def verdicts(first: dict, common: Rows) -> list[str]:
         lines = []
         for other in (row for row in common if row["group"].startswith(("0.9", "never"))):
             holds = _later(first["first_0.8"]) < _later(other["first_0.8"])
             lines.append(f"{reference} before {other['group']} (seeds {_seeds(common)}): "
                          f"{'holds' if holds else 'does not hold'} ({_at(first['first_0.8'], first['iterations'])} "
                          f"against {_at(other['first_0.8'], other['iterations'])})")
-        return lines + third_seed_lines(rows)
-    return judge
+        return lines
+    return _against(reference, "no order to judge", verdicts)
 
 
 def lattice_tolerance(reference: str) -> Judge:
     """The lattice: each coarse lattice's first 0.8 at most 15 % after the fine one's (`reference`), common seeds."""
-    def judge(rows: Rows, common: Rows) -> list[str]:
-        fine = _row(common, reference)
-        if fine is None:
-            return [f"{reference}: not run yet, so nothing to judge against"] + third_seed_lines(rows)
+    def verdicts(fine: dict, common: Rows) -> list[str]:
         lines = []
         for row in (r for r in common if r["group"] != reference):
             ours, theirs = row["first_0.8"], fine["first_0.8"]
@@ -147,8 +151,8 @@ def lattice_tolerance(reference: str) -> Judge:
                 within = ours <= theirs * (1 + LATTICE_TOLERANCE)
                 lines.append(f"{text} ({ours / theirs - 1:+.1%}): {'within' if within else 'beyond'} "
                              f"{LATTICE_TOLERANCE:.0%}")
-        return lines + third_seed_lines(rows)
-    return judge
+        return lines
+    return _against(reference, "nothing to judge against", verdicts)
 
 
 def stop_points(never: str, fractions: tuple[float, ...]) -> Callable[[dict[str, list[Path]]], list[str]]:
@@ -323,11 +327,6 @@ def group_runs(results: Path, group: Group, seeds: set[int] | None = None) -> tu
     return finished, left_out
 
 
-def _missing_cases(present: list[tuple[Group, list[Path]]], benchmark: dict) -> list[str]:
-    needed = {"her"} | {active_case(run.method, run.preset) for _, runs in present for run in map(_load, runs)}
-    return sorted(needed - set(benchmark.get("cases", {})))
-
-
 def compare(results: Path, comparison: Comparison) -> dict:
     """The comparison's rows over every finished run, and over the seeds all its groups with runs share."""
     found = [(group, *group_runs(results, group)) for group in comparison.groups]
@@ -354,11 +353,11 @@ def compare(results: Path, comparison: Comparison) -> dict:
         verdicts += comparison.notes({group.label: runs for group, runs in present})
     if comparison.wall_clock is not None and len(present) > 1:
         benchmark = json.loads((results / BENCHMARK).read_text())
-        if missing := _missing_cases(present, benchmark):
+        timed = {g.label: [_load(r) for r in runs] for g, runs in present}
+        if missing := missing_cases(timed, benchmark):
             verdicts.append(f"wall-clock: results/{BENCHMARK} has no case {', '.join(missing)}")
         else:
-            entry["wall_clock"] = wall_clock({g.label: [_load(r) for r in runs] for g, runs in present},
-                                             benchmark, comparison.wall_clock)
+            entry["wall_clock"] = wall_clock(timed, benchmark, comparison.wall_clock)
             lengths = {row["group"]: row["iterations"] for row in rows}
             verdicts.append(wall_clock_line(entry["wall_clock"], lengths, comparison.wall_clock_goal))
     return {**entry, "rows": rows, "common_seeds": sorted(common), "rows_common_seeds": common_rows,

@@ -50,6 +50,12 @@ def median_or_none(values: list[float | None]) -> float | None:
     return None if math.isinf(middle) else round(middle, 1)
 
 
+def missing_cases(groups: dict[str, list[RunCurve]], benchmark: dict) -> list[str]:
+    """The benchmark cases the runs' iterations need and `benchmark` lacks (HER's prices every stopped iteration)."""
+    needed = {"her"} | {active_case(run.method, run.preset) for group in groups.values() for run in group}
+    return sorted(needed - set(benchmark["cases"]))
+
+
 def wall_clock(groups: dict[str, list[RunCurve]], benchmark: dict, threshold: float) -> dict:
     seconds = {label: case["wall_s"] for label, case in benchmark["cases"].items()}
     result = {}
@@ -84,8 +90,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(str(error))
     if not isinstance(benchmark, dict) or not isinstance(benchmark.get("cases"), dict):
         parser.error(f"{args.benchmark}: not the output of benchmarks/recipes.py (no \"cases\")")
-    needed = {"her"} | {active_case(run.method, run.preset) for group in groups.values() for run in group}
-    if missing := sorted(needed - set(benchmark["cases"])):
+    if missing := missing_cases(groups, benchmark):
         parser.error(f"{args.benchmark} has no case {', '.join(missing)}: run benchmarks/recipes.py with "
                      f"--case {missing[0]}=METHOD[:KEY=VALUE...]")
     text = json.dumps(wall_clock(groups, benchmark, args.threshold), indent=1)

@@ -163,10 +163,10 @@ FAKE_RUN_EPISODES = 4  # episodes per iteration in fake_run's goal files
 @pytest.fixture(scope="session")
 def fake_run():
     """fake_run(root, name, success, *, method, seed, stop, scene, goals, progress, preset, close): a run directory
-    written by hand,
-    no training: config.json, progress.csv (test_success = `success`, goals_stopped = `stop` from iteration `stop`
-    on, close_fraction = `close` or 0) and, with `goals`, goals/NNNNNN.npz whose exploration goals of iteration i lie at x = 1.1 + 0.01 i (so a
-    picture's points tell their iteration), FAKE_RUN_EPISODES = 4 an iteration."""
+    written by hand, no training: config.json, progress.csv (test_success = `success`, goals_stopped = `stop` from
+    iteration `stop` on, close_fraction = `close` or 0) and, with `goals`, goals/NNNNNN.npz whose exploration goals
+    of iteration i lie at x = 1.1 + 0.01 i (so a picture's points tell their iteration), FAKE_RUN_EPISODES = 4 an
+    iteration."""
     return _fake_run
 
 

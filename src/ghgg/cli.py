@@ -479,9 +479,8 @@ def _add_plot_distance(pictures) -> None:
         "distance", help="an LD-HGG run's learned distance over the scene at a few iterations, beside the graph's",
         description="The learned distance from the object start over a plane of the field through it (--view), at "
                     "some of the iterations the run saved it (every 10th and its last), beside G-HGG's graph "
-                    "distance on one "
-                    "colour scale; prints each panel's rank correlation with the graph, and the straight line's, the "
-                    "bar a learned distance must clear to show it has learned a wall (JSON).")
+                    "distance on one colour scale; prints each panel's rank correlation with the graph, and the "
+                    "straight line's, the bar a learned distance must clear to show it has learned a wall (JSON).")
     distance.add_argument("run_dir", metavar="RUN_DIR", help="an LD-HGG run directory")
     distance.add_argument("--iterations", help="saved iterations to draw, e.g. 10,50,100 (default: 4 spread over "
                                                "the run, its last included)")

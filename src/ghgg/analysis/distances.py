@@ -89,7 +89,8 @@ def distance_maps(run_dir: str | os.PathLike, iterations: list[int] | None = Non
     Returns:
         {"scene", "start", "view", "xs", "ys" (the plane's horizontal and vertical values), "learned":
         {iteration: [ny, nx]}, "graph": [ny, nx] (inf: unreachable, nan: inside an obstacle), "straight":
-        [ny, nx] (the Euclidean distance), "iterations"}.
+        [ny, nx] (the Euclidean distance), "agreement": {iteration: each learned map's `agreement` with the
+        graph}, "straight_agreement": the straight line's, "iterations"}.
     """
     if view not in VIEWS:
         raise ValueError(f"--view: expected one of {sorted(VIEWS)}, found {view!r}")
@@ -113,8 +114,11 @@ def distance_maps(run_dir: str | os.PathLike, iterations: list[int] | None = Non
     for obstacle in scene.obstacles:
         inside |= obstacle.contains(points.reshape(-1, 3)).reshape(inside.shape)
     graph_map[inside] = np.nan
+    straight = np.linalg.norm(points - start, axis=-1)
     return {"scene": scene, "start": start, "view": view, "xs": xs, "ys": ys, "learned": learned,
-            "graph": graph_map, "straight": np.linalg.norm(points - start, axis=-1), "iterations": list(iterations)}
+            "graph": graph_map, "straight": straight,
+            "agreement": {i: agreement(m, graph_map) for i, m in learned.items()},
+            "straight_agreement": agreement(straight, graph_map), "iterations": list(iterations)}
 
 
 def agreement(learned: np.ndarray, graph: np.ndarray) -> float:
@@ -128,9 +132,8 @@ def distance_figure(maps: dict[str, Any], *, title: str | None = None) -> Figure
     """The graph's panel first (what each learned map is read against), then one per learned map, in the maps'
     view, on one colour scale (metres); one row for up to five panels."""
     scene, start = maps["scene"], maps["start"]
-    panels = [(f"G-HGG's graph (the straight line's ρ = {agreement(maps['straight'], maps['graph']):.2f})",
-               maps["graph"])] + [
-        (f"learned, iteration {i} (ρ = {agreement(m, maps['graph']):.2f} with the graph)", m)
+    panels = [(f"G-HGG's graph (the straight line's ρ = {maps['straight_agreement']:.2f})", maps["graph"])] + [
+        (f"learned, iteration {i} (ρ = {maps['agreement'][i]:.2f} with the graph)", m)
         for i, m in maps["learned"].items()]
     finite = maps["graph"][np.isfinite(maps["graph"])]
     norm = Normalize(0.0, float(np.percentile(finite, 99)) if finite.size else 1.0)
@@ -171,5 +174,5 @@ def plot_distance(run_dir: str | os.PathLike, out_png: str | os.PathLike, *,
     path = save_figure(distance_figure(maps, title=f"{Path(run_dir).name}: learned distance and the graph's"),
                        out_png)
     return {"png": str(path), "iterations": maps["iterations"],
-            "agreement": {i: round(agreement(m, maps["graph"]), 4) for i, m in maps["learned"].items()},
-            "straight_line_agreement": round(agreement(maps["straight"], maps["graph"]), 4)}
+            "agreement": {i: round(rho, 4) for i, rho in maps["agreement"].items()},
+            "straight_line_agreement": round(maps["straight_agreement"], 4)}
