@@ -32,7 +32,8 @@ from ghgg.runs.checkpoint import read_arrays
 from ghgg.runs.rundir import RunDirectoryError, load_run_config, saved_iterations
 from ghgg.training.config import TrainConfig
 
-__all__ = ["agreement", "distance_figure", "distance_maps", "distance_snapshots", "load_distance", "plot_distance"]
+__all__ = ["agreement", "distance_figure", "distance_maps", "distance_snapshots", "load_distance", "plane_maps",
+           "plot_distance"]
 
 GRID_POINTS = 121
 """Points per axis of the field's x-y grid the distances are evaluated on."""
@@ -92,8 +93,6 @@ def distance_maps(run_dir: str | os.PathLike, iterations: list[int] | None = Non
         [ny, nx] (the Euclidean distance), "agreement": {iteration: each learned map's `agreement` with the
         graph}, "straight_agreement": the straight line's, "iterations"}.
     """
-    if view not in VIEWS:
-        raise ValueError(f"--view: expected one of {sorted(VIEWS)}, found {view!r}")
     config, scene = load_run_config(Path(run_dir))
     available = distance_snapshots(run_dir)
     if iterations is None:
@@ -103,9 +102,18 @@ def distance_maps(run_dir: str | os.PathLike, iterations: list[int] | None = Non
     if missing:
         raise ValueError(f"--iterations: {missing} not saved; {run_dir} has the learned distance of iterations "
                          f"{available}")
+    maps = plane_maps(scene, config, {i: load_distance(run_dir, i, config) for i in iterations}, view)
+    return {**maps, "iterations": list(iterations)}
+
+
+def plane_maps(scene: Scene, config: TrainConfig, distances: dict[Any, LearnedDistance], view: str = "top"
+               ) -> dict[str, Any]:
+    """`distance_maps` for any learned distances, keyed as given (iterations, or labels of where each learned)."""
+    if view not in VIEWS:
+        raise ValueError(f"--view: expected one of {sorted(VIEWS)}, found {view!r}")
     start = np.asarray(scene.object_start.center, float)
     xs, ys, points = _grid(scene, start, view)
-    learned = {i: load_distance(run_dir, i, config).distance(points, start[None])[..., 0] for i in iterations}
+    learned = {key: distance.distance(points, start[None])[..., 0] for key, distance in distances.items()}
     curriculum = config.curriculum
     graph = ObstacleGraph(scene, shape=curriculum.graph_shape or scene.graph_shape, margin=curriculum.graph_margin,
                           neighbourhood=curriculum.graph_neighbourhood, out_of_field="extend")
@@ -117,8 +125,8 @@ def distance_maps(run_dir: str | os.PathLike, iterations: list[int] | None = Non
     straight = np.linalg.norm(points - start, axis=-1)
     return {"scene": scene, "start": start, "view": view, "xs": xs, "ys": ys, "learned": learned,
             "graph": graph_map, "straight": straight,
-            "agreement": {i: agreement(m, graph_map) for i, m in learned.items()},
-            "straight_agreement": agreement(straight, graph_map), "iterations": list(iterations)}
+            "agreement": {key: agreement(m, graph_map) for key, m in learned.items()},
+            "straight_agreement": agreement(straight, graph_map)}
 
 
 def agreement(learned: np.ndarray, graph: np.ndarray) -> float:
@@ -130,11 +138,13 @@ def agreement(learned: np.ndarray, graph: np.ndarray) -> float:
 
 def distance_figure(maps: dict[str, Any], *, title: str | None = None) -> Figure:
     """The graph's panel first (what each learned map is read against), then one per learned map, in the maps'
-    view, on one colour scale (metres); one row for up to five panels."""
+    view, on one colour scale (metres); one row for up to five panels. A learned map keyed by an iteration is
+    titled "learned, iteration N", one keyed by a string by that string."""
     scene, start = maps["scene"], maps["start"]
     panels = [(f"G-HGG's graph (the straight line's ρ = {maps['straight_agreement']:.2f})", maps["graph"])] + [
-        (f"learned, iteration {i} (ρ = {maps['agreement'][i]:.2f} with the graph)", m)
-        for i, m in maps["learned"].items()]
+        (f"{key if isinstance(key, str) else f'learned, iteration {key}'} (ρ = {maps['agreement'][key]:.2f} with "
+         "the graph)", m)
+        for key, m in maps["learned"].items()]
     finite = maps["graph"][np.isfinite(maps["graph"])]
     norm = Normalize(0.0, float(np.percentile(finite, 99)) if finite.size else 1.0)
     view = maps["view"]
