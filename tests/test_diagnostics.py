@@ -1,15 +1,17 @@
 """`ghgg diagnose`: what a run's stored episodes and goals show, on made-up episodes whose answers are known and on
 a tiny real run."""
 
+import dataclasses
 import json
 
 import numpy as np
 import pytest
 
 from ghgg.analysis import diagnostics
+from ghgg.analysis.distances import load_distance
 from ghgg.cli import main
 from ghgg.core.agent import AgentConfig
-from ghgg.core.curriculum import CurriculumConfig
+from ghgg.core.curriculum import CurriculumConfig, GoalCurriculum, Method
 from ghgg.core.replay import ReplayConfig
 from ghgg.envs.scenes import SCENES
 from ghgg.runs.recorder import TrainingRun
@@ -185,3 +187,18 @@ def test_diagnose_test_tells_what_the_test_policy_does_on_evals_tasks(tiny_pick_
     assert row["held"] <= row["lifted"] and row["held_at_end"] <= row["held"]
     assert main(["diagnose", "test", str(tiny_pick_run), "--episodes", "0"]) == 2
     assert "--episodes: expected an integer >= 1, found 0" in capsys.readouterr().err
+
+
+def test_diagnose_matching_of_an_ldhgg_run_redoes_it_first_with_the_runs_own_learned_distance(tmp_path, capsys):
+    run_dir = tmp_path / "FetchPickNoObstacle-ldhgg-s1"
+    config = dataclasses.replace(TINY_PICK, method="ldhgg")
+    TrainingRun.create(config, run_dir, scene=TINY_PICK_SCENE, sim_threads=1).run(progress=False)
+    assert main(["diagnose", "matching", str(run_dir), "--tasks", "3"]) == 0
+    rows = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
+    metrics = list(dict.fromkeys(row["metric"] for row in rows))
+    assert metrics[:2] == ["learned", "euclidean"] and len(metrics) == 11
+    # the learned distance of the run's last matching (kept as distance/000002.npz), not a fresh one
+    curriculum = GoalCurriculum(TINY_PICK_SCENE, Method.LDHGG, config.curriculum, obs_dim=1, gamma=0.98,
+                                metric=load_distance(run_dir, 2))
+    assert rows[0]["max_dis"] == round(curriculum.estimate_max_dis(np.random.default_rng(0)), 4)
+    assert rows[0]["max_dis"] != rows[2]["max_dis"]  # the Euclidean's

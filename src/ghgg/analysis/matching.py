@@ -5,15 +5,15 @@ same pool of achieved trajectories and the same critic.
 
 :func:`compare_matching` reads the run's newest complete checkpoint (the agent and the trajectory pool; nothing
 unpickled, a running run's directory can be read), draws target tasks from the scene, and matches them, with and
-without the value term, under: the Euclidean distance (HGG); the scene's graph (G-HGG) with each off-field rule; the
-same field in layers 4 times closer; the field of the authors' earlier DistanceMesh (all on the scene's lattice with
-the authors' 26 neighbours, whatever the run used); and the scene's graph and the one with 4 times closer layers,
-with edges up to 3 lattice steps (`curriculum.graph_neighbourhood=3`); the scene's graph with the authors' field
-and the line of sight (`curriculum.line_of_sight`); and the Euclidean distance between the lattice points that
-points and targets round to, on both lattices. One row per matching: the goals' heights and
-the share of them at raised points, the mean distance and value terms of the chosen points, the pool's share of
-trajectories that raise the block, and how much cheaper the best raised point is than the best one at rest, for
-the mean target.
+without the value term, under: an LD-HGG run's own learned distance (first; only for such a run); the Euclidean
+distance (HGG); the scene's graph (G-HGG) with each off-field rule; the same field in layers 4 times closer; the
+field of the authors' earlier DistanceMesh (all on the scene's lattice with the authors' 26 neighbours, whatever the
+run used); and the scene's graph and the one with 4 times closer layers, with edges up to 3 lattice steps
+(`curriculum.graph_neighbourhood=3`); the scene's graph with the authors' field and the line of sight
+(`curriculum.line_of_sight`); and the Euclidean distance between the lattice points that points and targets round
+to, on both lattices. One row per matching: the goals' heights and the share of them at raised points, the mean
+distance and value terms of the chosen points, the pool's share of trajectories that raise the block, and how much
+cheaper the best raised point is than the best one at rest, for the mean target.
 """
 
 from __future__ import annotations
@@ -28,6 +28,7 @@ from ghgg.analysis.diagnostics import GOAL_RAISED_BY as LIFTED  # a point this f
 from ghgg.core import agent
 from ghgg.core.curriculum import EuclideanMetric, GoalCurriculum, Method, make_metric, match_goals, trajectory_values
 from ghgg.core.graph import ObstacleGraph, OutOfField
+from ghgg.core.learned_distance import LearnedDistance
 from ghgg.envs.scenes import Box, Scene
 from ghgg.runs.checkpoint import read_arrays
 from ghgg.runs.loading import load_agent
@@ -110,9 +111,15 @@ def compare_matching(run_dir: str | Path, tasks: int = 50, seed: int = 0) -> Ite
     rounded = {"euclidean_rounded": LatticeRoundedEuclidean(scene, scene.graph_shape),
                f"euclidean_rounded_{'x'.join(map(str, fine))}": LatticeRoundedEuclidean(scene, fine)}
     variants += [(name, Method.HGG, {}, scene) for name in rounded]
+    given = dict(rounded)
+    if config.method is Method.LDHGG:  # the run's own learned distance, as its next matching would use it
+        given["learned"] = LearnedDistance(config.curriculum.learned_distance, seed=0)
+        given["learned"].load_state_dict({key[len("metric."):]: value for key, value in curriculum_state.items()
+                                          if key.startswith("metric.")})
+        variants.insert(0, ("learned", Method.LDHGG, {}, scene))
     for name, method, changes, metric_scene in variants:
         curriculum_config = dataclasses.replace(config.curriculum, **changes)
-        metric = rounded[name] if name in rounded else make_metric(metric_scene, method, curriculum_config)
+        metric = given[name] if name in given else make_metric(metric_scene, method, curriculum_config)
         curriculum = GoalCurriculum(scene, method, curriculum_config, obs_dim=obs_dim, gamma=gamma, metric=metric)
         max_dis = curriculum.estimate_max_dis(np.random.default_rng(seed))
         point_distance = curriculum.metric.distance(trajectories, target_goals)  # [P, T+1, K]
