@@ -3,8 +3,6 @@ that a resumed run keeps the same, and the picture beside the graph's."""
 
 import dataclasses
 import json
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -122,23 +120,3 @@ def test_ghgg_plot_distance_names_what_is_missing(ldhgg_run, tmp_path, capsys):
     assert "a her run has no learned distance" in capsys.readouterr().err
     assert not (tmp_path / "x.png").exists() and not (tmp_path / "y.png").exists()
 
-
-def test_the_refit_study_rebuilds_the_pool_the_run_matched_with_and_fits_on_it(tmp_path):
-    """experiments/learned_distance_data.py: the pool it replays from a run's episodes is the run's own."""
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "experiments"))
-    from learned_distance_data import over_the_obstacles, replayed_pools
-
-    config = dataclasses.replace(CONFIG, iterations=2, replay=ReplayConfig(capacity_episodes=100))
-    run = TrainingRun.create(config, tmp_path / "run", scene=SCENE)
-    run.run(progress=False)
-    pool = run.trainer.curriculum.pool  # what the run's 3rd iteration would match with
-    expected = pool.trajectories[:len(pool)].copy()
-    run.close()
-    (iteration, curriculum), = replayed_pools(tmp_path / "run", [3])
-    assert iteration == 3 and curriculum.method.value == "ldhgg"
-    np.testing.assert_array_equal(curriculum.pool.trajectories[:len(curriculum.pool)], expected)
-    assert curriculum.metric.fitted
-    wall_top = max(o.center[2] + o.half_size[2] for o in SCENE.obstacles)
-    lifted = np.full((2, 3, 3), SCENE.object_start.center)
-    lifted[0, 1, 2] = wall_top + 0.01
-    assert over_the_obstacles(lifted, SCENE) == 0.5

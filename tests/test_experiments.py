@@ -16,9 +16,13 @@ import numpy as np
 import pytest
 
 from ghgg.core.agent import AgentConfig
+from ghgg.core.curriculum import CurriculumConfig
+from ghgg.core.learned_distance import LearnedDistanceConfig
 from ghgg.envs.scenes import FETCH_PICK_AND_THROW, GripperWeld
 from ghgg.envs.sim import FetchBatch
+from ghgg.runs.checkpoint import read_arrays
 from ghgg.runs.recorder import TrainingRun
+from ghgg.runs.rundir import newest_checkpoint
 from ghgg.training.config import TrainConfig
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -320,3 +324,45 @@ def test_chgg_batch_choice_scores_a_runs_own_replay_both_ways_of_reading_d(tmp_p
             assert 0 <= row[key] <= 1, key
         if row["lambda"] == 0:  # no weight on proximity: the most diverse batch is the one taken
             assert row["chosen_is_most_diverse"] == 1.0
+
+
+@pytest.fixture(scope="module")
+def ldhgg_pick_run(tmp_path_factory):
+    """Two tiny LD-HGG iterations on FetchPickObstacle that keep every iteration's replay."""
+    run_dir = tmp_path_factory.mktemp("ldhgg") / "FetchPickObstacle-ldhgg-s0"
+    config = TrainConfig(scene="FetchPickObstacle", method="ldhgg", iterations=2, seed=0, episodes_per_iteration=4,
+                         rollout_batch=2, warmup_steps=0, updates_per_episode=2, target_update_every=2,
+                         eval_episodes=2, agent=AgentConfig(hidden_size=16, batch_size=8),
+                         curriculum=CurriculumConfig(pool_size=6, max_dis_samples=20, min_object_motion=0.0,
+                                                     learned_distance=LearnedDistanceConfig(updates=3)))
+    TrainingRun.create(config, run_dir, sim_threads=1).run(progress=False)
+    return run_dir
+
+
+def test_learned_distance_data_refits_on_the_pool_the_run_matched_with(ldhgg_pick_run, tmp_path):
+    sys.path.insert(0, str(EXPERIMENTS))
+    try:
+        from learned_distance_data import over_the_obstacles, replayed_pools
+    finally:
+        sys.path.remove(str(EXPERIMENTS))
+    saved = read_arrays(newest_checkpoint(ldhgg_pick_run)[0] / "curriculum.npz")  # the pool after iteration 2
+    (iteration, curriculum), = replayed_pools(ldhgg_pick_run, [3])
+    assert iteration == 3 and curriculum.metric.fitted
+    np.testing.assert_array_equal(curriculum.pool.trajectories, saved["pool.trajectories"])
+    scene = curriculum.scene
+    wall_top = max(o.center[2] + o.half_size[2] for o in scene.obstacles)
+    paths = np.full((2, 3, 3), scene.object_start.center)
+    paths[0, 1, 2] = wall_top + 0.01
+    assert over_the_obstacles(paths, scene) == 0.5
+    out = tmp_path / "data"
+    study("learned_distance_data.py", ldhgg_pick_run, "--iterations", "2,3,9", "--view", "side", "--out", out)
+    result = json.loads((out / "FetchPickObstacle_side.json").read_text())
+    assert [row["iteration"] for row in result["rows"]] == [2, 3]  # 9: past the replay, skipped
+    assert all(-1 <= row["agreement_with_graph"] <= 1 for row in result["rows"])
+    assert (out / "FetchPickObstacle_side.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_ldhgg_frontier_probe_matches_with_each_bonus(ldhgg_pick_run):
+    rows = [json.loads(line) for line in study("ldhgg_frontier_probe.py", ldhgg_pick_run, "--tasks", 3).splitlines()]
+    assert [(row["k"], row["beta"]) for row in rows] == [(k, b) for k in (10, 30) for b in (0.0, 0.5, 1.0, 2.0, 4.0)]
+    assert all(0 <= row["goals_raised"] <= 1 and row["iteration"] == 2 for row in rows)
