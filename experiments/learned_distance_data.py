@@ -9,14 +9,17 @@ It then reports, for the distance each pool gave:
 
 - its rank agreement with the graph distance from the object start over a plane of the field (as `ghgg plot
   distance`; the straight line's agreement is the bar);
-- how many of the pool's trajectories took the object over the obstacles (above their top).
+- how many of the pool's trajectories took the object over the obstacles (above their top);
+- which exploration goals the first run's next matching (its newest checkpoint's pool and critic) would pick with
+  that distance: their median height and the share raised more than `GOAL_RAISED_BY` above the rest height.
 
-Run on an LD-HGG run and a G-HGG run of the same scene and seed: if the G-HGG pool's distance learns the wall and
-LD-HGG's own does not, the model is not what is missing, the trajectories over the wall are.
+Run on an LD-HGG run and a G-HGG run of the same scene and seed: if the distance of the G-HGG pool learns the wall
+and leads the LD-HGG run's own matching up, while the LD-HGG pool's does neither, the model is not what is missing,
+the trajectories over the wall are.
 
     .venv/bin/python experiments/learned_distance_data.py \\
         runs/learned_distance/FetchPickObstacle-ldhgg-s0 runs/screen/paper_control/FetchPickObstacle-ghgg-s0 \\
-        --iterations 50,100,200 --view side --out results/learned_distance/data
+        --iterations 50,100,150,200 --view side --out results/learned_distance/data
 """
 
 from __future__ import annotations
@@ -24,15 +27,21 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
+from ghgg.analysis.diagnostics import GOAL_RAISED_BY
 from ghgg.analysis.distances import distance_figure, plane_maps
 from ghgg.analysis.plots import save_figure
-from ghgg.core.curriculum import GoalCurriculum, Method
+from ghgg.core import agent
+from ghgg.core.curriculum import GoalCurriculum, Method, ValueFunction, match_goals
 from ghgg.core.learned_distance import LearnedDistance
+from ghgg.envs.scenes import Scene
 from ghgg.runs.checkpoint import read_arrays
-from ghgg.runs.rundir import load_run_config, saved_iterations
+from ghgg.runs.loading import load_agent
+from ghgg.runs.rundir import load_run_config, newest_checkpoint, saved_iterations
+from ghgg.training.config import TrainConfig
 
 
 def replayed_pools(run_dir: Path, iterations: list[int], *, seed: int = 0):
@@ -75,6 +84,58 @@ def over_the_obstacles(trajectories: np.ndarray, scene) -> float:
     return float(np.mean(trajectories[..., 2].max(axis=1) > top))
 
 
+class NextMatching(NamedTuple):
+    """What a run's next matching reads: its newest checkpoint's pool and critic, and target tasks drawn with
+    seed 0."""
+
+    config: TrainConfig
+    scene: Scene
+    iteration: int  # the checkpoint's
+    value_fn: ValueFunction
+    curriculum: GoalCurriculum  # the run's, its pool and (for LD-HGG) distance restored
+    trajectories: np.ndarray  # [P, T+1, 3], padded as the matching sees them
+    initial_obs: np.ndarray  # [P, obs_dim]
+    object_starts: np.ndarray  # [K, 3]
+    targets: np.ndarray  # [K, 3]
+
+    def value_scale(self, metric) -> float:
+        """max_dis·(1−γ)/L under `metric`, max_dis drawn with seed 0."""
+        config = self.config
+        curriculum = GoalCurriculum(self.scene, Method.LDHGG, config.curriculum, obs_dim=self.initial_obs.shape[1],
+                                    gamma=config.agent.gamma, metric=metric)
+        return (curriculum.estimate_max_dis(np.random.default_rng(0)) * (1 - config.agent.gamma)
+                / config.curriculum.lipschitz)
+
+
+def next_matching(run_dir: Path, tasks: int | None = None) -> NextMatching:
+    """tasks: target tasks to match (default: the run's episodes per iteration, as it matches them)."""
+    config, scene, state, iteration = load_agent(run_dir)
+    tasks = config.episodes_per_iteration if tasks is None else tasks
+    saved = read_arrays(newest_checkpoint(run_dir)[0] / "curriculum.npz")
+    curriculum = GoalCurriculum(scene, config.method, config.curriculum, obs_dim=saved["pool.initial_obs"].shape[1],
+                                gamma=config.agent.gamma)
+    curriculum.load_state_dict(saved)
+    trajectories, initial_obs = curriculum.pool.padded(config.curriculum.pool_size)
+    rng = np.random.default_rng(0)
+    object_starts, targets = scene.sample_object_starts(rng, tasks), scene.goal.sample(rng, tasks)
+    return NextMatching(config, scene, iteration, lambda obs, goals: np.asarray(agent.value(state, obs, goals)), curriculum,
+                        trajectories, initial_obs, object_starts, targets)
+
+
+def goal_heights(goals: np.ndarray, scene: Scene) -> dict[str, float]:
+    rest = scene.object_start.center[2]
+    return {"goals_raised": round(float(np.mean(goals[:, 2] > rest + GOAL_RAISED_BY)), 2),
+            "goal_z_median": round(float(np.median(goals[:, 2])), 3)}
+
+
+def matched_goals(matching: NextMatching, distance: LearnedDistance) -> np.ndarray:
+    """The exploration goals [K, 3] the matching picks with `distance`."""
+    goals, _, _ = match_goals(matching.trajectories, matching.initial_obs, matching.object_starts, matching.targets,
+                              metric=distance, value_fn=matching.value_fn, value_scale=matching.value_scale(distance),
+                              start_distance_weight=matching.config.curriculum.start_distance_weight)
+    return goals
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("runs", nargs="+", type=Path, help="run directories of one scene, with replay/ files")
@@ -100,8 +161,11 @@ def main() -> None:
                          "over_the_obstacles": round(over_the_obstacles(pool, scene), 4)})
             print(json.dumps(rows[-1]), flush=True)
     maps = plane_maps(scene, config, distances, args.view)
+    matching = next_matching(args.runs[0])
     for row in rows:
         row["agreement_with_graph"] = round(maps["agreement"][row["label"]], 4)
+        row.update({f"first_runs_{key}": value
+                    for key, value in goal_heights(matched_goals(matching, distances[row["label"]]), scene).items()})
     args.out.mkdir(parents=True, exist_ok=True)
     stem = f"{scene.name}_{args.view}"
     png = save_figure(distance_figure(maps, title=f"{scene.name}: the learned distance refitted on each run's pool"),

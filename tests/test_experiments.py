@@ -358,7 +358,9 @@ def test_learned_distance_data_refits_on_the_pool_the_run_matched_with(ldhgg_pic
     study("learned_distance_data.py", ldhgg_pick_run, "--iterations", "2,3,9", "--view", "side", "--out", out)
     result = json.loads((out / "FetchPickObstacle_side.json").read_text())
     assert [row["iteration"] for row in result["rows"]] == [2, 3]  # 9: past the replay, skipped
-    assert all(-1 <= row["agreement_with_graph"] <= 1 for row in result["rows"])
+    for row in result["rows"]:
+        assert -1 <= row["agreement_with_graph"] <= 1 and 0 <= row["first_runs_goals_raised"] <= 1
+        assert row["first_runs_goal_z_median"] > 0.3
     assert (out / "FetchPickObstacle_side.png").read_bytes()[:4] == b"\x89PNG"
 
 
