@@ -5,9 +5,11 @@ trajectories (`ghgg diagnose matching`). Exploration methods that need no geomet
 OUTPACE's uncertainty term) favour rarely reached points. This probe takes the newest checkpoint of an LD-HGG run
 (its pool, learned distance and critic), draws target tasks, and matches them as the run would with a bonus
 subtracted from each pool point's cost: β times the distance from the point to its k-th nearest neighbour among the
-pool's points (one in 20), which is large where few achieved points lie. It prints, per (k, β), the chosen goals'
-heights, their shares more than 2 cm above and below the rest height (below: fallen off the table), and their
-median y. Nothing is trained: it asks only what the matching would pick.
+pool's points (one in 20), which is large where few achieved points lie (`ghgg.core.curriculum.frontier`), once
+for every point and once only for points inside the scene's field (`curriculum.frontier_bonus`, which keeps falls
+off the table out). It prints, per (bonus, k, β), the chosen goals' heights, their shares more than 2 cm above and
+below the rest height (below: fallen off the table), and their median y. Nothing is trained: it asks only what the
+matching would pick.
 
     .venv/bin/python experiments/ldhgg_frontier_probe.py runs/learned_distance/FetchPickObstacle-ldhgg-s0
 """
@@ -19,13 +21,13 @@ import json
 from pathlib import Path
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
-from scipy.spatial import cKDTree
 
-from learned_distance_data import goal_heights, next_matching
+from learned_distance_data import goal_heights, matched_goals, next_matching
 
 from ghgg.analysis.diagnostics import GOAL_RAISED_BY
-from ghgg.core.curriculum import Method, trajectory_values
+from ghgg.core.curriculum import Method, frontier
+
+BETAS = (0.0, 1.0, 2.0, 4.0, 8.0)  # the bonus's weights tried (1)
 
 
 def main() -> None:
@@ -37,32 +39,24 @@ def main() -> None:
     if matching.config.method is not Method.LDHGG:
         raise SystemExit(f"{args.run}: a {matching.config.method.value} run; the probe reads an LD-HGG run's "
                          "distance")
-    trajectories, scene, distance = matching.trajectories, matching.scene, matching.curriculum.metric
-    point_distance = distance.distance(trajectories, matching.targets)  # [P, T+1, K]
-    values = trajectory_values(trajectories, matching.initial_obs, matching.value_fn)  # [P, T+1]
-    value_scale = matching.value_scale(distance)
-    start_cost = matching.config.curriculum.start_distance_weight * np.linalg.norm(
-        trajectories[:, None, 0] - matching.object_starts[None], axis=-1)  # [P, K]
-    points = trajectories.reshape(-1, 3)
-    tree = cKDTree(points[::20])
+    trajectories, scene = matching.trajectories, matching.scene
     rest = scene.object_start.center[2]
     at_rest = np.abs(trajectories[..., 2] - rest) <= GOAL_RAISED_BY
-    for k in (10, 30):
-        neighbour = tree.query(points, k=k + 1)[0][:, -1].reshape(trajectories.shape[:2])  # [P, T+1], m
-        for beta in (0.0, 0.5, 1.0, 2.0, 4.0):
-            point_cost = point_distance - value_scale * values[:, :, None] - beta * neighbour[:, :, None]
-            best_t = point_cost.argmin(axis=1)  # [P, K]
-            best = np.take_along_axis(point_cost, best_t[:, None, :], axis=1)[:, 0, :]
-            rows, columns = linear_sum_assignment(start_cost + best)
-            goals = trajectories[rows, best_t[rows, columns]]
-            print(json.dumps({
-                "run": str(args.run), "iteration": matching.iteration, "k": k, "beta": beta,
-                "bonus_median_at_rest": round(float(np.median(neighbour[at_rest])), 4),
-                "bonus_median_raised": round(float(np.median(neighbour[trajectories[..., 2] > rest + GOAL_RAISED_BY])), 4),
-                **goal_heights(goals, scene),
-                "goals_below_rest": round(float(np.mean(goals[:, 2] < rest - GOAL_RAISED_BY)), 2),
-                "goal_y_median": round(float(np.median(goals[:, 1])), 3)}))
-
+    raised = trajectories[..., 2] > rest + GOAL_RAISED_BY
+    achieved = matching.curriculum.pool.trajectories[:len(matching.curriculum.pool)]
+    for where, field in (("anywhere", None), ("in the field", scene.field)):
+        for k in (10, 30):
+            neighbour = frontier(trajectories, achieved, field, k)  # [P, T+1], m
+            for beta in BETAS:
+                goals = matched_goals(matching, matching.curriculum.metric, point_bonus=beta * neighbour)
+                print(json.dumps({
+                    "run": str(args.run), "iteration": matching.iteration, "bonus": where, "k": k, "beta": beta,
+                    "bonus_median_at_rest": round(float(np.median(neighbour[at_rest])), 4),
+                    "bonus_median_raised": round(float(np.median(neighbour[raised])), 4),
+                    **goal_heights(goals, scene),
+                    "goal_z_p90": round(float(np.quantile(goals[:, 2], 0.9)), 3),
+                    "goals_below_rest": round(float(np.mean(goals[:, 2] < rest - GOAL_RAISED_BY)), 2),
+                    "goal_y_median": round(float(np.median(goals[:, 1])), 3)}), flush=True)
 
 if __name__ == "__main__":
     main()

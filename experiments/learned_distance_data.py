@@ -118,7 +118,8 @@ def next_matching(run_dir: Path, tasks: int | None = None) -> NextMatching:
     trajectories, initial_obs = curriculum.pool.padded(config.curriculum.pool_size)
     rng = np.random.default_rng(0)
     object_starts, targets = scene.sample_object_starts(rng, tasks), scene.goal.sample(rng, tasks)
-    return NextMatching(config, scene, iteration, lambda obs, goals: np.asarray(agent.value(state, obs, goals)), curriculum,
+    return NextMatching(config, scene, iteration,
+                        lambda obs, goals: np.asarray(agent.value(state, obs, goals)), curriculum,
                         trajectories, initial_obs, object_starts, targets)
 
 
@@ -128,11 +129,13 @@ def goal_heights(goals: np.ndarray, scene: Scene) -> dict[str, float]:
             "goal_z_median": round(float(np.median(goals[:, 2])), 3)}
 
 
-def matched_goals(matching: NextMatching, distance: LearnedDistance) -> np.ndarray:
-    """The exploration goals [K, 3] the matching picks with `distance`."""
+def matched_goals(matching: NextMatching, distance: LearnedDistance, point_bonus: np.ndarray | None = None
+                  ) -> np.ndarray:
+    """The exploration goals [K, 3] the matching picks with `distance` (and `point_bonus`, see `match_goals`)."""
     goals, _, _ = match_goals(matching.trajectories, matching.initial_obs, matching.object_starts, matching.targets,
                               metric=distance, value_fn=matching.value_fn, value_scale=matching.value_scale(distance),
-                              start_distance_weight=matching.config.curriculum.start_distance_weight)
+                              start_distance_weight=matching.config.curriculum.start_distance_weight,
+                              point_bonus=point_bonus)
     return goals
 
 

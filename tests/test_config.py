@@ -57,7 +57,9 @@ EARLIER_OTHER_HASH = "b8b92383d04f333d7928bcc0c22d0534efa46bc86f5f1be2d1cb0f7422
 def test_configs_turn_into_the_same_plain_data_and_hash_as_before_the_enums():
     earlier = apply_overrides(TrainConfig(), ["curriculum.out_of_field=extend"])  # the default then
     # fields added since, at the value runs had before
-    added_later = {"curriculum": {"graph_neighbourhood": 1, "line_of_sight": False, "lift_noise": 0.0,"learned_distance": dataclasses.asdict(LearnedDistanceConfig())},
+    added_later = {"curriculum": {"graph_neighbourhood": 1, "line_of_sight": False, "lift_noise": 0.0,
+                                  "frontier_bonus": 0.0, "frontier_neighbours": 10,
+                                  "learned_distance": dataclasses.asdict(LearnedDistanceConfig())},
                    "agent": {"return_steps": 1, "return_lambda": 0.7, "critic_layer_norm": False,
                              "twin_critics": False, "target_noise": 0.0, "target_noise_clip": 0.5}, "replay": {"actual_ratio": 0.0}}
     assert config_to_dict(earlier) == {**EARLIER_DEFAULT, "preset": "paper", "iterations": 300,  # 400 before

@@ -10,6 +10,7 @@ from ghgg.core.curriculum import (
     Method,
     TrajectoryPool,
     close_fraction,
+    frontier,
     match_goals,
 )
 from ghgg.envs.scenes import SCENES, GoalDistribution
@@ -251,6 +252,10 @@ def test_config_and_method_errors_name_the_field():
         CurriculumConfig(stop_fraction=1.5)
     with pytest.raises(ValueError, match=r"curriculum\.lift_noise.*curriculum\.lift_noise=0"):
         CurriculumConfig(lift_noise=-0.01)
+    with pytest.raises(ValueError, match=r"curriculum\.frontier_bonus.*curriculum\.frontier_bonus=0"):
+        CurriculumConfig(frontier_bonus=-1)
+    with pytest.raises(ValueError, match=r"curriculum\.frontier_neighbours"):
+        CurriculumConfig(frontier_neighbours=0)
     with pytest.raises(ValueError, match="method: expected one of"):
         Method.parse("hgg2")
 
@@ -263,3 +268,41 @@ def test_stop_condition_is_not_checked_on_the_target_goals_of_the_first_iteratio
     targets = scene.goal.sample(rng, 50)
     curriculum.exploration_goals(1, scene.sample_object_starts(rng, 50), targets, zero_value, rng)
     assert curriculum.active and curriculum.stopped_at is None
+
+
+def crowd_and_outliers(scene, rng):
+    """A pool of 40 trajectories [40, T+1, 3] resting near the object start, but for one point raised 15 cm in the
+    field and one fallen below the table (out of the field)."""
+    start = np.asarray(scene.object_start.center)
+    trajectories = (start + rng.normal(0, 0.005, size=(40, scene.max_episode_steps + 1, 3))).astype(np.float32)
+    trajectories[3, 10] = start + [0.0, 0.0, 0.15]  # raised, inside the field
+    trajectories[7, 10] = start + [0.0, 0.0, -0.15]  # fallen off the table
+    return trajectories
+
+
+def test_the_frontier_is_large_at_rarely_reached_points_of_the_field_and_zero_outside():
+    scene = SCENES["FetchPickObstacle"]
+    trajectories = crowd_and_outliers(scene, np.random.default_rng(0))
+    gap = frontier(trajectories, trajectories, scene.field, neighbours=3)
+    assert gap.shape == trajectories.shape[:2]
+    assert gap[7, 10] == 0.0  # out of the field
+    assert gap[3, 10] > 0.1 and gap[3, 10] == gap.max()  # 15 cm from the crowd
+    assert np.median(gap) < 0.02
+
+
+def test_a_frontier_bonus_asks_for_the_rarely_reached_point_and_none_keeps_hggs_goals():
+    scene = SCENES["FetchPickObstacle"]
+    trajectories = crowd_and_outliers(scene, np.random.default_rng(0))
+    rng = np.random.default_rng(1)
+    starts, targets = scene.sample_object_starts(rng, 5), scene.goal.sample(rng, 5)
+    goals = {}
+    for bonus in (0.0, 4.0):
+        config = CurriculumConfig(pool_size=40, min_object_motion=0.0, goal_noise=False, frontier_bonus=bonus,
+                                  frontier_neighbours=3, stop_fraction=1.0)
+        curriculum = GoalCurriculum(scene, Method.HGG, config, obs_dim=25, gamma=0.98)
+        curriculum.add_trajectories(trajectories, np.ones((40, 25), np.float32))
+        goals[bonus] = curriculum.exploration_goals(2, starts, targets, zero_value, np.random.default_rng(0))
+    raised = scene.object_start.center[2] + 0.1
+    assert not np.any(goals[0.0][:, 2] > raised)  # HGG's Euclidean cost: a resting point nearer the targets
+    assert np.sum(goals[4.0][:, 2] > raised) == 1  # the one raised point, once (distinct trajectories)
+    assert not np.any(goals[4.0][:, 2] < scene.object_start.center[2] - 0.1)  # never the fall

@@ -366,5 +366,9 @@ def test_learned_distance_data_refits_on_the_pool_the_run_matched_with(ldhgg_pic
 
 def test_ldhgg_frontier_probe_matches_with_each_bonus(ldhgg_pick_run):
     rows = [json.loads(line) for line in study("ldhgg_frontier_probe.py", ldhgg_pick_run, "--tasks", 3).splitlines()]
-    assert [(row["k"], row["beta"]) for row in rows] == [(k, b) for k in (10, 30) for b in (0.0, 0.5, 1.0, 2.0, 4.0)]
+    assert [(row["bonus"], row["k"], row["beta"]) for row in rows] == [
+        (where, k, beta) for where in ("anywhere", "in the field") for k in (10, 30)
+        for beta in (0.0, 1.0, 2.0, 4.0, 8.0)]
+    assert len({json.dumps({key: row[key] for key in ("goals_raised", "goal_z_median", "goal_y_median")})
+                for row in rows if row["beta"] == 0.0}) == 1  # no bonus: one matching, whatever the bonus's kind
     assert all(0 <= row["goals_raised"] <= 1 and row["iteration"] == 2 for row in rows)

@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
+from scipy.spatial import cKDTree
 
 from ghgg.core.checks import FieldChecks, is_integer
 from ghgg.core.graph import GRAPH_MARGIN, ObstacleGraph, OutOfField
@@ -29,7 +30,7 @@ from ghgg.core.line_of_sight import LineOfSightGraph
 from ghgg.core.learned_distance import LearnedDistance, LearnedDistanceConfig
 
 if TYPE_CHECKING:  # the scene model is read, never imported: core sits below ghgg.envs
-    from ghgg.envs.scenes import Scene
+    from ghgg.envs.scenes import Box, Scene
 
 
 class Method(enum.Enum):
@@ -66,6 +67,12 @@ class CurriculumConfig:
     # scenes whose fingers are free (a pushed block cannot rise): goals a little above what was achieved, so the
     # goal-conditioned policy is asked to lift before any lift is in the pool. 0: the authors' goals.
     lift_noise: float = 0.0
+    # β (1): a pool point's matching cost is lowered by β times its distance to the k-th nearest achieved point
+    # (`frontier_neighbours`), where it lies inside the scene's field, so rarely reached points are asked for
+    # (`frontier_bonus`). A count-based frontier term for LD-HGG, whose distance knows only where the object has
+    # been; the field keeps it from rewarding falls off the table. 0: HGG's cost.
+    frontier_bonus: float = 0.0
+    frontier_neighbours: int = 10  # k
     max_dis_samples: int = 1000  # resets used to estimate max_dis (tasks)
     # δ_stop; None: the scene's (Scene.stop_fraction), for HGG as for G-HGG (the authors ran both with the stop);
     # 1 never stops (the close fraction cannot exceed 1)
@@ -91,7 +98,8 @@ class CurriculumConfig:
         for name in ("start_distance_weight", "min_object_motion"):
             check.number(name, low=0)
         check.number("lipschitz", low=0, low_open=True)
-        for name in ("pool_size", "max_dis_samples", "stop_check_targets"):
+        check.number("frontier_bonus", low=0, fix="e.g. curriculum.frontier_bonus=0 (HGG's cost) or 4")
+        for name in ("pool_size", "max_dis_samples", "stop_check_targets", "frontier_neighbours"):
             check.integer(name, minimum=1)
         check.integer("graph_neighbourhood", minimum=1,
                       fix="e.g. curriculum.graph_neighbourhood=1 (the authors' 26-neighbourhood), 2 or 3")
@@ -172,9 +180,20 @@ def trajectory_values(trajectories: np.ndarray, initial_obs: np.ndarray, value_f
     return np.asarray(values, np.float32).reshape(n_pool, n_points)
 
 
+def frontier(trajectories: np.ndarray, achieved: np.ndarray, field: Box | None, neighbours: int) -> np.ndarray:
+    """Each point's distance [P, T+1] to its `neighbours`-th nearest point of `achieved` [N, 3] (every 20th, for
+    speed), 0 outside `field` (None: everywhere): large where few achieved points lie."""
+    sample = achieved.reshape(-1, 3)[::20]
+    k = min(neighbours + 1, len(sample))  # +1: a pool point is its own nearest neighbour
+    nearest = cKDTree(sample).query(trajectories.reshape(-1, 3), k=k)[0]
+    gap = (nearest if nearest.ndim == 1 else nearest[:, -1]).reshape(trajectories.shape[:2])
+    return gap if field is None else np.where(field.contains(trajectories), gap, 0.0)
+
+
 def match_goals(trajectories: np.ndarray, initial_obs: np.ndarray, target_initial_positions: np.ndarray,
                 target_goals: np.ndarray, *, metric: Metric, value_fn: ValueFunction, value_scale: float,
-                start_distance_weight: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                start_distance_weight: float, point_bonus: np.ndarray | None = None
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """HGG's min-cost matching of K targets to P ≥ K pool trajectories.
 
     Args:
@@ -183,6 +202,7 @@ def match_goals(trajectories: np.ndarray, initial_obs: np.ndarray, target_initia
         target_initial_positions: [K, 3] initial object positions m(s0*_j) of the target tasks.
         target_goals: [K, 3] target goals g*_j.
         value_scale: max_dis·(1−γ)/L, the weight of the value term.
+        point_bonus: [P, T+1] subtracted from each point's cost (the frontier term), or None.
 
     Returns:
         goals [K, 3] (τ_i(t*) of the trajectory matched to each target), matched pool index [K], cost [K].
@@ -190,6 +210,8 @@ def match_goals(trajectories: np.ndarray, initial_obs: np.ndarray, target_initia
     values = trajectory_values(trajectories, initial_obs, value_fn)  # [P, T+1]
     distance = metric.distance(trajectories, target_goals)  # d(τ_i(t), g*_j), [P, T+1, K]
     point_cost = distance - value_scale * values[:, :, None]  # [P, T+1, K]
+    if point_bonus is not None:
+        point_cost = point_cost - point_bonus[:, :, None]
     best_t = np.argmin(point_cost, axis=1)  # [P, K]
     best_cost = np.take_along_axis(point_cost, best_t[:, None, :], axis=1)[:, 0, :]  # [P, K]
     # m(s0_i) is the trajectory's first point: the object position it started from.
@@ -260,10 +282,15 @@ class GoalCurriculum:
             elif self.max_dis is None:
                 self.max_dis = self.estimate_max_dis(rng)
             trajectories, pool_obs = self.pool.padded(self.config.pool_size)
+            bonus = None
+            if self.config.frontier_bonus > 0:
+                bonus = self.config.frontier_bonus * frontier(
+                    trajectories, self.pool.trajectories[:len(self.pool)], self.scene.field,
+                    self.config.frontier_neighbours)
             goals, _, _ = match_goals(
                 trajectories, pool_obs, target_object_starts, target_goals, metric=self.metric,
                 value_fn=value_fn, value_scale=self.max_dis * (1 - self.gamma) / self.config.lipschitz,
-                start_distance_weight=self.config.start_distance_weight)
+                start_distance_weight=self.config.start_distance_weight, point_bonus=bonus)
         if self.config.goal_noise:
             goals = goals.copy()
             goals[:, :2] += rng.normal(0.0, self.scene.distance_threshold, size=(len(goals), 2))

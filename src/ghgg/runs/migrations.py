@@ -22,7 +22,8 @@ _ADDED_LATER = {("curriculum", "graph_neighbourhood"): 1, ("agent", "return_step
                 ("curriculum", "learned_distance"): dataclasses.asdict(LearnedDistanceConfig()),
                 ("agent", "critic_layer_norm"): False, ("agent", "twin_critics"): False,
                 ("agent", "target_noise"): 0.0, ("agent", "target_noise_clip"): 0.5,
-                ("curriculum", "line_of_sight"): False, ("curriculum", "lift_noise"): 0.0}
+                ("curriculum", "line_of_sight"): False, ("curriculum", "lift_noise"): 0.0,
+                ("curriculum", "frontier_bonus"): 0.0, ("curriculum", "frontier_neighbours"): 10}
 
 
 def without_later_defaults(raw: dict[str, Any]) -> dict[str, Any]:
