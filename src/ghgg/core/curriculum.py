@@ -10,7 +10,9 @@ with m(s) the initial object position, V the critic's value clipped to [−1/(1�
 initial-object-to-target distance of the task distribution. An exact min-cost assignment gives every target a
 distinct pool entry; its argmin point τ_i(t*) plus N(0, threshold²) noise on x and y is the exploration goal.
 HGG uses the Euclidean distance for d, G-HGG the obstacle graph's shortest-path distance; both stop generating
-goals for good once a fraction δ_stop of them lies within the threshold of target goals.
+goals for good once a fraction δ_stop of them lies within the threshold of target goals. LD-HGG learns d from the
+pool's trajectories (`ghgg.core.learned_distance`). Optionally (`CurriculumConfig.frontier_bonus`, off by default)
+each point's term inside the min is lowered by β times its distance to the k-th nearest achieved point (`frontier`).
 """
 
 from __future__ import annotations
