@@ -2,9 +2,9 @@
 
 LD-HGG learns its distance from the curriculum's pool of achieved trajectories. Where its runs fail, two causes can
 be told apart: the model cannot represent the way round a wall, or the pool holds no trajectory that went round it.
-This script replays the pool of each given run as the curriculum builds it (its exploration episodes from the
-run's `replay/` files, the trajectories whose object moved, the last `pool_size` of them) and fits a fresh
-`LearnedDistance` with LD-HGG's settings once per iteration on it, as an LD-HGG run does before each matching.
+For each given run this script rebuilds the pool an LD-HGG curriculum fed the run's exploration episodes (its
+`replay/` files) would have had: the trajectories whose object moved, the last `pool_size` of them. It fits a fresh
+`LearnedDistance` with LD-HGG's settings on it once per iteration, as an LD-HGG run does before each matching.
 It then reports, for the distance each pool gave:
 
 - its rank agreement with the graph distance from the object start over a plane of the field (as `ghgg plot
@@ -76,7 +76,7 @@ def replayed_pools(run_dir: Path, iterations: list[int], *, seed: int = 0):
         curriculum.add_trajectories(episodes["achieved_goal"], episodes["obs"][:, 0])
 
 
-def over_the_obstacles(trajectories: np.ndarray, scene) -> float:
+def over_the_obstacles(trajectories: np.ndarray, scene: Scene) -> float:
     """Fraction of trajectories [P, T+1, 3] whose object rose above the highest obstacle's top at some step."""
     if not scene.obstacles:
         return 0.0
