@@ -119,4 +119,3 @@ def test_ghgg_plot_distance_names_what_is_missing(ldhgg_run, tmp_path, capsys):
     assert main(["plot", "distance", str(her), "--out", str(tmp_path / "y.png")]) == 2
     assert "a her run has no learned distance" in capsys.readouterr().err
     assert not (tmp_path / "x.png").exists() and not (tmp_path / "y.png").exists()
-

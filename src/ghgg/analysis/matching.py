@@ -28,7 +28,6 @@ from ghgg.analysis.diagnostics import GOAL_RAISED_BY as LIFTED  # a point this f
 from ghgg.core import agent
 from ghgg.core.curriculum import EuclideanMetric, GoalCurriculum, Method, make_metric, match_goals, trajectory_values
 from ghgg.core.graph import ObstacleGraph, OutOfField
-from ghgg.core.learned_distance import LearnedDistance
 from ghgg.envs.scenes import Box, Scene
 from ghgg.runs.checkpoint import read_arrays
 from ghgg.runs.loading import load_agent
@@ -86,7 +85,9 @@ def compare_matching(run_dir: str | Path, tasks: int = 50, seed: int = 0) -> Ite
     target_goals = scene.goal.sample(rng, tasks)
 
     obs_dim = curriculum_state["pool.initial_obs"].shape[1]
-    saved = GoalCurriculum(scene, Method.HER, config.curriculum, obs_dim=obs_dim, gamma=gamma)  # HER: builds no metric
+    # HER builds no metric; an LD-HGG run's learned distance is restored with its pool
+    saved_method = Method.LDHGG if config.method is Method.LDHGG else Method.HER
+    saved = GoalCurriculum(scene, saved_method, config.curriculum, obs_dim=obs_dim, gamma=gamma)
     saved.load_state_dict(curriculum_state)
     trajectories, initial_obs = saved.pool.padded(config.curriculum.pool_size)  # as the run's next matching sees them
     point_lifted = trajectories[..., 2] > rest_height + LIFTED  # [P, T+1]
@@ -113,9 +114,7 @@ def compare_matching(run_dir: str | Path, tasks: int = 50, seed: int = 0) -> Ite
     variants += [(name, Method.HGG, {}, scene) for name in rounded]
     given = dict(rounded)
     if config.method is Method.LDHGG:  # the run's own learned distance, as its next matching would use it
-        given["learned"] = LearnedDistance(config.curriculum.learned_distance, seed=0)
-        given["learned"].load_state_dict({key[len("metric."):]: value for key, value in curriculum_state.items()
-                                          if key.startswith("metric.")})
+        given["learned"] = saved.metric
         variants.insert(0, ("learned", Method.LDHGG, {}, scene))
     for name, method, changes, metric_scene in variants:
         curriculum_config = dataclasses.replace(config.curriculum, **changes)
